@@ -1,0 +1,55 @@
+# Jupyter Book 1 configuration (jupyter-book>=1.0.4.post1,<2; see requirements.in).
+title: "Uncertainty, Least Squares & Robust Costs"
+author: "Robotics Engineering, lesson 3"
+copyright: "2026"
+only_build_toc_files: true
+exclude_patterns: [".*", ".venv", _build, labs, labsolutions, grader, tests, drills, course,
+                   README.md, "**.ipynb_checkpoints"]
+
+execute:
+  execute_notebooks: cache          # course.build wipes the cache when shared code changes
+  timeout: 600                      # per cell, seconds: generous, for the Monte-Carlo cells
+  allow_errors: false
+  raise_on_error: true              # a failing cell fails the build
+  show_tb: true
+  stderr_output: warn               # a stray warning in cell output is a build warning (-W: failure)
+
+parse:
+  myst_enable_extensions: [amsmath, colon_fence, deflist, dollarmath, substitution]
+  myst_dmath_double_inline: true
+
+html:
+  use_multitoc_numbering: true
+  home_page_in_navbar: true
+  use_repository_button: false
+  use_issues_button: false
+  use_edit_page_button: false
+
+launch_buttons:
+  thebe: false
+  binderhub_url: ""
+  colab_url: ""
+
+latex:
+  latex_documents:
+    targetname: course.tex
+
+sphinx:
+  recursive_update: true
+  extra_extensions:
+    - course.sphinxext
+  config:
+    nb_merge_streams: true
+    nb_execution_show_tb: true
+    html_show_sourcelink: true
+    html_last_updated_fmt: ""        # no build date on the page: two builds, identical HTML
+    mathjax3_config:
+      tex:
+        macros:
+          T: "{\\mathsf{T}}"
+    course_ledger_docs:
+      - book/ch0_lying_filter
+    html_theme_options:
+      use_download_button: true
+      use_fullscreen_button: false
+      show_toc_level: 2

@@ -1,0 +1,15 @@
+# Table of contents (Jupyter Book 1, jb-book format).
+format: jb-book
+root: book/intro
+parts:
+  - caption: Front matter
+    chapters:
+      - file: book/notation
+  - caption: Chapters
+    numbered: true
+    chapters:
+      - file: book/ch0_lying_filter
+  - caption: Back matter
+    chapters:
+      - file: book/errata
+      - file: book/ledger

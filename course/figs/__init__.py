@@ -1,0 +1,1 @@
+"""Figure builders, one module per chapter; see course.figures."""

@@ -1,0 +1,13 @@
+"""Where things are.  Every path the course writes is derived from here."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+BUILD = ROOT / "_build"
+HTML = BUILD / "html"
+LEDGER_DIR = BUILD / "ledger"
+FIGURES = BUILD / "figures"
+BOOK = ROOT / "book"
+SEED_LESSON = ROOT.parent / "shared" / "seed" / "000_addc9ce4a4578cfb.txt"

@@ -1,0 +1,166 @@
+"""The Overconfidence Meter: a scalar filter that can be made to lie two ways.
+
+The world is a random walk observed directly::
+
+    x[k+1] = x[k] + w[k],        w[k] ~ N(0, q)          (true process noise)
+    z[k]   = x[k] + v[k],        v[k] = rho v[k-1] + sqrt(1 - rho^2) e[k],
+                                 e[k] ~ N(0, r)          (Var v = r, lag-1 corr rho)
+
+The filter is the textbook scalar Kalman filter for that model, except for
+the two lies the knobs control:
+
+* ``q_ratio``: it believes the process noise is ``q_ratio * q`` (below 1, it
+  thinks the world is calmer than it is -- cause 1);
+* ``rho``: it believes the measurement errors are white when consecutive
+  errors in fact share an AR(1) component (cause 2).
+
+It starts on the truth with its own steady-state covariance, so at
+``q_ratio = 1, rho = 0`` it is exactly honest.  The lesson does not say what
+``q`` and ``r`` its widget used; this model fixes ``r = 1`` and ``q = 0.1``
+(process noise per step a tenth of the measurement variance) and Chapter 0
+shows how the claims move when that ratio changes.
+
+Inputs and outputs are plain floats and lists, so a browser front end can
+drive the same model.  :func:`run` is one draw (what the widget shows);
+:func:`ensemble` repeats it over many seeded draws, which is what a claim
+about the meter has to be judged on.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass
+
+import numpy as np
+
+from nis_lab import nis, nis_band_wh, whiteness
+
+Q_TRUE = 0.1    # true process-noise variance per step (state units^2)
+R_MEAS = 1.0    # measurement-noise variance (state units^2)
+
+
+@dataclass(frozen=True)
+class Draw:
+    """One run of the meter, in plain data."""
+    q_ratio: float
+    rho: float
+    N: int
+    seed: int
+    truth: list
+    estimate: list
+    sigma: list               # posterior standard deviation the filter claims
+    innovation: list
+    S: list                   # innovation variance the filter claims
+    nis: list
+    mean_nis: float
+    band: tuple               # Wilson-Hilferty 95 % band on mean NIS
+    outside_3sigma: float     # fraction of steps with |x - x_hat| > 3 sigma
+    rho1: float               # lag-1 autocorrelation of the innovations
+    bartlett: float           # 1.96 / sqrt(N)
+    verdict: str
+
+    def as_dict(self) -> dict:
+        return asdict(self)
+
+
+def steady_state_posterior(Qf: float, R: float) -> float:
+    """Posterior variance of the scalar random-walk filter in steady state.
+
+    The prior variance solves ``Pm = Pm R / (Pm + R) + Qf``, i.e.
+    ``Pm^2 - Qf Pm - Qf R = 0``; the posterior is ``Pm R / (Pm + R)``.
+    """
+    Pm = 0.5 * (Qf + math.sqrt(Qf * Qf + 4.0 * Qf * R))
+    return Pm * R / (Pm + R)
+
+
+def _simulate(q_ratio, rho, N, draws, rng, q=Q_TRUE, r=R_MEAS):
+    """Vectorised over draws: returns arrays of shape (draws, N)."""
+    if not 0.0 <= rho < 1.0:
+        raise ValueError(f"measurement correlation rho must lie in [0, 1); got {rho!r}")
+    if q_ratio <= 0:
+        raise ValueError(f"q_ratio must be positive; got {q_ratio!r}")
+    Qf = q_ratio * q
+    x = np.zeros(draws)
+    x_hat = np.zeros(draws)
+    P = steady_state_posterior(Qf, r)
+    v = rng.standard_normal(draws) * math.sqrt(r)          # stationary start
+    out = {k: np.empty((draws, N)) for k in ("x", "x_hat", "y")}
+    sig = np.empty(N)
+    S_k = np.empty(N)
+    for k in range(N):
+        x = x + rng.standard_normal(draws) * math.sqrt(q)
+        v = rho * v + math.sqrt(1.0 - rho * rho) * math.sqrt(r) * rng.standard_normal(draws)
+        z = x + v
+        P_prior = P + Qf                     # the filter's covariance does not see the data,
+        S = P_prior + r                      # so it is the same for every draw
+        K = P_prior / S
+        y = z - x_hat
+        x_hat = x_hat + K * y
+        P = (1.0 - K) * P_prior
+        out["x"][:, k], out["x_hat"][:, k], out["y"][:, k] = x, x_hat, y
+        sig[k], S_k[k] = math.sqrt(P), S
+    return out, sig, S_k
+
+
+def _statistics(y, x, x_hat, sig, S):
+    """Mean NIS, fraction outside 3 sigma, lag-1 autocorrelation of one draw."""
+    N = y.size
+    values = nis(y.reshape(N, 1), S.reshape(N, 1, 1))
+    rho1, thr, _ = whiteness(y)
+    outside = float(np.mean(np.abs(x - x_hat) > 3.0 * sig))
+    return values, float(values.mean()), outside, rho1, thr
+
+
+def run(q_ratio: float = 1.0, rho: float = 0.0, N: int = 50, seed: int = 0) -> Draw:
+    """One draw of the meter at the given knob settings."""
+    rng = np.random.default_rng(seed)
+    out, sig, S = _simulate(q_ratio, rho, N, 1, rng)
+    x, x_hat, y = out["x"][0], out["x_hat"][0], out["y"][0]
+    values, mean, outside, rho1, thr = _statistics(y, x, x_hat, sig, S)
+    lo, hi = nis_band_wh(N, 1)
+    parts = []
+    if mean > hi:
+        parts.append(f"overconfident by {math.sqrt(mean):.1f}x in sigma")
+    elif mean < lo:
+        parts.append(f"underconfident by {1 / mean:.1f}x in variance")
+    else:
+        parts.append("NIS inside its band")
+    parts.append("innovations white" if abs(rho1) < thr else "innovations correlated")
+    return Draw(q_ratio=q_ratio, rho=rho, N=N, seed=seed, truth=x.tolist(),
+                estimate=x_hat.tolist(), sigma=sig.tolist(), innovation=y.tolist(),
+                S=S.tolist(), nis=values.tolist(), mean_nis=mean, band=(lo, hi),
+                outside_3sigma=outside, rho1=rho1, bartlett=thr, verdict="; ".join(parts))
+
+
+def ensemble(q_ratio: float = 1.0, rho: float = 0.0, N: int = 50,
+             draws: int = 4000, seed: int = 2026, q: float = Q_TRUE) -> dict:
+    """The meter's statistics over many independent seeded draws.
+
+    Returns means and Monte-Carlo standard errors of mean NIS, the fraction
+    of steps outside 3 sigma and the lag-1 autocorrelation, plus the
+    fraction of windows whose mean NIS leaves the band ("convicts"), all as
+    plain floats.
+    """
+    rng = np.random.default_rng(seed)
+    out, sig, S = _simulate(q_ratio, rho, N, draws, rng, q=q)
+    means = np.empty(draws)
+    outs = np.empty(draws)
+    rhos = np.empty(draws)
+    for i in range(draws):
+        _, means[i], outs[i], rhos[i], thr = _statistics(
+            out["y"][i], out["x"][i], out["x_hat"][i], sig, S)
+    lo, hi = nis_band_wh(N, 1)
+    convict = (means > hi) | (means < lo)
+
+    def stat(a):
+        return float(a.mean()), float(a.std(ddof=1) / math.sqrt(a.size)), float(a.std(ddof=1))
+
+    res = {"q_ratio": q_ratio, "rho": rho, "N": N, "draws": draws, "q": q, "r": R_MEAS,
+           "band": (lo, hi), "bartlett": float(1.96 / math.sqrt(N))}
+    for name, arr in (("mean_nis", means), ("outside_3sigma", outs), ("rho1", rhos)):
+        res[name], res[name + "_se"], res[name + "_sd"] = stat(arr)
+    p = float(convict.mean())
+    res["p_convict"] = p
+    res["p_convict_se"] = float(math.sqrt(max(p * (1 - p), 1e-12) / draws))
+    res["p_over"] = float((means > hi).mean())
+    return res

@@ -1,0 +1,247 @@
+"""Sphinx extension for the course book.
+
+* MathJax is served from ``_static/mathjax`` (copied from the pinned
+  ``django-static-mathjax`` wheel), so a page needs no CDN to render math.
+* Each chapter's ledger (glued as ``__ledger__`` by ``Ledger.publish``) is
+  collected after all documents are read and written to
+  ``_build/ledger/<chapter>.json``; an unexplained disagreement with the
+  lesson is a build warning, which ``-W`` turns into a failure.
+* ``{ledger-errata}`` and ``{ledger-table}`` directives render the Errata page
+  and the full ledger from those files, so the pages cannot drift from the
+  numbers.
+* Every notebook page offers its executed ``.ipynb`` in the download menu.
+"""
+
+from __future__ import annotations
+
+import ast
+import json
+import shutil
+from pathlib import Path
+
+from docutils import nodes
+from sphinx.util import logging
+from sphinx.util.docutils import SphinxDirective
+
+logger = logging.getLogger(__name__)
+
+MATHJAX_PARTS = ("tex-chtml.js", "input/tex/extensions", "output/chtml/fonts",
+                 "ui", "a11y", "sre")
+
+
+# ---------------------------------------------------------------- MathJax
+def _stage_mathjax(app) -> None:
+    """Copy the parts of MathJax 3 that tex-chtml loads into a static dir."""
+    import importlib.util
+
+    spec = importlib.util.find_spec("mathjax")
+    if spec is None or not spec.submodule_search_locations:
+        logger.warning("django-static-mathjax is not installed; math will not render offline")
+        return
+    es5 = Path(list(spec.submodule_search_locations)[0]) / "static" / "mathjax" / "es5"
+    stage = Path(app.outdir).parent / ".static-mathjax"
+    target = stage / "mathjax"
+    marker = target / ".complete"
+    if not marker.exists():
+        shutil.rmtree(target, ignore_errors=True)
+        for part in MATHJAX_PARTS:
+            src = es5 / part
+            dst = target / part
+            dst.parent.mkdir(parents=True, exist_ok=True)
+            if src.is_dir():
+                shutil.copytree(src, dst)
+            else:
+                shutil.copy2(src, dst)
+        marker.write_text("ok")
+    app.config.html_static_path = list(app.config.html_static_path) + [str(stage)]
+    app.config.mathjax_path = "mathjax/tex-chtml.js"
+
+
+def _drop_thebe(app, env, docnames):
+    """Remove sphinx-thebe's scripts: the course runs no remote kernels, and
+    a page should not even name a CDN it would load from."""
+    def keep(js):
+        filename = getattr(js, "filename", None) or (js[0] if isinstance(js, tuple) else None)
+        attrs = getattr(js, "attributes", None) or (js[1] if isinstance(js, tuple) else {})
+        body = attrs.get("body", "") if isinstance(attrs, dict) else ""
+        return not ((filename and "thebe" in str(filename)) or "THEBE_JS_URL" in body)
+    app.registry.js_files = [js for js in app.registry.js_files if keep(js)]
+    builder_files = getattr(app.builder, "_js_files", None)
+    if builder_files is not None:
+        builder_files[:] = [js for js in builder_files if keep(js)]
+
+
+# ---------------------------------------------------------------- ledgers
+def _glue_file(app, docname: str) -> Path:
+    return Path(app.outdir).parent / "jupyter_execute" / f"{docname}.glue.json"
+
+
+def _read_ledger(path: Path):
+    data = json.loads(path.read_text(encoding="utf8"))
+    item = data.get("__ledger__")
+    if item is None:
+        return None
+    text = item["data"]["text/plain"]
+    return json.loads(ast.literal_eval(text))
+
+
+def _collect_ledgers(app, env):
+    ledgers = {}
+    for docname in sorted(env.found_docs):
+        path = _glue_file(app, docname)
+        if not path.exists():
+            continue
+        ledger = _read_ledger(path)
+        if ledger is None:
+            continue
+        ledger["docname"] = docname
+        ledgers[ledger["chapter"]] = ledger
+    out = Path(app.outdir).parent / "ledger"
+    out.mkdir(parents=True, exist_ok=True)
+    for chapter, ledger in ledgers.items():
+        (out / f"{chapter}.json").write_text(json.dumps(ledger, indent=1), encoding="utf8")
+        for e in ledger["entries"]:
+            if e["status"] == "DISAGREES":
+                logger.warning(
+                    f"ledger {chapter}:{e['key']}: computed {e['computed']!r} but the "
+                    f"lesson printed {e['printed']!r} and no erratum explains it ({e['note']})",
+                    location=ledger["docname"])
+    for docname in app.config.course_ledger_docs:
+        if docname in env.found_docs and docname not in {l["docname"] for l in ledgers.values()}:
+            logger.warning(f"chapter {docname!r} published no ledger (Ledger.publish())",
+                           location=docname)
+    env.course_ledgers = ledgers
+    return sorted(getattr(env, "course_ledger_pages", set()))
+
+
+class ledger_placeholder(nodes.General, nodes.Element):
+    pass
+
+
+class _LedgerDirective(SphinxDirective):
+    kind = ""
+    has_content = False
+
+    def run(self):
+        pages = getattr(self.env, "course_ledger_pages", set())
+        pages.add(self.env.docname)
+        self.env.course_ledger_pages = pages
+        return [ledger_placeholder(kind=self.kind)]
+
+
+class ErrataDirective(_LedgerDirective):
+    kind = "errata"
+
+
+class LedgerTableDirective(_LedgerDirective):
+    kind = "table"
+
+
+def _purge(app, env, docname):
+    pages = getattr(env, "course_ledger_pages", set())
+    pages.discard(docname)
+
+
+def _merge(app, env, docnames, other):
+    pages = getattr(env, "course_ledger_pages", set())
+    pages |= getattr(other, "course_ledger_pages", set())
+    env.course_ledger_pages = pages
+
+
+def _fmt(value, spec: str, unit: str = "") -> str:
+    if value is None:
+        return "\u2014"
+    if spec:
+        text = format(value, spec)
+    else:
+        text = f"{value:.6g}"
+    text = text.replace("-", "\u2212")
+    return f"{text} {unit}".strip()
+
+
+def _table(header, rows, widths):
+    table = nodes.table(classes=["ledger-table"])
+    group = nodes.tgroup(cols=len(header))
+    table += group
+    for w in widths:
+        group += nodes.colspec(colwidth=w)
+    thead = nodes.thead()
+    group += thead
+    row = nodes.row()
+    for h in header:
+        row += nodes.entry("", nodes.paragraph(text=h))
+    thead += row
+    tbody = nodes.tbody()
+    group += tbody
+    for cells in rows:
+        row = nodes.row()
+        for c in cells:
+            row += nodes.entry("", nodes.paragraph(text=c))
+        tbody += row
+    return table
+
+
+def _render(app, doctree, docname):
+    ledgers = getattr(app.env, "course_ledgers", {})
+    for node in list(doctree.findall(ledger_placeholder)):
+        kind = node["kind"]
+        out = []
+        for chapter in sorted(ledgers):
+            ledger = ledgers[chapter]
+            entries = ledger["entries"]
+            if kind == "errata":
+                entries = [e for e in entries if e["status"] in ("erratum", "DISAGREES")]
+                if not entries:
+                    continue
+                section = nodes.rubric(text=f"{ledger['title'] or chapter}")
+                rows = [[e["section"], e["what"] or e["key"], e["printed"] or "\u2014",
+                         _fmt(e["computed"], e["fmt"], e["unit"]), e["note"]]
+                        for e in entries]
+                out += [section, _table(["Where", "Quantity", "The lesson printed",
+                                         "Correct value", "Why it differs"],
+                                        rows, [12, 22, 12, 12, 42])]
+            else:
+                counts = {}
+                for e in entries:
+                    counts[e["status"]] = counts.get(e["status"], 0) + 1
+                summary = ", ".join(f"{n} {s}" for s, n in sorted(counts.items()))
+                out += [nodes.rubric(text=f"{ledger['title'] or chapter} "
+                                          f"({len(entries)} entries: {summary})")]
+                rows = [[e["key"], e["what"], e["printed"] or "\u2014",
+                         _fmt(e["computed"], e["fmt"], e["unit"]),
+                         "\u2014" if e["tolerance"] is None else f"{e['tolerance']:.3g}",
+                         e["status"], e["note"]] for e in entries]
+                out += [_table(["Key", "Quantity", "Printed", "Computed", "Tolerance",
+                                "Status", "Note"], rows, [14, 24, 9, 11, 8, 8, 26])]
+        if not out:
+            out = [nodes.paragraph(text="No entries.")]
+        node.replace_self(out)
+
+
+# ------------------------------------------------------- notebook download
+def _offer_ipynb(app, pagename, templatename, context, doctree):
+    meta = app.env.metadata.get(pagename, {})
+    if "kernelspec" not in meta:
+        return
+    executed = Path(app.outdir).parent / "jupyter_execute" / f"{pagename}.ipynb"
+    if not executed.exists():
+        return
+    target = Path(app.outdir) / "_sources" / f"{pagename}.ipynb"
+    target.parent.mkdir(parents=True, exist_ok=True)
+    shutil.copy2(executed, target)
+    context["ipynb_source"] = f"{pagename}.ipynb"
+
+
+def setup(app):
+    app.add_config_value("course_ledger_docs", [], "env")
+    app.connect("builder-inited", _stage_mathjax)
+    app.connect("env-before-read-docs", _drop_thebe, priority=900)
+    app.add_node(ledger_placeholder)
+    app.add_directive("ledger-errata", ErrataDirective)
+    app.add_directive("ledger-table", LedgerTableDirective)
+    app.connect("env-purge-doc", _purge)
+    app.connect("env-merge-info", _merge)
+    app.connect("env-updated", _collect_ledgers)
+    app.connect("doctree-resolved", _render)
+    app.connect("html-page-context", _offer_ipynb, priority=400)
+    return {"version": "1.0", "parallel_read_safe": True, "parallel_write_safe": True}

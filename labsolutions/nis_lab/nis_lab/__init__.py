@@ -1,0 +1,512 @@
+"""Lab 1 -- NIS and whitening: is the filter telling the truth about itself?
+
+A filter that reports its own uncertainty makes a checkable claim: each
+innovation ``y`` should look like a draw from ``N(0, S)``.  This package turns
+that claim into numbers:
+
+========================  ====================================================
+``nis(y, S)``             normalised innovation squared, ``y^T S^-1 y``
+``nees(e, P)``            the same quadratic form on a state error
+``whiten(y, S)``          ``u = L^-1 y`` with ``S = L L^T``; ``nis == u @ u``
+``nis_band(N, m)``        chi-square acceptance band on a window mean
+``nis_band_wh(N, m)``     the same band by Wilson-Hilferty, no SciPy
+``rolling_nis(Y, S, N)``  windowed mean NIS in O(K) with prefix sums
+``whiteness(y)``          lag-1 autocorrelation against the Bartlett band
+``whiteness_vec(Y, S)``   whiten first, then test each component
+``gate_batch(Y, S, p)``   chi-square gate for K innovations, one factorisation
+========================  ====================================================
+
+Shapes follow one convention throughout: ``m`` is the measurement dimension,
+``K`` the number of updates.  ``S`` may be a scalar (only when ``m == 1``), an
+``(m, m)`` matrix shared by every update, or a ``(K, m, m)`` stack with one
+covariance per update.  Nothing here forms an inverse: every solve goes
+through a Cholesky factor, so a covariance that has drifted indefinite raises
+:class:`numpy.linalg.LinAlgError` instead of producing numbers.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+__all__ = [
+    "nis",
+    "nees",
+    "whiten",
+    "nis_band",
+    "nis_band_wh",
+    "rolling_nis",
+    "whiteness",
+    "whiteness_vec",
+    "gate_batch",
+]
+
+
+# --------------------------------------------------------------------------
+# shape handling shared by every public function
+# --------------------------------------------------------------------------
+
+def _as_innovations(y):
+    """Return ``(Y, single)``: Y is (K, m) float64; single says y was one vector."""
+    Y = np.asarray(y, dtype=float)
+    if Y.ndim == 0:
+        return Y.reshape(1, 1), True
+    if Y.ndim == 1:
+        return Y.reshape(1, -1), True
+    if Y.ndim == 2:
+        return Y, False
+    raise ValueError(f"innovations must have shape (m,) or (K, m); got {Y.shape}")
+
+
+def _as_covariance(S, K, m):
+    """Return S as float64 of shape (m, m) or (K, m, m), checked against (K, m)."""
+    S = np.asarray(S, dtype=float)
+    if S.ndim == 0:
+        if m != 1:
+            raise ValueError(
+                f"a scalar S only makes sense for m = 1; innovations have m = {m}")
+        return S.reshape(1, 1)
+    if S.ndim == 1 and S.shape == (1,) and m == 1:
+        return S.reshape(1, 1)
+    if S.ndim == 2:
+        if S.shape != (m, m):
+            raise ValueError(
+                f"S has shape {S.shape} but innovations have m = {m}: "
+                f"expected ({m}, {m})")
+        return S
+    if S.ndim == 3:
+        if S.shape != (K, m, m):
+            raise ValueError(
+                f"S stack has shape {S.shape} but innovations have shape "
+                f"({K}, {m}): expected ({K}, {m}, {m})")
+        return S
+    raise ValueError(f"S must be a scalar, (m, m) or (K, m, m); got {S.shape}")
+
+
+def _cholesky(S):
+    """Lower Cholesky factor(s) of S; raises LinAlgError unless S is SPD.
+
+    ``np.linalg.cholesky`` reads one triangle only, so an asymmetric S would
+    be factored silently.  A covariance that is not symmetric is not a
+    covariance, and in a running filter it is the first sign of trouble.
+    """
+    scale = np.max(np.abs(S), axis=(-2, -1), keepdims=True)
+    asym = np.max(np.abs(S - np.swapaxes(S, -1, -2)), axis=(-2, -1), keepdims=True)
+    if np.any(~np.isfinite(S)):
+        raise np.linalg.LinAlgError("S contains non-finite entries")
+    if np.any(asym > 1e-10 * np.maximum(scale, np.finfo(float).tiny)):
+        raise np.linalg.LinAlgError("S is not symmetric, so it is not a covariance")
+    return np.linalg.cholesky(S)          # raises on non-positive-definite S
+
+
+def _forward_substitute(L, Y):
+    """Solve L u = y row by row for every innovation at once.
+
+    L: (m, m) or (K, m, m) lower triangular; Y: (K, m).  Returns U: (K, m).
+    The loop runs over the m rows of L, never over the K updates, so the work
+    is O(K m^2) and stays vectorised over updates.
+    """
+    K, m = Y.shape
+    Lk = np.broadcast_to(L, (K, m, m))
+    U = np.empty_like(Y)
+    for i in range(m):
+        acc = Y[:, i] - np.einsum("kj,kj->k", Lk[:, i, :i], U[:, :i])
+        U[:, i] = acc / Lk[:, i, i]
+    return U
+
+
+# --------------------------------------------------------------------------
+# the statistic
+# --------------------------------------------------------------------------
+
+def whiten(y, S):
+    """Whitened innovation ``u = L^-1 y``, where ``S = L L^T`` (Cholesky).
+
+    Under an honest filter ``Cov(u) = I``: each component of ``u`` is a
+    dimensionless count of standard deviations along one whitened axis, and
+    ``u @ u`` is the NIS.
+
+    Parameters
+    ----------
+    y : float or array_like, shape (m,) or (K, m), float64
+        Innovation(s) ``z - z_hat``, in measurement units (e.g. m, rad).
+    S : float or array_like, shape (), (m, m) or (K, m, m), float64
+        Innovation covariance ``H P H^T + R``, in measurement units squared.
+        A scalar is accepted only for ``m == 1``.
+
+    Returns
+    -------
+    u : ndarray, float64, same shape as ``y`` (a scalar ``y`` gives shape (1,))
+        Dimensionless whitened innovation(s).
+
+    Raises
+    ------
+    numpy.linalg.LinAlgError
+        If ``S`` is not symmetric positive definite.
+    ValueError
+        If the shapes of ``y`` and ``S`` do not agree.
+
+    Examples
+    --------
+    >>> P = [[0.0100, 0.0040], [0.0040, 0.0025]]
+    >>> whiten([-0.12, 0.15], P).round(6)
+    array([-1.2,  6.6])
+    """
+    ### BEGIN SOLUTION
+    Y, single = _as_innovations(y)
+    K, m = Y.shape
+    L = _cholesky(_as_covariance(S, K, m))
+    U = _forward_substitute(L, Y)
+    return U[0] if single else U
+    ### END SOLUTION
+
+
+def nis(y, S):
+    """Normalised innovation squared, ``y^T S^-1 y``, by whitening.
+
+    For an honest filter NIS is chi-square with ``m`` degrees of freedom, so
+    its expected value is ``m`` and its variance ``2 m``.
+
+    Parameters
+    ----------
+    y : float or array_like, shape (m,) or (K, m), float64
+        Innovation(s) in measurement units.
+    S : float or array_like, shape (), (m, m) or (K, m, m), float64
+        Innovation covariance(s) in measurement units squared.
+
+    Returns
+    -------
+    float or ndarray of shape (K,), float64
+        Dimensionless NIS: a Python float for a single innovation, one value
+        per row when ``y`` is (K, m).
+
+    Raises
+    ------
+    numpy.linalg.LinAlgError
+        If ``S`` is not symmetric positive definite.
+    ValueError
+        If the shapes of ``y`` and ``S`` do not agree.
+
+    Examples
+    --------
+    The 2 cm claim: sigma = 0.02 m reported, 0.40 m observed.
+
+    >>> nis(0.40, 0.02 ** 2)
+    400.0...
+    """
+    ### BEGIN SOLUTION
+    Y, single = _as_innovations(y)
+    K, m = Y.shape
+    L = _cholesky(_as_covariance(S, K, m))
+    U = _forward_substitute(L, Y)
+    d2 = np.einsum("km,km->k", U, U)
+    return float(d2[0]) if single else d2
+    ### END SOLUTION
+
+
+def nees(e, P):
+    """Normalised estimation error squared, ``e^T P^-1 e``.
+
+    The same quadratic form as :func:`nis`, applied to the state error
+    ``e = x_true - x_hat`` with the state covariance ``P``.  It needs ground
+    truth, so it lives in simulation and on a motion-capture rig; its
+    expected value is the state dimension ``n``.
+
+    Parameters
+    ----------
+    e : array_like, shape (n,) or (K, n), float64
+        State error(s), in state units.
+    P : array_like, shape (), (n, n) or (K, n, n), float64
+        State covariance(s), in state units squared.
+
+    Returns
+    -------
+    float or ndarray of shape (K,), float64
+
+    Examples
+    --------
+    >>> P = [[0.0100, 0.0040], [0.0040, 0.0025]]
+    >>> round(nees([-0.12, 0.15], P), 9)
+    45.0
+    """
+    ### BEGIN SOLUTION
+    return nis(e, P)
+    ### END SOLUTION
+
+
+# --------------------------------------------------------------------------
+# acceptance bands on a window mean
+# --------------------------------------------------------------------------
+
+def _check_window(N, m):
+    if int(N) != N or N < 1:
+        raise ValueError(f"window length N must be a positive integer; got {N!r}")
+    if int(m) != m or m < 1:
+        raise ValueError(f"measurement dimension m must be a positive integer; got {m!r}")
+    return int(N), int(m)
+
+
+def nis_band(N, m, alpha=0.05):
+    """Two-sided ``1 - alpha`` acceptance band on the mean NIS of N updates.
+
+    The sum of N independent NIS values of dimension m is chi-square with
+    ``N * m`` degrees of freedom; the band is on the *mean*, so both quantiles
+    are divided by N (not by ``N * m``) and the band centres on ``m``.
+
+    Parameters
+    ----------
+    N : int
+        Window length, in updates.
+    m : int
+        Measurement dimension.
+    alpha : float, optional
+        Total tail probability outside the band (default 0.05, a 95 % band).
+
+    Returns
+    -------
+    (lo, hi) : tuple of float
+        Band edges on the window-mean NIS (dimensionless).
+
+    Examples
+    --------
+    >>> [round(v, 4) for v in nis_band(50, 1)]
+    [0.6471, 1.4284]
+    """
+    ### BEGIN SOLUTION
+    from scipy.stats import chi2
+
+    N, m = _check_window(N, m)
+    if not 0.0 < alpha < 1.0:
+        raise ValueError(f"alpha must lie in (0, 1); got {alpha!r}")
+    dof = N * m
+    return (float(chi2.ppf(alpha / 2, dof) / N),
+            float(chi2.ppf(1 - alpha / 2, dof) / N))
+    ### END SOLUTION
+
+
+def nis_band_wh(N, m, z=1.96):
+    """The band of :func:`nis_band` by the Wilson-Hilferty cube-root rule.
+
+    ``(chi2_d / d) ** (1/3)`` is close to normal with mean ``1 - 2/(9d)`` and
+    variance ``2/(9d)``, so a quantile needs one square root and one cube:
+    ``chi2_p(d) ~= d * (1 - 2/(9d) + z_p * sqrt(2/(9d))) ** 3``.  Uses only
+    the standard library, as one would at a whiteboard.
+
+    Parameters
+    ----------
+    N : int
+        Window length, in updates.
+    m : int
+        Measurement dimension.
+    z : float, optional
+        Standard-normal quantile of the upper edge (1.96 for a 95 % band).
+
+    Returns
+    -------
+    (lo, hi) : tuple of float
+
+    Examples
+    --------
+    >>> [round(v, 4) for v in nis_band_wh(50, 1)]
+    [0.647, 1.4285]
+    """
+    ### BEGIN SOLUTION
+    N, m = _check_window(N, m)
+    d = N * m
+    c = 2.0 / (9.0 * d)
+    lo = d * (1.0 - c - z * math.sqrt(c)) ** 3 / N
+    hi = d * (1.0 - c + z * math.sqrt(c)) ** 3 / N
+    return float(lo), float(hi)
+    ### END SOLUTION
+
+
+# --------------------------------------------------------------------------
+# online monitors
+# --------------------------------------------------------------------------
+
+def rolling_nis(Y, S, N=50, alpha=0.05):
+    """Mean NIS over every complete window of N updates, in O(K).
+
+    All K NIS values are computed at once (one batched whitening), then a
+    prefix sum turns each window mean into one subtraction: the cost does
+    not grow with N.
+
+    Parameters
+    ----------
+    Y : array_like, shape (K, m), float64
+        One innovation per accepted update, in measurement units.
+    S : array_like, shape (m, m) or (K, m, m), float64
+        Innovation covariance, shared or one per update (units squared).
+    N : int, optional
+        Window length in updates (default 50).
+    alpha : float, optional
+        Tail probability of the acceptance band (default 0.05).
+
+    Returns
+    -------
+    k : ndarray of int64, shape (K - N + 1,)
+        Number of updates seen at the end of each window (N, N+1, ..., K).
+    mean : ndarray of float64, shape (K - N + 1,)
+        Window-mean NIS (dimensionless).
+    inside : ndarray of bool, shape (K - N + 1,)
+        True where the window mean lies inside ``nis_band(N, m, alpha)``.
+
+    Examples
+    --------
+    Fifty copies of the 2 cm claim give one window at 400:
+
+    >>> k, mean, inside = rolling_nis([[0.40]] * 50, [[0.0004]], N=50)
+    >>> int(k[0]), round(float(mean[0]), 6), bool(inside[0])
+    (50, 400.0, False)
+    """
+    ### BEGIN SOLUTION
+    Yk = np.asarray(Y, dtype=float)
+    if Yk.ndim != 2:
+        raise ValueError(f"Y must have shape (K, m); got {Yk.shape}")
+    K, m = Yk.shape
+    N, m = _check_window(N, m)
+    if K < N:
+        raise ValueError(f"need at least N = {N} updates for one window; got K = {K}")
+    values = nis(Yk, S)                                   # (K,)
+    csum = np.concatenate(([0.0], np.cumsum(values)))     # csum[j] = sum of first j
+    mean = (csum[N:] - csum[:-N]) / N                     # (K - N + 1,)
+    lo, hi = nis_band(N, m, alpha)
+    k = np.arange(N, K + 1, dtype=np.int64)
+    return k, mean, (mean >= lo) & (mean <= hi)
+    ### END SOLUTION
+
+
+def whiteness(y, z=1.96):
+    """Lag-1 autocorrelation of one innovation channel, and its noise floor.
+
+    ``rho1 = sum_k y_k y_{k-1} / sum_k y_k^2``.  For a white sequence rho1 is
+    roughly normal with standard deviation ``1/sqrt(N)`` whatever the sensor
+    noise, so the two-sided test compares ``|rho1|`` with ``z / sqrt(N)``
+    (the Bartlett band).
+
+    Parameters
+    ----------
+    y : array_like, shape (N,), float64
+        Innovations of one scalar channel, in sensor units; N >= 2.
+    z : float, optional
+        Normal quantile of the band (1.96 for 95 %).
+
+    Returns
+    -------
+    rho1 : float
+        Lag-1 autocorrelation (dimensionless).
+    threshold : float
+        ``z / sqrt(N)``.
+    is_white : bool
+        ``abs(rho1) < threshold``.
+
+    Examples
+    --------
+    >>> y8 = [0.31, 0.28, 0.33, 0.25, -0.30, -0.27, -0.31, -0.29]
+    >>> rho, thr, ok = whiteness(y8)
+    >>> round(rho, 4), round(thr, 4), ok
+    (0.6405, 0.693, True)
+    """
+    ### BEGIN SOLUTION
+    y = np.asarray(y, dtype=float)
+    if y.ndim != 1:
+        raise ValueError(f"whiteness takes one channel, shape (N,); got {y.shape}")
+    if y.size < 2:
+        raise ValueError(f"need at least 2 innovations; got {y.size}")
+    energy = float(np.dot(y, y))
+    if energy == 0.0:
+        raise ValueError("all innovations are zero; the autocorrelation is undefined")
+    rho1 = float(np.dot(y[1:], y[:-1]) / energy)
+    threshold = float(z / math.sqrt(y.size))
+    return rho1, threshold, bool(abs(rho1) < threshold)
+    ### END SOLUTION
+
+
+def whiteness_vec(Y, S, z=1.96):
+    """Whiteness of an m-dimensional innovation sequence, one axis at a time.
+
+    The raw components of a vector innovation are correlated with each other
+    by construction (that is what S says), so they are whitened first; under
+    an honest filter the whitened components are independent and each gets
+    its own Bartlett test.
+
+    Parameters
+    ----------
+    Y : array_like, shape (K, m), float64
+        Innovations, one per row, in measurement units.
+    S : array_like, shape (m, m) or (K, m, m), float64
+        Innovation covariance(s).
+    z : float, optional
+        Normal quantile of the band.
+
+    Returns
+    -------
+    rho1 : ndarray of float64, shape (m,)
+        Lag-1 autocorrelation of each whitened component.
+    threshold : float
+        ``z / sqrt(K)``, shared by all components.
+    is_white : ndarray of bool, shape (m,)
+
+    Examples
+    --------
+    >>> rng = np.random.default_rng(3)
+    >>> rho, thr, ok = whiteness_vec(rng.standard_normal((400, 2)), np.eye(2))
+    >>> rho.shape, round(thr, 4)
+    ((2,), 0.098)
+    """
+    ### BEGIN SOLUTION
+    Yk = np.asarray(Y, dtype=float)
+    if Yk.ndim != 2:
+        raise ValueError(f"Y must have shape (K, m); got {Yk.shape}")
+    U = whiten(Yk, S)                                     # (K, m)
+    results = [whiteness(U[:, j], z) for j in range(U.shape[1])]
+    rho1 = np.array([r[0] for r in results])
+    threshold = results[0][1]
+    return rho1, threshold, np.abs(rho1) < threshold
+    ### END SOLUTION
+
+
+def gate_batch(Y, S, p=0.95):
+    """Chi-square gate for K innovations against one covariance.
+
+    ``S`` is factored once and the factor is reused for every row: the
+    factorisation is O(m^3) once, each innovation then costs O(m^2).
+
+    Parameters
+    ----------
+    Y : array_like, shape (K, m), float64
+        Candidate innovations, one per row, in measurement units.
+    S : array_like, shape (m, m) or (K, m, m), float64
+        Innovation covariance (shared), or one per candidate.
+    p : float, optional
+        Gate probability: a correct association is accepted with
+        probability p (default 0.95).
+
+    Returns
+    -------
+    d2 : ndarray of float64, shape (K,)
+        Squared Mahalanobis distance of each row (dimensionless).
+    keep : ndarray of bool, shape (K,)
+        ``d2 < chi2.ppf(p, m)``.
+
+    Examples
+    --------
+    >>> d2, keep = gate_batch([[3.0, 2.0], [3.0, -2.0]], [[10.0, 11.0], [11.0, 13.0]])
+    >>> d2.round(3), keep
+    (array([ 2.778, 32.111]), array([ True, False]))
+    """
+    ### BEGIN SOLUTION
+    from scipy.stats import chi2
+
+    Yk = np.asarray(Y, dtype=float)
+    if Yk.ndim != 2:
+        raise ValueError(f"Y must have shape (K, m); got {Yk.shape}")
+    if not 0.0 < p < 1.0:
+        raise ValueError(f"gate probability p must lie in (0, 1); got {p!r}")
+    K, m = Yk.shape
+    L = _cholesky(_as_covariance(S, K, m))                # once for a shared S
+    U = _forward_substitute(L, Yk)
+    d2 = np.einsum("km,km->k", U, U)
+    return d2, d2 < chi2.ppf(p, m)
+    ### END SOLUTION

@@ -1,0 +1,276 @@
+"""Lab 2 -- weighted least squares with a prior, and no inverse.
+
+One estimator, four names.  With ``z = H x + v``, ``v ~ N(0, R)`` and an
+optional Gaussian prior ``x ~ N(x0, P0)``, maximum a posteriori estimation
+minimises::
+
+    J(x) = 1/2 (z - H x)^T R^-1 (z - H x) + 1/2 (x - x0)^T P0^-1 (x - x0)
+
+and its minimiser solves the normal equations
+``(H^T R^-1 H + P0^-1) x_hat = H^T R^-1 z + P0^-1 x0``.  ``R = I`` with no
+prior is ordinary least squares; a general ``R`` is weighted (generalised)
+least squares; adding the prior is MAP, which is also the Kalman update.
+
+========================================  ===========================================
+``wls(H, z, R, x0, P0)``                  information form through a Cholesky factor
+``wls_sqrt(H, z, sigma, x0, sigma0)``     whitened rows + prior rows, QR; never forms H^T H
+``kalman_update(x, P, z, H, R)``          the same MAP estimate as a Joseph-form update
+========================================  ===========================================
+
+Every function returns ``(x_hat, P_hat)``, with ``P_hat`` computed from a
+triangular factor.  No function forms an explicit inverse.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from scipy.linalg import cho_factor, cho_solve, solve_triangular
+
+__all__ = ["wls", "wls_sqrt", "kalman_update"]
+
+
+def _as_design(H, z):
+    H = np.asarray(H, dtype=float)
+    z = np.asarray(z, dtype=float)
+    if H.ndim == 1:
+        H = H.reshape(-1, 1)
+    if H.ndim != 2:
+        raise ValueError(f"H must have shape (m, n); got {H.shape}")
+    if z.ndim != 1 or z.shape[0] != H.shape[0]:
+        raise ValueError(f"z must have shape ({H.shape[0]},) to match H {H.shape}; got {z.shape}")
+    if not (np.all(np.isfinite(H)) and np.all(np.isfinite(z))):
+        raise ValueError("H and z must be finite")
+    return H, z
+
+
+def _whitener(C, size, name):
+    """Lower Cholesky factor of a covariance given as None, scalar, (k,) or (k, k)."""
+    if C is None:
+        return None
+    C = np.asarray(C, dtype=float)
+    if C.ndim == 0:
+        C = np.full(size, float(C))
+    if C.ndim == 1:
+        if C.shape != (size,):
+            raise ValueError(f"{name} as variances must have shape ({size},); got {C.shape}")
+        if np.any(C <= 0) or not np.all(np.isfinite(C)):
+            raise np.linalg.LinAlgError(f"{name} variances must be positive and finite")
+        return np.diag(np.sqrt(C))
+    if C.shape != (size, size):
+        raise ValueError(f"{name} must have shape ({size}, {size}); got {C.shape}")
+    if not np.allclose(C, C.T, rtol=1e-10, atol=0.0):
+        raise np.linalg.LinAlgError(f"{name} is not symmetric, so it is not a covariance")
+    return np.linalg.cholesky(C)                       # raises if not positive definite
+
+
+def _factor_covariance(L):
+    """Covariance ``(L L^T)^-1`` from a lower factor, by one triangular solve."""
+    Linv = solve_triangular(L, np.eye(L.shape[0]), lower=True)
+    return Linv.T @ Linv
+
+
+def wls(H, z, R=None, x0=None, P0=None):
+    """OLS, WLS or MAP in information form, solved through a Cholesky factor.
+
+    The measurement rows and the prior are whitened by triangular solves with
+    the Cholesky factors of ``R`` and ``P0``; the information matrix
+    ``Lam = H^T R^-1 H + P0^-1`` is then factored ``Lam = L L^T`` and the
+    estimate follows from two triangular solves.
+
+    Parameters
+    ----------
+    H : array_like, shape (m, n), float64
+        Observation (design) matrix; a 1-D array is taken as one column.
+    z : array_like, shape (m,), float64
+        Measurements, in measurement units.
+    R : None, float, array_like (m,) or (m, m), optional
+        Measurement-noise covariance (units squared).  ``None`` means
+        ``R = I`` (ordinary least squares); a scalar is ``sigma^2 I``; a 1-D
+        array gives the variances of a diagonal ``R``.
+    x0 : array_like, shape (n,), optional
+        Prior mean (state units).  Requires ``P0``.
+    P0 : float, array_like (n,) or (n, n), optional
+        Prior covariance (state units squared), or prior variances.
+
+    Returns
+    -------
+    x_hat : ndarray, shape (n,), float64
+        The estimate.
+    P_hat : ndarray, shape (n, n), float64
+        Its covariance ``Lam^-1``, from the triangular factor of ``Lam``.
+        With ``R = None`` this is per unit noise variance: multiply by
+        ``sigma^2`` (or an estimate of it) for a physical covariance.
+
+    Raises
+    ------
+    numpy.linalg.LinAlgError
+        If ``R`` or ``P0`` is not positive definite, or ``Lam`` is singular
+        (rank-deficient ``H`` without a prior on the missing directions).
+    ValueError
+        If shapes disagree.
+
+    Examples
+    --------
+    Three rangefinders, two good lasers and a poor ultrasonic:
+
+    >>> H = np.ones((3, 1)); z = [10.20, 9.80, 12.00]
+    >>> wls(H, z)[0].round(3)                            # OLS
+    array([10.667])
+    >>> x, P = wls(H, z, R=[0.1**2, 0.1**2, 1.0**2])     # WLS
+    >>> x.round(3), np.sqrt(P).round(4)
+    (array([10.01]), array([[0.0705]]))
+    >>> wls(H, z, [0.01, 0.01, 1.0], x0=[9.5], P0=[[0.04]])[0].round(3)
+    array([9.954])
+    """
+    ### BEGIN SOLUTION
+    H, z = _as_design(H, z)
+    m, n = H.shape
+    LR = _whitener(R, m, "R")
+    A = H if LR is None else solve_triangular(LR, H, lower=True)       # R^-1/2 H
+    b = z if LR is None else solve_triangular(LR, z, lower=True)       # R^-1/2 z
+    Lam = A.T @ A
+    eta = A.T @ b
+    if (x0 is None) != (P0 is None):
+        raise ValueError("a prior needs both x0 and P0")
+    if x0 is not None:
+        x0 = np.asarray(x0, dtype=float).reshape(-1)
+        if x0.shape != (n,):
+            raise ValueError(f"x0 must have shape ({n},); got {x0.shape}")
+        L0 = _whitener(P0, n, "P0")
+        A0 = solve_triangular(L0, np.eye(n), lower=True)                # prior rows P0^-1/2
+        Lam = Lam + A0.T @ A0
+        eta = eta + A0.T @ (A0 @ x0)
+    try:
+        L = np.linalg.cholesky(Lam)
+    except np.linalg.LinAlgError as exc:
+        raise np.linalg.LinAlgError(
+            "the information matrix H^T R^-1 H (+ P0^-1) is not positive definite: "
+            "some direction of x is unobserved (rank-deficient H); add a prior or "
+            "fix the gauge") from exc
+    w = solve_triangular(L, eta, lower=True)
+    x_hat = solve_triangular(L.T, w, lower=False)
+    return x_hat, _factor_covariance(L)
+    ### END SOLUTION
+
+
+def wls_sqrt(H, z, sigma, x0=None, sigma0=None):
+    """Square-root least squares: whitened rows, prior rows, one QR.
+
+    Each row is divided by its standard deviation; a prior contributes ``n``
+    pseudo-measurement rows ``(1/sigma0_j) e_j`` with right-hand side
+    ``x0_j / sigma0_j``.  The stacked system is solved by a reduced QR, so the
+    conditioning is that of the whitened ``H``, not of ``H^T H``.
+
+    Parameters
+    ----------
+    H : array_like, shape (m, n), float64
+    z : array_like, shape (m,), float64
+    sigma : float or array_like, shape (m,), float64
+        Per-measurement standard deviation (a diagonal ``R``), meas. units.
+    x0 : array_like, shape (n,), optional
+        Prior mean.  Requires ``sigma0``.
+    sigma0 : float or array_like, shape (n,), optional
+        Prior standard deviation per state component.
+
+    Returns
+    -------
+    x_hat : ndarray, shape (n,), float64
+    P_hat : ndarray, shape (n, n), float64
+        ``(A^T A)^-1 = R_qr^-1 R_qr^-T``, from the triangular QR factor.
+
+    Raises
+    ------
+    numpy.linalg.LinAlgError
+        If the stacked, whitened system is rank deficient.
+
+    Examples
+    --------
+    >>> H = np.ones((3, 1)); z = [10.20, 9.80, 12.00]
+    >>> x, P = wls_sqrt(H, z, [0.1, 0.1, 1.0], x0=[9.5], sigma0=[0.2])
+    >>> x.round(3), np.sqrt(P).round(4)
+    (array([9.954]), array([[0.0665]]))
+    """
+    ### BEGIN SOLUTION
+    H, z = _as_design(H, z)
+    m, n = H.shape
+    sigma = np.broadcast_to(np.asarray(sigma, dtype=float), (m,))
+    if np.any(sigma <= 0) or not np.all(np.isfinite(sigma)):
+        raise ValueError("sigma must be positive and finite")
+    A = H / sigma[:, None]
+    b = z / sigma
+    if (x0 is None) != (sigma0 is None):
+        raise ValueError("a prior needs both x0 and sigma0")
+    if x0 is not None:
+        x0 = np.asarray(x0, dtype=float).reshape(-1)
+        if x0.shape != (n,):
+            raise ValueError(f"x0 must have shape ({n},); got {x0.shape}")
+        sigma0 = np.broadcast_to(np.asarray(sigma0, dtype=float), (n,))
+        if np.any(sigma0 <= 0) or not np.all(np.isfinite(sigma0)):
+            raise ValueError("sigma0 must be positive and finite")
+        A = np.vstack([A, np.diag(1.0 / sigma0)])
+        b = np.concatenate([b, x0 / sigma0])
+    if A.shape[0] < n:
+        raise np.linalg.LinAlgError(f"{A.shape[0]} rows cannot determine {n} unknowns")
+    Q, Rq = np.linalg.qr(A, mode="reduced")
+    d = np.abs(np.diag(Rq))
+    if d.min() <= np.finfo(float).eps * A.shape[0] * d.max():
+        raise np.linalg.LinAlgError("the whitened system is rank deficient")
+    x_hat = solve_triangular(Rq, Q.T @ b, lower=False)
+    Rinv = solve_triangular(Rq, np.eye(n), lower=False)
+    return x_hat, Rinv @ Rinv.T
+    ### END SOLUTION
+
+
+def kalman_update(x, P, z, H, R):
+    """One Kalman measurement update, covariance in Joseph form.
+
+    ``S = H P H^T + R`` is factored once (Cholesky); the gain
+    ``K = P H^T S^-1`` comes from a Cholesky solve; the covariance update
+    ``(I - K H) P (I - K H)^T + K R K^T`` is a sum of two positive
+    semi-definite terms, so rounding cannot make it indefinite.  On the same
+    problem this equals :func:`wls` with the prior ``(x, P)``.
+
+    Parameters
+    ----------
+    x : array_like, shape (n,), float64
+        Prior (predicted) state.
+    P : array_like, shape (n, n), float64
+        Prior covariance.
+    z : array_like, shape (m,), float64
+        Measurement.
+    H : array_like, shape (m, n), float64
+    R : float or array_like (m,) or (m, m), float64
+        Measurement-noise covariance, or variances.
+
+    Returns
+    -------
+    x_post : ndarray, shape (n,), float64
+    P_post : ndarray, shape (n, n), float64
+        Symmetric by construction.
+
+    Examples
+    --------
+    >>> x, P = kalman_update([0.0], [[1.0]], [4.0], [[1.0]], [[0.25]])
+    >>> x.round(6), P.round(6)
+    (array([3.2]), array([[0.2]]))
+    """
+    ### BEGIN SOLUTION
+    x = np.asarray(x, dtype=float).reshape(-1)
+    n = x.size
+    P = np.asarray(P, dtype=float)
+    if P.shape != (n, n):
+        raise ValueError(f"P must have shape ({n}, {n}); got {P.shape}")
+    H, z = _as_design(H, z)
+    m = z.size
+    if H.shape[1] != n:
+        raise ValueError(f"H has {H.shape[1]} columns but the state has n = {n}")
+    LR = _whitener(R, m, "R")
+    Rm = LR @ LR.T
+    S = H @ P @ H.T + Rm
+    c = cho_factor(S, lower=True)                       # raises if S is not PD
+    K = cho_solve(c, H @ P).T                           # K^T = S^-1 H P
+    x_post = x + K @ (z - H @ x)
+    A = np.eye(n) - K @ H
+    P_post = A @ P @ A.T + K @ Rm @ K.T
+    return x_post, 0.5 * (P_post + P_post.T)
+    ### END SOLUTION
