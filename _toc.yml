@@ -6,7 +6,6 @@ parts:
     chapters:
       - file: book/notation
   - caption: Chapters
-    numbered: true
     chapters:
       - file: book/ch0_lying_filter
   - caption: Back matter

@@ -87,4 +87,8 @@ def main(argv=None) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    # Run the registry of the importable module, not of this __main__ copy,
+    # because the figure modules register with ``course.figures``.
+    from course.figures import main as _main
+
+    sys.exit(_main())

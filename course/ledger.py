@@ -38,7 +38,7 @@ import re
 from dataclasses import asdict, dataclass, field
 from typing import Any
 
-__all__ = ["Ledger", "Entry", "parse_printed", "compare", "STATUSES"]
+__all__ = ["Ledger", "Entry", "parse_printed", "compare", "scientific", "STATUSES"]
 
 STATUSES = ("agrees", "erratum", "new", "measured", "DISAGREES")
 
@@ -96,6 +96,21 @@ def parse_printed(printed: str) -> tuple[float, float, str]:
     return value, tol, "half a unit in the last printed digit"
 
 
+_SUPERSCRIPT = str.maketrans("0123456789-", "\u2070\u00b9\u00b2\u00b3\u2074\u2075\u2076\u2077\u2078\u2079\u207b")
+
+
+def scientific(value: float, decimals: int = 1) -> str:
+    """``7.46e-36`` -> ``'7.5 × 10⁻³⁶'`` (mantissa with ``decimals`` decimals).
+
+    >>> scientific(7.4651e-36, 1)
+    '7.5 × 10⁻³⁶'
+    >>> scientific(-604.2, 2)
+    '\u22126.04 × 10²'
+    """
+    mant, exp = f"{value:.{decimals}e}".split("e")
+    return f"{mant.replace('-', _MINUS)} \u00d7 10{str(int(exp)).translate(_SUPERSCRIPT)}"
+
+
 def compare(computed: float, value: float, tol: float, basis: str) -> bool:
     """True when ``computed`` lies within ``tol`` of ``value`` on ``basis``."""
     if basis == "log10":
@@ -120,6 +135,7 @@ class Entry:
     what: str = ""
     section: str = ""
     fmt: str = ""
+    claim: str | None = None
     extra: dict[str, Any] = field(default_factory=dict)
 
 
@@ -154,8 +170,8 @@ class Ledger:
                what: str = "", unit: str = "", fmt: str = "",
                tol: float | None = None, tol_basis: str | None = None,
                mc_se: float | None = None, mc_k: float = 3.0,
-               erratum: str | None = None, note: str = "",
-               measured: bool = False, **extra: Any) -> float:
+               erratum: str | None = None, note: str = "", claim: str | None = None,
+               measured: bool = False, sci: int | None = None, **extra: Any) -> float:
         """Register one computed number and glue it; returns it as a float.
 
         Parameters
@@ -179,13 +195,21 @@ class Ledger:
             ``note``.
         mc_se : float, optional
             Monte-Carlo standard error of ``computed``: the tolerance becomes
-            ``mc_k * mc_se`` (3 by default) and the note says so.
+            ``mc_k * mc_se`` (3 by default) or the printed precision,
+            whichever is wider, and the basis says which.
         erratum : str, optional
             One-line reason the lesson's number is wrong.  Required for an
             entry that disagrees; forbidden (the test fails) for one that
             agrees.
+        claim : str, optional
+            The lesson's words, when what it gets wrong is a statement rather
+            than a printed number ("assert the fraction is under 5 %").  Only
+            with ``erratum``: ``computed`` is the evidence that refutes it.
         measured : bool
             A machine measurement such as a timing: glued but never compared.
+        sci : int, optional
+            Also glue ``key_sci``, the value as ``7.5 × 10⁻³⁶`` with ``sci``
+            decimals, for prose where ``e`` notation would read as code.
         """
         if key in self.entries:
             raise KeyError(f"ledger key {key!r} recorded twice in {self.chapter}")
@@ -194,15 +218,26 @@ class Ledger:
             raise ValueError(f"ledger value {key!r} is not finite: {value!r}")
         pv = ptol = basis = None
         notes = [note] if note else []
+        if claim is not None and (printed is not None or not erratum):
+            raise ValueError(f"{key}: a claim in words needs an erratum and no printed value")
         if measured:
             status = "measured"
+        elif claim is not None:
+            status = "erratum"
+            notes.insert(0, erratum)
         elif printed is None:
             status = "new"
         else:
             pv, ptol, basis = parse_printed(printed)
             if mc_se is not None:
-                ptol = mc_k * float(mc_se)
-                basis = f"{mc_k:g} x Monte-Carlo standard error ({float(mc_se):.3g})"
+                # no stricter than the printed precision, nor than the sampling noise
+                mc_tol = mc_k * float(mc_se)
+                if mc_tol >= ptol:
+                    ptol = mc_tol
+                    basis = f"{mc_k:g} x Monte-Carlo standard error ({float(mc_se):.3g})"
+                else:
+                    basis = (f"half a unit in the last printed digit (wider than "
+                             f"{mc_k:g} x Monte-Carlo standard error, {mc_tol:.3g})")
             elif tol is not None:
                 ptol = float(tol)
                 basis = tol_basis or "stated tolerance"
@@ -219,11 +254,14 @@ class Ledger:
         entry = Entry(key=key, computed=value, printed=printed, printed_value=pv,
                       tolerance=ptol, tolerance_basis=basis, status=status,
                       note=" ".join(notes), unit=unit, what=what,
-                      section=self.section, fmt=fmt, extra=dict(extra))
+                      section=self.section, fmt=fmt, claim=claim, extra=dict(extra))
         self.entries[key] = entry
         if self._glue:
             from myst_nb import glue
             glue(key, value, display=False)
+            if sci is not None:
+                # the same value in a x10^k form for prose; the float stays the record
+                glue(f"{key}_sci", scientific(value, sci), display=False)
         return value
 
     def __getitem__(self, key: str) -> float:

@@ -57,6 +57,14 @@ def _stage_mathjax(app) -> None:
     app.config.mathjax_path = "mathjax/tex-chtml.js"
 
 
+def _add_course_static(app) -> None:
+    """The book's own stylesheet (book/_static/course.css)."""
+    static = Path(app.srcdir) / "book" / "_static"
+    if (static / "course.css").exists():
+        app.config.html_static_path = list(app.config.html_static_path) + [str(static)]
+        app.add_css_file("course.css")
+
+
 def _drop_thebe(app, env, docnames):
     """Remove sphinx-thebe's scripts: the course runs no remote kernels, and
     a page should not even name a CDN it would load from."""
@@ -194,7 +202,8 @@ def _render(app, doctree, docname):
                 if not entries:
                     continue
                 section = nodes.rubric(text=f"{ledger['title'] or chapter}")
-                rows = [[e["section"], e["what"] or e["key"], e["printed"] or "\u2014",
+                rows = [[e["section"], e["what"] or e["key"],
+                         e["printed"] or (f"\u201c{e['claim']}\u201d" if e.get("claim") else "\u2014"),
                          _fmt(e["computed"], e["fmt"], e["unit"]), e["note"]]
                         for e in entries]
                 out += [section, _table(["Where", "Quantity", "The lesson printed",
@@ -235,6 +244,7 @@ def _offer_ipynb(app, pagename, templatename, context, doctree):
 def setup(app):
     app.add_config_value("course_ledger_docs", [], "env")
     app.connect("builder-inited", _stage_mathjax)
+    app.connect("builder-inited", _add_course_static)
     app.connect("env-before-read-docs", _drop_thebe, priority=900)
     app.add_node(ledger_placeholder)
     app.add_directive("ledger-errata", ErrataDirective)

@@ -59,6 +59,10 @@ def test_each_verdict_follows_from_the_numbers(ledgers):
         if e["status"] in ("new", "measured"):
             assert e["printed"] is None or e["status"] == "measured", e
             continue
+        if e["status"] == "erratum" and e.get("claim"):
+            # a statement the lesson makes in words, refuted by the computed value
+            assert e["printed"] is None and len(e["note"].strip()) >= 10, e
+            continue
         within = compare(e["computed"], e["printed_value"], e["tolerance"], e["tolerance_basis"])
         if e["status"] == "agrees":
             assert within, f"{cid}:{e['key']} marked agrees but is outside tolerance"
@@ -91,6 +95,7 @@ def test_every_number_pasted_in_the_prose_is_a_ledger_entry(ledgers, docname):
     text = (ROOT / f"{docname}.md").read_text()
     keys = _glue_keys(text)
     recorded = {e["key"] for e in ledgers[cid]["entries"]}
+    recorded |= {k + "_sci" for k in recorded}          # the x10^k rendering of an entry
     missing = sorted(keys - recorded)
     assert not missing, f"{docname} pastes glue keys that are not ledger entries: {missing}"
 

@@ -48,10 +48,13 @@ def test_statuses():
     led.record("e", 0.70, "0.66")
     led.record("f", 0.66, "0.66", erratum="claimed but wrong")
     led.record("g", 1.52, "1.59", mc_se=0.03)
+    led.record("h", 0.524, "0.5", mc_se=0.008)      # printed precision (0.05) is wider
     status = {k: e.status for k, e in led.entries.items()}
     assert status == {"a": "agrees", "b": "erratum", "c": "new", "d": "measured",
-                      "e": "DISAGREES", "f": "DISAGREES", "g": "agrees"}
+                      "e": "DISAGREES", "f": "DISAGREES", "g": "agrees",
+                      "h": "agrees"}
     assert "3 x Monte-Carlo" in led.entries["g"].tolerance_basis
+    assert led.entries["h"].tolerance == 0.05
     assert len(led.problems()) == 2
 
 

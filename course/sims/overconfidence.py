@@ -133,13 +133,15 @@ def run(q_ratio: float = 1.0, rho: float = 0.0, N: int = 50, seed: int = 0) -> D
 
 
 def ensemble(q_ratio: float = 1.0, rho: float = 0.0, N: int = 50,
-             draws: int = 4000, seed: int = 2026, q: float = Q_TRUE) -> dict:
+             draws: int = 4000, seed: int = 2026, q: float = Q_TRUE,
+             keep_draws: bool = False) -> dict:
     """The meter's statistics over many independent seeded draws.
 
     Returns means and Monte-Carlo standard errors of mean NIS, the fraction
     of steps outside 3 sigma and the lag-1 autocorrelation, plus the
     fraction of windows whose mean NIS leaves the band ("convicts"), all as
-    plain floats.
+    plain floats.  With ``keep_draws`` the per-draw statistics are included
+    as lists (``draws_mean_nis``, ``draws_outside_3sigma``, ``draws_rho1``).
     """
     rng = np.random.default_rng(seed)
     out, sig, S = _simulate(q_ratio, rho, N, draws, rng, q=q)
@@ -163,4 +165,8 @@ def ensemble(q_ratio: float = 1.0, rho: float = 0.0, N: int = 50,
     res["p_convict"] = p
     res["p_convict_se"] = float(math.sqrt(max(p * (1 - p), 1e-12) / draws))
     res["p_over"] = float((means > hi).mean())
+    if keep_draws:
+        res["draws_mean_nis"] = means.tolist()
+        res["draws_outside_3sigma"] = outs.tolist()
+        res["draws_rho1"] = rhos.tolist()
     return res

@@ -1,0 +1,185 @@
+"""Chapter 0 figures: the lying filter, whitening, bands, whiteness, the meter."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from scipy.stats import norm
+
+from course import plots
+from course.figures import register
+from course.sims import overconfidence as meter
+from nis_lab import nis_band, nis_band_wh, whiten
+
+# The settings the lesson's "what to notice" list walks through.
+METER_SETTINGS = [
+    ("honest", 1.0, 0.0),
+    ("cause 1: Q ratio 0.06", 0.06, 0.0),
+    ("cause 2: rho 0.9", 1.0, 0.9),
+    ("the middle: rho 0.5", 1.0, 0.5),
+]
+DEFAULT_DRAW = 0
+
+
+@register("ch0-lying-filter")
+def lying_filter():
+    """The opening plot: a 2 cm claim against an error that walks to 40 cm.
+
+    Drawn from the meter's model with the process noise under-modelled by a
+    factor of 400 in variance, scaled to centimetres: the filter's own
+    sigma settles while the error wanders.
+    """
+    rng = np.random.default_rng(11)
+    K = 600
+    q_true, r = 1.0e-4, 4.0e-4             # m^2 per step, m^2
+    q_model = q_true / 400.0
+    x = x_hat = 0.0
+    P = 4.0e-4
+    err, sig = [], []
+    for _ in range(K):
+        x += rng.standard_normal() * math.sqrt(q_true)
+        z = x + rng.standard_normal() * math.sqrt(r)
+        P_prior = P + q_model
+        Kg = P_prior / (P_prior + r)
+        x_hat += Kg * (z - x_hat)
+        P = (1 - Kg) * P_prior
+        err.append(x - x_hat)
+        sig.append(math.sqrt(P))
+    t = np.arange(K) / 10.0
+    err, sig = 100 * np.abs(err), 100 * np.array(sig)
+    fig, ax = plots.new_figure(width=7.0, height=2.6)
+    ax.fill_between(t, 0, sig, color=plots.CLAIM, alpha=0.35, lw=0, label="reported 1σ")
+    ax.plot(t, err, color=plots.TRUTH, label="|actual error| (survey truth)")
+    ax.set_xlabel("time (s)")
+    ax.set_ylabel("cm")
+    ax.set_title("What the filter claims, and what happened")
+    ax.legend(loc="upper left")
+    return fig
+
+
+@register("ch0-whitening")
+def whitening():
+    """The 2x2 example: the error against P's ellipse, and after whitening."""
+    P = np.array([[0.0100, 0.0040], [0.0040, 0.0025]])
+    e = np.array([-0.12, 0.15])
+    u = whiten(e, P)
+    fig, (a, b) = plots.new_figure(ncols=2, width=7.2, height=3.3)
+    for k in (1, 2, 3):
+        ex, ey = plots.ellipse_xy(P, k=k)
+        a.plot(ex, ey, color=plots.CLAIM, lw=1.0, alpha=1.0 - 0.25 * k)
+        t = np.linspace(0, 2 * np.pi, 200)
+        b.plot(k * np.cos(t), k * np.sin(t), color=plots.CLAIM, lw=1.0, alpha=1.0 - 0.25 * k)
+    sd = np.sqrt(np.diag(P))
+    a.add_patch(__import__("matplotlib").patches.Rectangle(
+        (-3 * sd[0], -3 * sd[1]), 6 * sd[0], 6 * sd[1], fill=False, ls="--",
+        ec=plots.GREY, lw=0.8, label="per-axis 3σ box"))
+    a.annotate("", xy=e, xytext=(0, 0), arrowprops=dict(arrowstyle="->", color=plots.TRUTH, lw=1.6))
+    a.set_title("error e against P (1, 2, 3σ)")
+    a.set_xlabel("x (m)")
+    a.set_ylabel("y (m)")
+    a.set_aspect("equal")
+    a.legend(loc="lower right")
+    b.annotate("", xy=u, xytext=(0, 0), arrowprops=dict(arrowstyle="->", color=plots.TRUTH, lw=1.6))
+    b.set_title(f"whitened u = L⁻¹e = ({u[0]:.1f}, {u[1]:.1f})")
+    b.set_xlabel("u₁ (σ)")
+    b.set_ylabel("u₂ (σ)")
+    b.set_aspect("equal")
+    b.set_xlim(-7.5, 7.5)
+    b.set_ylim(-7.5, 7.5)
+    return fig
+
+
+@register("ch0-bands")
+def bands():
+    """Acceptance band on the mean NIS against window length, m = 1, 2, 6."""
+    Ns = np.unique(np.round(np.logspace(1, 3, 60)).astype(int))
+    fig, axes = plots.new_figure(ncols=3, width=7.5, height=2.7, sharex=True)
+    for ax, m in zip(axes, (1, 2, 6)):
+        lo, hi = np.array([nis_band(N, m) for N in Ns]).T
+        wl, wh = np.array([nis_band_wh(N, m) for N in Ns]).T
+        ax.fill_between(Ns, lo / m, hi / m, color=plots.GOOD, alpha=0.2, lw=0, label="χ² band")
+        ax.plot(Ns, wl / m, color=plots.GREY, ls=":", lw=1.0, label="Wilson–Hilferty")
+        ax.plot(Ns, wh / m, color=plots.GREY, ls=":", lw=1.0)
+        ax.axhline(1.0, color=plots.GREY, lw=0.6)
+        ax.set_xscale("log")
+        ax.set_title(f"m = {m}")
+        ax.set_xlabel("window N (updates)")
+    axes[0].set_ylabel("band on mean NIS / m")
+    axes[0].legend(loc="upper right")
+    return fig
+
+
+def ar1(phi, N, rng, scale=1.0):
+    """Zero-start AR(1) with unit innovation-scaled variance (see Chapter 0)."""
+    from scipy.signal import lfilter
+
+    e = rng.standard_normal(N) * math.sqrt(1 - phi * phi)
+    e[0] = 0.0
+    return scale * lfilter([1.0], [1.0, -phi], e)
+
+
+@register("ch0-whiteness")
+def whiteness_figure():
+    """Eight hand-worked innovations, and 200 from a correlated vs a white source."""
+    y_scan = np.array([0.31, 0.28, 0.33, 0.25, -0.30, -0.27, -0.31, -0.29])
+    rng = np.random.default_rng(0)
+    correlated = ar1(0.64, 200, rng, 0.30)
+    white = rng.standard_normal(200)
+    fig, axes = plots.new_figure(ncols=3, width=7.6, height=2.5)
+    axes[0].stem(np.arange(8), y_scan, basefmt=" ")
+    axes[0].set_title("the eight innovations (m)")
+    axes[1].plot(correlated, color=plots.BAD, lw=0.9)
+    axes[1].set_title("AR(1), φ = 0.64")
+    axes[2].plot(white, color=plots.GOOD, lw=0.9)
+    axes[2].set_title("white")
+    for ax in axes:
+        ax.set_xlabel("update k")
+    return fig
+
+
+def _meter_panel(ax_t, ax_b, label, q_ratio, rho, seed=DEFAULT_DRAW):
+    d = meter.run(q_ratio, rho, 50, seed)
+    k = np.arange(1, d.N + 1)
+    err = np.array(d.truth) - np.array(d.estimate)
+    env = 3 * np.array(d.sigma)
+    ax_t.fill_between(k, -env, env, color=plots.CLAIM, alpha=0.3, lw=0)
+    ax_t.plot(k, err, color=plots.TRUTH, lw=1.1)
+    ax_t.set_title(label)
+    lo, hi = d.band
+    plots.band_bar(ax_b, d.mean_nis, lo, hi, label="mean NIS")
+    ax_b.set_xlim(0, 2.2)
+    ax_b.set_xlabel(f"mean NIS {d.mean_nis:.2f}   ρ₁ {d.rho1:.2f}", fontsize=8.5)
+
+
+@register("ch0-meter")
+def meter_figure():
+    """The Overconfidence Meter at the four settings the chapter walks through."""
+    fig, axes = plots.new_figure(ncols=4, nrows=2, width=8.0, height=3.6,
+                                 gridspec_kw={"height_ratios": [3, 1]})
+    for j, (label, q_ratio, rho) in enumerate(METER_SETTINGS):
+        _meter_panel(axes[0, j], axes[1, j], label, q_ratio, rho)
+        axes[0, j].set_ylim(-2.6, 2.6)
+        if j:
+            axes[1, j].set_yticks([])
+            axes[0, j].set_yticklabels([])
+    axes[0, 0].set_ylabel("error, ±3σ envelope")
+    fig.tight_layout()
+    return fig
+
+
+@register("ch0-clearance")
+def clearance():
+    """Lateral error distribution under the claimed and the true sigma."""
+    c = 0.25
+    x = np.linspace(-1.2, 1.2, 801)
+    fig, ax = plots.new_figure(width=6.5, height=2.6)
+    for s, colour, label in ((0.02, plots.CLAIM, "claimed σ = 2 cm"),
+                             (0.40, plots.TRUTH, "true σ = 40 cm")):
+        ax.plot(x, norm.pdf(x, scale=s) / norm.pdf(0, scale=s), color=colour, label=label)
+    ax.axvspan(-1.2, -c, color=plots.BAD, alpha=0.08, lw=0)
+    ax.axvspan(c, 1.2, color=plots.BAD, alpha=0.08, lw=0, label="contact (|error| > 0.25 m)")
+    ax.set_xlabel("lateral error (m)")
+    ax.set_ylabel("density (peak = 1)")
+    ax.legend(loc="upper right")
+    return fig
