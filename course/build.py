@@ -26,28 +26,31 @@ from course.paths import BUILD, HTML, LEDGER_DIR, ROOT
 DEPENDENCIES = ("course", "labsolutions", "drills", "requirements.lock", "_config.yml")
 
 
-def code_hash() -> str:
+def code_hash(root: Path = ROOT) -> str:
+    """SHA-256 over the path and bytes of every file a chapter's numbers depend on."""
     digest = hashlib.sha256()
     for name in DEPENDENCIES:
-        path = ROOT / name
+        path = root / name
+        if not path.exists():
+            continue
         files = [path] if path.is_file() else sorted(
             p for p in path.rglob("*") if p.is_file() and p.suffix in (".py", ".json", ".txt")
             and "__pycache__" not in p.parts)
         for f in files:
-            digest.update(str(f.relative_to(ROOT)).encode())
+            digest.update(str(f.relative_to(root)).encode())
             digest.update(f.read_bytes())
     return digest.hexdigest()
 
 
-def invalidate_stale_cache() -> bool:
+def invalidate_stale_cache(root: Path = ROOT, build: Path = BUILD) -> bool:
     """Empty the execution cache if the shared code changed; True if it did."""
-    stamp = BUILD / ".code-hash"
-    current = code_hash()
+    stamp = build / ".code-hash"
+    current = code_hash(root)
     stale = not stamp.exists() or stamp.read_text().strip() != current
     if stale:
-        shutil.rmtree(BUILD / ".jupyter_cache", ignore_errors=True)
-        shutil.rmtree(LEDGER_DIR, ignore_errors=True)
-    BUILD.mkdir(exist_ok=True)
+        shutil.rmtree(build / ".jupyter_cache", ignore_errors=True)
+        shutil.rmtree(build / "ledger", ignore_errors=True)
+    build.mkdir(exist_ok=True)
     stamp.write_text(current + "\n")
     return stale
 

@@ -14,8 +14,9 @@ the two lies the knobs control:
 * ``rho``: it believes the measurement errors are white when consecutive
   errors in fact share an AR(1) component (cause 2).
 
-It starts on the truth with its own steady-state covariance, so at
-``q_ratio = 1, rho = 0`` it is exactly honest.  The lesson does not say what
+It starts in its own steady state -- covariance ``P0`` and an initial error
+drawn from ``N(0, P0)`` -- so at ``q_ratio = 1, rho = 0`` every one of its
+innovations is exactly ``N(0, S)`` and the meter reads honest from step one.  The lesson does not say what
 ``q`` and ``r`` its widget used; this model fixes ``r = 1`` and ``q = 0.1``
 (process noise per step a tenth of the measurement variance) and Chapter 0
 shows how the claims move when that ratio changes.
@@ -80,11 +81,11 @@ def _simulate(q_ratio, rho, N, draws, rng, q=Q_TRUE, r=R_MEAS):
     if q_ratio <= 0:
         raise ValueError(f"q_ratio must be positive; got {q_ratio!r}")
     Qf = q_ratio * q
-    x = np.zeros(draws)
-    x_hat = np.zeros(draws)
     P = steady_state_posterior(Qf, r)
-    v = rng.standard_normal(draws) * math.sqrt(r)          # stationary start
-    out = {k: np.empty((draws, N)) for k in ("x", "x_hat", "y")}
+    x = np.zeros(draws)
+    x_hat = x - rng.standard_normal(draws) * math.sqrt(P)   # error ~ N(0, P): honest start
+    v = rng.standard_normal(draws) * math.sqrt(r)          # stationary AR(1) start
+    out = {k: np.empty((draws, N)) for k in ("x", "x_hat", "y", "z")}
     sig = np.empty(N)
     S_k = np.empty(N)
     for k in range(N):
@@ -97,7 +98,7 @@ def _simulate(q_ratio, rho, N, draws, rng, q=Q_TRUE, r=R_MEAS):
         y = z - x_hat
         x_hat = x_hat + K * y
         P = (1.0 - K) * P_prior
-        out["x"][:, k], out["x_hat"][:, k], out["y"][:, k] = x, x_hat, y
+        out["x"][:, k], out["x_hat"][:, k], out["y"][:, k], out["z"][:, k] = x, x_hat, y, z
         sig[k], S_k[k] = math.sqrt(P), S
     return out, sig, S_k
 
