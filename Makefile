@@ -24,6 +24,7 @@ $(STAMP): requirements.lock pyproject.toml
 	@touch $(STAMP)
 
 book: venv
+	$(BIN)/python -m course.figures --out _build/figures
 	$(BIN)/python -m course.build
 
 figures: venv

@@ -1,0 +1,66 @@
+"""The book build fails on a failing cell, stray stderr output, or a missing glue key.
+
+Each case builds a one-page book with the course's own _config.yml and the
+same flags as `make book` (-W -n --keep-going), and checks the exit status.
+"""
+
+from __future__ import annotations
+
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from course.paths import ROOT
+
+HEADER = """---
+jupytext:
+  text_representation:
+    extension: .md
+    format_name: myst
+kernelspec:
+  display_name: Python 3
+  language: python
+  name: python3
+---
+
+# Gate test
+
+"""
+
+CASES = {
+    "good": ("```{code-cell} ipython3\nfrom myst_nb import glue\nglue('x', 2.0, display=False)\n```\n\n"
+             "x is {glue:text}`x:.1f`.\n", None),
+    "failing_cell": ("```{code-cell} ipython3\nraise RuntimeError('boom')\n```\n",
+                     "Executing notebook failed"),
+    "stderr_output": ("```{code-cell} ipython3\nimport warnings\n"
+                      "warnings.warn('numbers may be stale')\n```\n", "stderr was found"),
+    "missing_glue_key": ("```{code-cell} ipython3\nfrom myst_nb import glue\n"
+                         "glue('x', 2.0, display=False)\n```\n\nx is {glue:text}`y:.1f`.\n",
+                         "No key 'y' found in glue data"),
+}
+
+
+def _build(tmp_path: Path, body: str) -> subprocess.CompletedProcess:
+    book = tmp_path / "book"
+    book.mkdir()
+    shutil.copy(ROOT / "_config.yml", book / "_config.yml")
+    (book / "_toc.yml").write_text("format: jb-book\nroot: page\n")
+    (book / "page.md").write_text(HEADER + body)
+    jb = Path(sys.executable).parent / "jb"
+    return subprocess.run([str(jb), "build", str(book), "-W", "-n", "--keep-going"],
+                          capture_output=True, text=True, timeout=600)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("case", list(CASES))
+def test_build_gate(tmp_path, case):
+    body, reason = CASES[case]
+    proc = _build(tmp_path, body)
+    if reason:
+        assert proc.returncode != 0, f"{case}: the build passed but must fail"
+        assert reason in proc.stdout + proc.stderr, f"{case}: failed, but not because of it"
+    else:
+        assert proc.returncode == 0, proc.stdout[-3000:] + proc.stderr[-3000:]
