@@ -49,6 +49,8 @@ sphinx:
           T: "{\\mathsf{T}}"
     course_ledger_docs:
       - book/ch0_lying_filter
+      - book/ch1_covariance
+      - book/ch2_least_squares
     html_theme_options:
       use_download_button: true
       use_fullscreen_button: false

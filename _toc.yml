@@ -9,6 +9,8 @@ parts:
     numbered: true
     chapters:
       - file: book/ch0_lying_filter
+      - file: book/ch1_covariance
+      - file: book/ch2_least_squares
   - caption: Back matter
     chapters:
       - file: book/errata

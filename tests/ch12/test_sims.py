@@ -100,3 +100,24 @@ def test_information_bench_refuses_bad_inputs():
         ib.run(estimator="ML")
     with pytest.raises(ValueError):
         ib.run(sigma_ultrasonic=0.0)
+
+
+# ------------------------------------------------------------ filter precision
+def test_joseph_keeps_a_float32_covariance_positive_where_naive_breaks():
+    from course.sims import filter_precision as fp
+
+    naive = fp.run("naive", "float32")
+    joseph = fp.run("joseph", "float32")
+    assert naive["n_bad"] > 0 or naive["crashed_at"] is not None
+    assert joseph["n_bad"] == 0 and joseph["crashed_at"] is None and joseph["cholesky_fails"] == 0
+    assert min(joseph["min_eig"]) > 0 and joseph["max_asym"] == 0.0
+
+
+def test_in_float64_both_forms_reach_the_same_steady_state():
+    from course.sims import filter_precision as fp
+
+    a, b = fp.run("naive", "float64"), fp.run("joseph", "float64")
+    assert np.allclose(a["final_P"], b["final_P"], rtol=1e-6)
+    # and the float32 Joseph run tracks the float64 answer to float32 accuracy
+    c = fp.run("joseph", "float32")
+    assert np.allclose(c["final_P"], b["final_P"], rtol=1e-3)

@@ -1,0 +1,83 @@
+"""A long-running filter in a chosen precision: does its covariance stay a covariance?
+
+The model is the smallest one that shows the effect: a constant-velocity
+track (position and velocity, time step ``dt``) observed in position by a
+very precise sensor, started from a vague prior.  Each step predicts
+(``F P F^T + Q``) and updates with the optimal gain; only the covariance
+update differs:
+
+``"naive"``   ``(I - K H) P``                      (:func:`course.propagation.update_naive`)
+``"joseph"``  ``(I-KH) P (I-KH)^T + K R K^T``      (:func:`course.propagation.update_joseph`)
+
+Everything runs in ``dtype`` (float32 is what an embedded filter uses).
+The covariance does not depend on the data, so no measurements are drawn:
+the run is deterministic.  Outputs are plain lists and floats.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from course.propagation import kalman_gain, update_joseph, update_naive
+
+DEFAULTS = dict(steps=400, dt=0.1, p0=1.0e4, r=1.0e-6, q=1.0e-6)
+
+
+def run(form: str = "naive", dtype: str = "float32", steps: int = 400, dt: float = 0.1,
+        p0: float = 1.0e4, r: float = 1.0e-6, q: float = 1.0e-6) -> dict:
+    """Run the covariance recursion and report its health at every step.
+
+    Parameters
+    ----------
+    form : {"naive", "joseph"}
+    dtype : {"float32", "float64"}
+    steps : int
+    dt : float
+        Time step, s.
+    p0 : float
+        Initial variance of position (m^2) and velocity ((m/s)^2).
+    r : float
+        Measurement variance, m^2.
+    q : float
+        Process-noise variance per step: ``Q = diag(q / 100, q)``.
+
+    Returns
+    -------
+    dict
+        ``min_eig`` (steps,) smallest eigenvalue of the symmetric part after
+        each update; ``asym`` (steps,) ``||P - P^T||_F / ||P||_F``;
+        ``n_bad`` steps with ``min_eig <= 0``; ``first_bad`` (or ``None``);
+        ``cholesky_fails`` steps at which ``cholesky(P)`` raises;
+        ``crashed_at`` the step at which the gain itself could not be computed
+        (``S`` not positive definite: the filter stops), or ``None``;
+        ``final_P`` (2, 2).
+    """
+    if form not in ("naive", "joseph"):
+        raise ValueError(f"form must be 'naive' or 'joseph'; got {form!r}")
+    dt_ = np.dtype(dtype)
+    F = np.array([[1.0, dt], [0.0, 1.0]], dtype=dt_)
+    Q = np.diag([q * 1e-2, q]).astype(dt_)
+    H = np.array([[1.0, 0.0]], dtype=dt_)
+    R = np.array([[r]], dtype=dt_)
+    P = np.diag([p0, p0]).astype(dt_)
+    min_eig, asym, chol_fail, crashed = [], [], 0, None
+    for _ in range(int(steps)):
+        P = F @ P @ F.T + Q
+        try:
+            K = kalman_gain(P, H, R)
+        except np.linalg.LinAlgError:          # S = H P H^T + R is no longer positive
+            crashed = len(min_eig)
+            break
+        P = update_naive(P, K, H) if form == "naive" else update_joseph(P, K, H, R)
+        P64 = P.astype(np.float64)
+        min_eig.append(float(np.linalg.eigvalsh(0.5 * (P64 + P64.T)).min()))
+        asym.append(float(np.linalg.norm(P64 - P64.T) / np.linalg.norm(P64)))
+        try:
+            np.linalg.cholesky(P64)
+        except np.linalg.LinAlgError:
+            chol_fail += 1
+    bad = [i for i, e in enumerate(min_eig) if e <= 0.0]
+    return {"form": form, "dtype": dt_.name, "steps": int(steps), "dt": dt, "p0": p0, "r": r, "q": q,
+            "min_eig": min_eig, "asym": asym, "n_bad": len(bad),
+            "first_bad": bad[0] if bad else None, "cholesky_fails": chol_fail,
+            "crashed_at": crashed, "max_asym": float(max(asym)), "final_P": P.astype(np.float64).tolist()}
