@@ -8,6 +8,8 @@ parts:
   - caption: Chapters
     chapters:
       - file: book/ch0_lying_filter
+      - file: book/ch1_covariance
+      - file: book/ch2_least_squares
   - caption: Back matter
     chapters:
       - file: book/errata
