@@ -15,7 +15,7 @@ import pytest
 
 from course.paths import ROOT
 
-NUMBER = re.compile(r"(?<![\w.])[-\u2212+]?\d[\d,]*(?:\.\d+)?")
+NUMBER = re.compile(r"(?<![\w.])[-\u2212+]?\d(?:[\d,]*\d)?(?:\.\d+)?")
 
 
 def prose_numbers(markdown: str) -> list[str]:
