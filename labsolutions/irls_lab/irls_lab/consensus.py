@@ -1,0 +1,144 @@
+"""A deterministic consensus start for a line: least median of squares over all pairs.
+
+A robust kernel refines; it cannot find the right basin once an outlier has
+dragged the start.  Consensus does the finding: every pair of points defines
+a candidate line, and the candidate whose *median* squared residual is
+smallest wins, because a median does not care how far the worst half of the
+points lie (Rousseeuw, 1984).  Trying every pair instead of sampling makes
+the answer deterministic: the same data always give the same start.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ._checks import as_line_data
+
+__all__ = ["line_design", "two_point_line", "lmeds_line"]
+
+# Rows of the pair-by-point residual table evaluated at once; bounds memory
+# at about 8 MB for any N.
+_BLOCK = 1 << 20
+
+
+def line_design(x):
+    """Design matrix of the line ``z = a + b x``: rows ``(1, x_i)`` (given).
+
+    Parameters
+    ----------
+    x : array_like, shape (N,), float64
+        Abscissae, in model units.
+
+    Returns
+    -------
+    H : ndarray, shape (N, 2), float64
+        Column 0 multiplies the intercept ``a``, column 1 the slope ``b``.
+
+    Examples
+    --------
+    >>> line_design([0.0, 1.0, 2.0])
+    array([[1., 0.],
+           [1., 1.],
+           [1., 2.]])
+    """
+    x = np.asarray(x, dtype=float)
+    if x.ndim != 1:
+        raise ValueError(f"x must have shape (N,); got {x.shape}")
+    return np.column_stack([np.ones_like(x), x])
+
+
+def two_point_line(x, z, i, j):
+    """The exact line through points ``i`` and ``j``: ``theta = (a, b)``.
+
+    The minimal sample of a line fit -- what RANSAC draws, and, aimed at an
+    outlier and its neighbour, the worst legal start for a redescending
+    kernel.
+
+    Parameters
+    ----------
+    x, z : array_like, shape (N,), float64
+        Abscissae (model units) and measurements.
+    i, j : int
+        Indices of the two points, ``0 <= i, j < N``.
+
+    Returns
+    -------
+    theta : ndarray, shape (2,), float64
+        Intercept and slope.
+
+    Raises
+    ------
+    ValueError
+        If an index is out of range or ``x[i] == x[j]`` (a vertical line has
+        no slope).
+
+    Examples
+    --------
+    >>> two_point_line([0.0, 1.0, 2.0, 3.0], [1.0, 3.0, 5.0, 0.0], 0, 1)
+    array([1., 2.])
+    """
+    ### BEGIN SOLUTION
+    x, z = as_line_data(x, z)
+    N = x.size
+    for name, k in (("i", i), ("j", j)):
+        if not (isinstance(k, (int, np.integer)) and 0 <= k < N):
+            raise ValueError(f"index {name} must be an integer in [0, {N}); got {k!r}")
+    if x[i] == x[j]:
+        raise ValueError(f"points {i} and {j} share x = {x[i]}: no line through them has a slope")
+    b = (z[j] - z[i]) / (x[j] - x[i])
+    return np.array([z[i] - b * x[i], b])
+    ### END SOLUTION
+
+
+def lmeds_line(x, z):
+    """Least-median-of-squares line over all pairs of points (deterministic).
+
+    For every pair ``i < j`` with ``x[i] != x[j]`` the exact line through the
+    two points is scored by the ``h``-th smallest squared residual over all N
+    points, ``h = N // 2 + 1`` (the median that tolerates just under half the
+    points being wrong).  The lowest score wins; ties go to the first pair in
+    ``(i, j)`` order.  Cost: O(N^3) arithmetic for the N(N-1)/2 candidates.
+
+    Parameters
+    ----------
+    x, z : array_like, shape (N,), float64
+        Abscissae (model units) and measurements; N >= 2 and at least two
+        distinct x values.
+
+    Returns
+    -------
+    theta : ndarray, shape (2,), float64
+        Intercept and slope of the winning line.
+
+    Raises
+    ------
+    ValueError
+        If the shapes disagree or every x value is the same.
+
+    Examples
+    --------
+    Three good points and one bad association: the consensus ignores it.
+
+    >>> lmeds_line([0.0, 1.0, 2.0, 3.0], [1.0, 3.0, 5.0, 0.0])
+    array([1., 2.])
+    """
+    ### BEGIN SOLUTION
+    x, z = as_line_data(x, z)
+    N = x.size
+    I, J = np.triu_indices(N, k=1)             # lexicographic (i, j) order
+    ok = x[I] != x[J]
+    I, J = I[ok], J[ok]
+    if I.size == 0:
+        raise ValueError("every point has the same x: no line can be fitted")
+    b = (z[J] - z[I]) / (x[J] - x[I])
+    a = z[I] - b * x[I]
+    h = N // 2 + 1
+    score = np.empty(I.size)
+    step = max(1, _BLOCK // N)
+    for s in range(0, I.size, step):
+        e = slice(s, s + step)
+        r2 = (z[None, :] - a[e, None] - b[e, None] * x[None, :]) ** 2
+        score[e] = np.partition(r2, h - 1, axis=1)[:, h - 1]
+    best = int(np.argmin(score))               # argmin returns the first minimum
+    return np.array([a[best], b[best]])
+    ### END SOLUTION

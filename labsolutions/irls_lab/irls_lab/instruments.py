@@ -1,0 +1,397 @@
+"""Instruments for a robust fit: who pulls, where Huber freezes, how many basins, is the kernel healthy.
+
+Everything here returns plain data -- floats, bools, NumPy arrays and dicts
+of them -- so a result can cross a process boundary (the grader's sandbox)
+without custom classes.
+"""
+
+from __future__ import annotations
+
+import numbers
+
+import numpy as np
+from scipy.linalg import solve_triangular
+
+from ._checks import as_design, as_theta, as_tune
+from .fit import _weighted_solve, irls, robust_cost
+from .kernels import kernel_functions
+
+__all__ = ["shares", "frozen_offset", "basin_gap", "basin_boundary",
+           "weight_health", "weight_monitor"]
+
+
+def shares(H, z, theta, kernel, tune=1.0):
+    """Each measurement's share of the pull on each parameter.
+
+    The gradient of ``J = sum_i rho(r_i)`` with ``r_i = z_i - h_i^T theta``
+    is ``-sum_i psi(r_i) h_i``: one sum per parameter, and measurement i
+    enters sum j with the arm ``H[i, j]``.  Its share of parameter j's pull is
+    ``|H[i, j] psi(r_i)| / sum_k |H[k, j] psi(r_k)|``.  For a line, column 0
+    (arm 1) is the intercept share the bench's bars draw and column 1 (arm
+    ``x_i``) the slope share they leave out; their ratio for one point is its
+    leverage, ``|x_i|`` over the influence-weighted mean arm.
+
+    Parameters
+    ----------
+    H : array_like, shape (N, p), float64
+        Design matrix.
+    z : array_like, shape (N,), float64
+        Measurements (whitened units, as the kernel expects).
+    theta : array_like, shape (p,), float64
+        The fit at which to measure (usually that kernel's converged fit).
+    kernel : {"l2", "huber", "cauchy"}
+        Whose influence function ``psi`` to use.
+    tune : float, optional
+        Huber ``delta`` or Cauchy ``c`` (default 1.0; ignored for ``"l2"``).
+
+    Returns
+    -------
+    S : ndarray, shape (N, p), float64
+        ``S[i, j]`` is measurement i's share of parameter j's pull; every
+        column sums to 1.
+
+    Raises
+    ------
+    ValueError
+        If the shapes disagree, or some parameter feels no pull at all
+        (every ``H[i, j] psi(r_i)`` is zero, e.g. a perfect fit).
+
+    Examples
+    --------
+    The four-point problem at its least-squares line: the bad point (index
+    3) shares its sign with point 0, so it holds 0.3 of the intercept pull,
+    but on the slope arm it is the lone negative term and holds exactly half:
+
+    >>> H = [[1, 0], [1, 1], [1, 2], [1, 3]]
+    >>> theta = [2.4, -0.1]                          # the OLS line
+    >>> shares(H, [1, 3, 5, 0], theta, "l2")[3].round(4)
+    array([0.3, 0.5])
+    """
+    ### BEGIN SOLUTION
+    H, z = as_design(H, z)
+    theta = as_theta(theta, H.shape[1])
+    psi = kernel_functions(kernel)[1]
+    pull = np.abs(H * np.asarray(psi(z - H @ theta, as_tune(tune, "tune")))[:, None])
+    total = pull.sum(axis=0)
+    if np.any(total == 0.0):
+        raise ValueError("some parameter feels no pull at all (every H[i, j] psi(r_i) is 0)")
+    return pull / total
+    ### END SOLUTION
+
+
+def frozen_offset(H, z, k, delta):
+    """Where the Huber fit sits relative to the fit without point k, in closed form.
+
+    Once ``|r_k| > delta`` the outlier's Huber influence is the constant
+    ``delta sign(r_k)``: it drops out of the normal matrix and adds a fixed
+    term to the right-hand side.  If every other point stays inside
+    ``delta``, the Huber normal equations are the inliers' least-squares
+    equations plus that constant, so the Huber fit is exactly
+    ``theta_in + delta sign(r_k) G^-1 h_k`` with ``G = sum_{i != k} h_i h_i^T``
+    -- independent of how far away the outlier is, and linear in ``delta``.
+
+    ``G^-1 h_k`` is computed from the QR factor of the inlier rows (two
+    triangular solves); no inverse is formed.
+
+    Parameters
+    ----------
+    H : array_like, shape (N, p), float64
+        Design matrix.
+    z : array_like, shape (N,), float64
+        Measurements, whitened units.
+    k : int
+        Index of the outlier.
+    delta : float
+        Huber threshold, whitened units, positive.
+
+    Returns
+    -------
+    dtheta : ndarray, shape (p,), float64
+        ``delta sign(r_k) G^-1 h_k``, where ``r_k`` is the outlier's residual
+        against the inlier-only fit ``theta_in``.
+    holds : bool
+        True when ``theta_in + dtheta`` leaves the outlier beyond ``delta``
+        (same sign) and every other point within it: then it satisfies the
+        Huber stationarity condition and, the cost being convex, *is* the
+        Huber fit.  False means the closed form is only a formula here.
+
+    Raises
+    ------
+    ValueError
+        If shapes disagree, ``k`` is out of range, ``delta`` is not positive,
+        or the outlier lies exactly on the inlier fit.
+    numpy.linalg.LinAlgError
+        If the inlier rows alone cannot determine theta.
+
+    Examples
+    --------
+    >>> from irls_lab import bench_points, line_design, BENCH_OUTLIER
+    >>> x, z = bench_points()
+    >>> dtheta, holds = frozen_offset(line_design(x), z, BENCH_OUTLIER, 1.0)
+    >>> dtheta.round(6), holds
+    (array([-0.092416,  0.00308 ]), True)
+    """
+    ### BEGIN SOLUTION
+    H, z = as_design(H, z)
+    N, p = H.shape
+    if not (isinstance(k, (int, np.integer)) and 0 <= k < N):
+        raise ValueError(f"k must be an integer index in [0, {N}); got {k!r}")
+    delta = as_tune(delta, "delta")
+    inl = np.ones(N, dtype=bool)
+    inl[k] = False
+    theta_in = _weighted_solve(H[inl], z[inl], np.ones(N - 1))
+    r_k = z[k] - H[k] @ theta_in
+    if r_k == 0.0:
+        raise ValueError(f"point {k} lies exactly on the inlier fit: it exerts no pull")
+    Rq = np.linalg.qr(H[inl], mode="r")                 # G = Rq^T Rq
+    g = solve_triangular(Rq, solve_triangular(Rq, H[k], trans="T"))   # G^-1 h_k
+    dtheta = delta * np.sign(r_k) * g
+    r = z - H @ (theta_in + dtheta)
+    holds = bool(abs(r[k]) > delta and np.sign(r[k]) == np.sign(r_k)
+                 and np.all(np.abs(r[inl]) <= delta))
+    return dtheta, holds
+    ### END SOLUTION
+
+
+def basin_gap(H, z, c, theta_a, theta_b, iters=10_000, tol=1e-12):
+    """Cauchy-solve from two starts and compare the final costs.
+
+    A local minimum passes every convergence test a solver applies, so a
+    second basin can only be seen from outside one solve: solve twice and
+    compare.  ``gap = |J_a - J_b| / min(J_a, J_b)``.  A gap above about 1e-3
+    means c is tight enough to carve a second minimum.  Two starts can find
+    two basins, not prove there are no more.
+
+    Parameters
+    ----------
+    H : array_like, shape (N, p), float64
+        Design matrix.
+    z : array_like, shape (N,), float64
+        Measurements, whitened units.
+    c : float
+        Cauchy width, whitened units, positive.
+    theta_a, theta_b : array_like, shape (p,), float64
+        The two starts (e.g. the Huber fit, and the line through the outlier
+        and a neighbour).
+    iters, tol : int, float, optional
+        IRLS sweep cap and step tolerance for both solves.  The cap is large
+        on purpose: near the c where a basin vanishes, IRLS crawls, and a
+        capped solve still sitting near the vanished minimum reports a gap
+        that is not there.
+
+    Returns
+    -------
+    dict
+        ``"gap"`` (float), ``"theta_a"``, ``"theta_b"`` (ndarray (p,), the
+        two converged fits), ``"J_a"``, ``"J_b"`` (float, their Cauchy
+        costs), ``"converged"`` (bool, both solves met ``tol``).
+
+    Raises
+    ------
+    ValueError
+        If shapes disagree or ``c`` is not positive.
+
+    Examples
+    --------
+    >>> from irls_lab import bench_points, line_design, two_point_line, irls
+    >>> x, z = bench_points(); H = line_design(x)
+    >>> huber = irls(H, z, "huber", 1.0, scale=1.0)[0]
+    >>> cold = two_point_line(x, z, 6, 7)
+    >>> out = basin_gap(H, z, 0.2, huber, cold)
+    >>> round(out["J_a"], 4), round(out["J_b"], 4), out["theta_b"].round(3)
+    (0.4794, 2.5997, array([-88.706,  18.573]))
+    """
+    ### BEGIN SOLUTION
+    H, z = as_design(H, z)
+    c = as_tune(c, "c")
+    p = H.shape[1]
+    fits = []
+    for start in (theta_a, theta_b):
+        theta, _, _, trace = irls(H, z, "cauchy", c, theta0=as_theta(start, p, "start"),
+                                  scale=1.0, iters=iters, tol=tol)
+        fits.append((theta, robust_cost(H, z, theta, "cauchy", c), trace["converged"]))
+    (ta, Ja, ca), (tb, Jb, cb) = fits
+    return {"gap": float(abs(Ja - Jb) / min(Ja, Jb)), "theta_a": ta, "theta_b": tb,
+            "J_a": Ja, "J_b": Jb, "converged": bool(ca and cb)}
+    ### END SOLUTION
+
+
+def basin_boundary(H, z, theta_a, theta_b, lo, hi, gap_tol=1e-3, xtol=1e-5,
+                   iters=10_000, tol=1e-12):
+    """Bisect on c for the width below which the two starts find different basins.
+
+    Parameters
+    ----------
+    H : array_like, shape (N, p), float64
+        Design matrix.
+    z : array_like, shape (N,), float64
+        Measurements, whitened units.
+    theta_a, theta_b : array_like, shape (p,), float64
+        The two starts, as for :func:`basin_gap`.
+    lo, hi : float
+        Bracket on c (whitened units): the gap must exceed ``gap_tol`` at
+        ``lo`` and not at ``hi``.
+    gap_tol : float, optional
+        Gap that counts as two basins (default 1e-3).
+    xtol : float, optional
+        Width of the final bracket (default 1e-5).
+    iters, tol : int, float, optional
+        Passed to every :func:`basin_gap` solve.
+
+    Returns
+    -------
+    float
+        Midpoint of the final bracket: the boundary c, whitened units.
+
+    Raises
+    ------
+    ValueError
+        If the bracket does not straddle the boundary.
+    RuntimeError
+        If a solve fails to converge (its gap would not be trustworthy).
+
+    Examples
+    --------
+    >>> from irls_lab import bench_points, line_design, two_point_line, irls
+    >>> x, z = bench_points(); H = line_design(x)
+    >>> huber = irls(H, z, "huber", 1.0, scale=1.0)[0]
+    >>> round(basin_boundary(H, z, huber, two_point_line(x, z, 6, 7), 0.2, 1.5), 3)
+    0.528
+    """
+    ### BEGIN SOLUTION
+    lo, hi = as_tune(lo, "lo"), as_tune(hi, "hi")
+    if not lo < hi:
+        raise ValueError(f"need lo < hi; got lo = {lo}, hi = {hi}")
+
+    def split(c):
+        out = basin_gap(H, z, c, theta_a, theta_b, iters=iters, tol=tol)
+        if not out["converged"]:
+            raise RuntimeError(
+                f"a Cauchy solve at c = {c:.6g} did not converge in {iters} sweeps; "
+                "an unconverged solve can sit near a basin that no longer exists")
+        return out["gap"] > gap_tol
+
+    if not split(lo) or split(hi):
+        raise ValueError(f"[{lo}, {hi}] does not bracket the boundary: need two basins "
+                         "at lo and one at hi")
+    while hi - lo > xtol:
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if split(mid) else (lo, mid)
+    return 0.5 * (lo + hi)
+    ### END SOLUTION
+
+
+def weight_health(w, expected_outlier_rate, down=0.5, tol=0.10):
+    """Summary numbers of a final IRLS weight vector, and whether they look right.
+
+    Parameters
+    ----------
+    w : array_like, shape (N,), float64
+        Final weights of one solve, each in [0, 1].
+    expected_outlier_rate : float
+        Fraction of measurements you believe are outliers, in [0, 1].
+    down : float, optional
+        A weight below this counts as down-weighted (default 0.5).
+    tol : float, optional
+        How far the down-weighted fraction may stray from the expected rate
+        before the verdict turns False (default 0.10).
+
+    Returns
+    -------
+    dict
+        ``"mean_weight"``: ``sum(w) / N`` -- near 1 on clean data, pinned at
+        exactly 1 when the kernel never engaged.
+        ``"n_eff_frac"``: effective sample size ``(sum w)^2 / sum w^2`` over N.
+        ``"frac_downweighted"``: fraction of weights below ``down``.
+        ``"looks_right"``: bool, ``|frac_downweighted - expected| < tol``.
+
+    Raises
+    ------
+    ValueError
+        If ``w`` is not a non-empty vector in [0, 1], every weight is zero,
+        or the rate is outside [0, 1].
+
+    Examples
+    --------
+    Thirteen inliers at weight 1 and one outlier at 0.0753:
+
+    >>> h = weight_health([1.0] * 13 + [0.0753], expected_outlier_rate=1 / 14)
+    >>> round(h["mean_weight"], 4), h["frac_downweighted"] == 1 / 14, h["looks_right"]
+    (0.934, True, True)
+    """
+    ### BEGIN SOLUTION
+    w = np.asarray(w, dtype=float)
+    if w.ndim != 1 or w.size == 0:
+        raise ValueError(f"w must be a non-empty vector, shape (N,); got {w.shape}")
+    if not np.all(np.isfinite(w)) or np.any(w < 0) or np.any(w > 1):
+        raise ValueError("IRLS weights must lie in [0, 1]")
+    rate = float(expected_outlier_rate)
+    if not 0.0 <= rate <= 1.0:
+        raise ValueError(f"expected_outlier_rate must lie in [0, 1]; got {expected_outlier_rate!r}")
+    total = float(w.sum())
+    if total == 0.0:
+        raise ValueError("every weight is zero: the fit rejected all the data")
+    frac_down = float(np.mean(w < down))
+    return {"mean_weight": total / w.size,
+            "n_eff_frac": total * total / float(np.dot(w, w)) / w.size,
+            "frac_downweighted": frac_down,
+            "looks_right": bool(abs(frac_down - rate) < tol)}
+    ### END SOLUTION
+
+
+def weight_monitor(mean_weights, window=20, lo=0.90, hi=0.9999):
+    """Alarm on the windowed mean IRLS weight, never on one solve.
+
+    On a small solve the per-solve mean weight is noisy (about 0.04 on the
+    bench's 14 residuals), so a threshold on a single value false-alarms
+    often; averaging a window of M solves divides that spread by sqrt(M).
+    Window means come from a prefix sum, O(K) for K solves.
+
+    Parameters
+    ----------
+    mean_weights : array_like, shape (K,), float64
+        One mean final weight (``sum(w) / N``) per solve, in time order.
+    window : int, optional
+        Solves per window (default 20); only complete windows are judged.
+    lo : float, optional
+        Below this windowed mean the kernel is too tight (default 0.90).
+    hi : float, optional
+        Above this it is inert: plain least squares with extra steps
+        (default 0.9999).
+
+    Returns
+    -------
+    dict
+        ``"k"``: ndarray of int64, shape (K - window + 1,), solves seen at
+        the end of each window; ``"mean"``: ndarray of float64, the window
+        means; ``"verdict"``: list of str, ``"too tight"``, ``"inert"`` or
+        ``"ok"`` per window.  Empty when K < window.
+
+    Raises
+    ------
+    ValueError
+        If the input is not a vector of values in [0, 1], ``window`` is not
+        a positive integer, or ``lo >= hi``.
+
+    Examples
+    --------
+    >>> out = weight_monitor([0.95, 0.97, 0.80, 0.82], window=2)
+    >>> out["mean"].round(3), out["verdict"]
+    (array([0.96 , 0.885, 0.81 ]), ['ok', 'too tight', 'too tight'])
+    """
+    ### BEGIN SOLUTION
+    m = np.asarray(mean_weights, dtype=float)
+    if m.ndim != 1:
+        raise ValueError(f"mean_weights must have shape (K,); got {m.shape}")
+    if not np.all(np.isfinite(m)) or np.any(m < 0) or np.any(m > 1):
+        raise ValueError("mean weights must lie in [0, 1]")
+    if isinstance(window, bool) or not isinstance(window, numbers.Integral) or window < 1:
+        raise ValueError(f"window must be a positive integer; got {window!r}")
+    if not lo < hi:
+        raise ValueError(f"need lo < hi; got lo = {lo}, hi = {hi}")
+    csum = np.concatenate(([0.0], np.cumsum(m)))
+    means = (csum[window:] - csum[:-window]) / window if m.size >= window else np.empty(0)
+    verdict = ["too tight" if v < lo else "inert" if v > hi else "ok" for v in means]
+    return {"k": np.arange(window, m.size + 1, dtype=np.int64), "mean": means,
+            "verdict": verdict}
+    ### END SOLUTION
