@@ -7,7 +7,7 @@ that claim into numbers:
 ========================  ====================================================
 ``nis(y, S)``             normalised innovation squared, ``y^T S^-1 y``
 ``nees(e, P)``            the same quadratic form on a state error
-``whiten(y, S)``          ``u = L^-1 y`` with ``S = L L^T``; ``nis == u @ u``
+``whiten(y, S)``          solves ``L u = y`` for ``S = L L^T``; then ``nis == u @ u``
 ``nis_band(N, m)``        chi-square acceptance band on a window mean
 ``nis_band_wh(N, m)``     the same band by Wilson-Hilferty, no SciPy
 ``rolling_nis(Y, S, N)``  windowed mean NIS in O(K) with prefix sums
@@ -101,12 +101,15 @@ def _cholesky(S):
 
 
 def _forward_substitute(L, Y):
-    """Solve L u = y row by row for every innovation at once.
+    """Solve L u = y row by row for every innovation at once (you write this).
 
-    L: (m, m) or (K, m, m) lower triangular; Y: (K, m).  Returns U: (K, m).
-    The loop runs over the m rows of L, never over the K updates, so the work
-    is O(K m^2) and stays vectorised over updates.
+    L: (m, m) or (K, m, m) lower triangular with positive diagonal; Y: (K, m).
+    Returns U: (K, m), float64.  Row i of the triangle gives
+    ``u_i = (y_i - sum_{j<i} L_ij u_j) / L_ii``: loop over the m rows, never
+    over the K updates, so the work is O(K m^2) and stays vectorised.  No
+    inverse of L is formed.
     """
+    ### BEGIN SOLUTION
     K, m = Y.shape
     Lk = np.broadcast_to(L, (K, m, m))
     U = np.empty_like(Y)
@@ -114,6 +117,7 @@ def _forward_substitute(L, Y):
         acc = Y[:, i] - np.einsum("kj,kj->k", Lk[:, i, :i], U[:, :i])
         U[:, i] = acc / Lk[:, i, i]
     return U
+    ### END SOLUTION
 
 
 # --------------------------------------------------------------------------
@@ -121,11 +125,12 @@ def _forward_substitute(L, Y):
 # --------------------------------------------------------------------------
 
 def whiten(y, S):
-    """Whitened innovation ``u = L^-1 y``, where ``S = L L^T`` (Cholesky).
+    """Innovation(s) expressed in standard deviations: solve ``L u = y`` with ``S = L L^T``.
 
-    Under an honest filter ``Cov(u) = I``: each component of ``u`` is a
-    dimensionless count of standard deviations along one whitened axis, and
-    ``u @ u`` is the NIS.
+    ``L`` is the lower Cholesky factor of the innovation covariance.  Under an
+    honest filter ``Cov(u) = I``, so each component of ``u`` is a
+    dimensionless count of sigmas along one whitened axis and ``u @ u`` is the
+    NIS.  Reading ``u`` tells you *which* direction is inconsistent.
 
     Parameters
     ----------
@@ -223,6 +228,14 @@ def nees(e, P):
     Returns
     -------
     float or ndarray of shape (K,), float64
+        Dimensionless NEES; expected value n under a consistent filter.
+
+    Raises
+    ------
+    numpy.linalg.LinAlgError
+        If ``P`` is not symmetric positive definite.
+    ValueError
+        If the shapes of ``e`` and ``P`` do not agree.
 
     Examples
     --------
@@ -248,7 +261,7 @@ def _check_window(N, m):
 
 
 def nis_band(N, m, alpha=0.05):
-    """Two-sided ``1 - alpha`` acceptance band on the mean NIS of N updates.
+    """Acceptance band, probability ``1 - alpha``, for the window-mean NIS of N updates.
 
     The sum of N independent NIS values of dimension m is chi-square with
     ``N * m`` degrees of freedom; the band is on the *mean*, so both quantiles
@@ -267,6 +280,12 @@ def nis_band(N, m, alpha=0.05):
     -------
     (lo, hi) : tuple of float
         Band edges on the window-mean NIS (dimensionless).
+
+    Raises
+    ------
+    ValueError
+        If ``N`` or ``m`` is not a positive integer, or ``alpha`` is outside
+        (0, 1).
 
     Examples
     --------
@@ -305,6 +324,13 @@ def nis_band_wh(N, m, z=1.96):
     Returns
     -------
     (lo, hi) : tuple of float
+        Approximate band edges on the window-mean NIS (dimensionless);
+        within about 1e-3 of :func:`nis_band` for N m >= 30.
+
+    Raises
+    ------
+    ValueError
+        If ``N`` or ``m`` is not a positive integer.
 
     Examples
     --------
@@ -351,6 +377,13 @@ def rolling_nis(Y, S, N=50, alpha=0.05):
         Window-mean NIS (dimensionless).
     inside : ndarray of bool, shape (K - N + 1,)
         True where the window mean lies inside ``nis_band(N, m, alpha)``.
+
+    Raises
+    ------
+    ValueError
+        If ``Y`` is not (K, m), ``S`` does not match it, or K < N.
+    numpy.linalg.LinAlgError
+        If a covariance is not symmetric positive definite.
 
     Examples
     --------
@@ -401,9 +434,16 @@ def whiteness(y, z=1.96):
     is_white : bool
         ``abs(rho1) < threshold``.
 
+    Raises
+    ------
+    ValueError
+        If ``y`` is not 1-D with at least 2 samples, or is all zeros.
+
     Examples
     --------
-    >>> y8 = [0.31, 0.28, 0.33, 0.25, -0.30, -0.27, -0.31, -0.29]
+    Eight scan-matching innovations (metres) whose sign flips in one block:
+
+    >>> y8 = np.array([31, 28, 33, 25, -30, -27, -31, -29]) / 100.0
     >>> rho, thr, ok = whiteness(y8)
     >>> round(rho, 4), round(thr, 4), ok
     (0.6405, 0.693, True)
@@ -447,6 +487,14 @@ def whiteness_vec(Y, S, z=1.96):
     threshold : float
         ``z / sqrt(K)``, shared by all components.
     is_white : ndarray of bool, shape (m,)
+        ``abs(rho1) < threshold`` per whitened component.
+
+    Raises
+    ------
+    ValueError
+        If ``Y`` is not (K, m) with K >= 2, or ``S`` does not match it.
+    numpy.linalg.LinAlgError
+        If a covariance is not symmetric positive definite.
 
     Examples
     --------
@@ -489,6 +537,14 @@ def gate_batch(Y, S, p=0.95):
         Squared Mahalanobis distance of each row (dimensionless).
     keep : ndarray of bool, shape (K,)
         ``d2 < chi2.ppf(p, m)``.
+
+    Raises
+    ------
+    ValueError
+        If ``Y`` is not (K, m), ``S`` does not match it, or ``p`` is outside
+        (0, 1).
+    numpy.linalg.LinAlgError
+        If ``S`` is not symmetric positive definite.
 
     Examples
     --------

@@ -30,6 +30,7 @@ __all__ = ["wls", "wls_sqrt", "kalman_update"]
 
 
 def _as_design(H, z):
+    """``(H, z)`` as float64 of shapes (m, n) and (m,); a 1-D H is one column."""
     H = np.asarray(H, dtype=float)
     z = np.asarray(z, dtype=float)
     if H.ndim == 1:
@@ -44,7 +45,12 @@ def _as_design(H, z):
 
 
 def _whitener(C, size, name):
-    """Lower Cholesky factor of a covariance given as None, scalar, (k,) or (k, k)."""
+    """Square-root factor of a covariance given as None, scalar, (k,) or (k, k).
+
+    Returns None (identity), a 1-D array of standard deviations for a
+    diagonal covariance (so no dense diagonal matrix is ever built), or the
+    lower Cholesky factor of a full one.
+    """
     if C is None:
         return None
     C = np.asarray(C, dtype=float)
@@ -55,7 +61,7 @@ def _whitener(C, size, name):
             raise ValueError(f"{name} as variances must have shape ({size},); got {C.shape}")
         if np.any(C <= 0) or not np.all(np.isfinite(C)):
             raise np.linalg.LinAlgError(f"{name} variances must be positive and finite")
-        return np.diag(np.sqrt(C))
+        return np.sqrt(C)
     if C.shape != (size, size):
         raise ValueError(f"{name} must have shape ({size}, {size}); got {C.shape}")
     if not np.allclose(C, C.T, rtol=1e-10, atol=0.0):
@@ -63,10 +69,38 @@ def _whitener(C, size, name):
     return np.linalg.cholesky(C)                       # raises if not positive definite
 
 
+def _whiten(F, A):
+    """``F^-1 A`` for a factor from :func:`_whitener`: a row division or a triangular solve."""
+    if F is None:
+        return A
+    if F.ndim == 1:
+        return A / (F[:, None] if A.ndim == 2 else F)
+    return solve_triangular(F, A, lower=True)
+
+
+def _covariance(F, size):
+    """The covariance ``F F^T`` a factor stands for, as a dense (size, size) matrix."""
+    if F is None:
+        return np.eye(size)
+    return np.diag(F * F) if F.ndim == 1 else F @ F.T
+
+
 def _factor_covariance(L):
     """Covariance ``(L L^T)^-1`` from a lower factor, by one triangular solve."""
     Linv = solve_triangular(L, np.eye(L.shape[0]), lower=True)
     return Linv.T @ Linv
+
+
+def _std_devs(sigma, size, name):
+    """Standard deviations as a positive (size,) vector; a scalar is shared."""
+    s = np.asarray(sigma, dtype=float)
+    if s.ndim == 0:
+        s = np.full(size, float(s))
+    if s.shape != (size,):
+        raise ValueError(f"{name} must be a scalar or have shape ({size},); got {s.shape}")
+    if np.any(s <= 0) or not np.all(np.isfinite(s)):
+        raise ValueError(f"{name} must be positive and finite")
+    return s
 
 
 def wls(H, z, R=None, x0=None, P0=None):
@@ -126,8 +160,8 @@ def wls(H, z, R=None, x0=None, P0=None):
     H, z = _as_design(H, z)
     m, n = H.shape
     LR = _whitener(R, m, "R")
-    A = H if LR is None else solve_triangular(LR, H, lower=True)       # R^-1/2 H
-    b = z if LR is None else solve_triangular(LR, z, lower=True)       # R^-1/2 z
+    A = _whiten(LR, H)                                                 # R^-1/2 H
+    b = _whiten(LR, z)                                                 # R^-1/2 z
     Lam = A.T @ A
     eta = A.T @ b
     if (x0 is None) != (P0 is None):
@@ -137,9 +171,9 @@ def wls(H, z, R=None, x0=None, P0=None):
         if x0.shape != (n,):
             raise ValueError(f"x0 must have shape ({n},); got {x0.shape}")
         L0 = _whitener(P0, n, "P0")
-        A0 = solve_triangular(L0, np.eye(n), lower=True)                # prior rows P0^-1/2
+        A0 = _whiten(L0, np.eye(n))                                     # prior rows P0^-1/2
         Lam = Lam + A0.T @ A0
-        eta = eta + A0.T @ (A0 @ x0)
+        eta = eta + A0.T @ _whiten(L0, x0)
     try:
         L = np.linalg.cholesky(Lam)
     except np.linalg.LinAlgError as exc:
@@ -154,32 +188,39 @@ def wls(H, z, R=None, x0=None, P0=None):
 
 
 def wls_sqrt(H, z, sigma, x0=None, sigma0=None):
-    """Square-root least squares: whitened rows, prior rows, one QR.
+    """Least squares by QR of the whitened rows, a prior entering as extra rows.
 
     Each row is divided by its standard deviation; a prior contributes ``n``
     pseudo-measurement rows ``(1/sigma0_j) e_j`` with right-hand side
     ``x0_j / sigma0_j``.  The stacked system is solved by a reduced QR, so the
-    conditioning is that of the whitened ``H``, not of ``H^T H``.
+    conditioning is that of the whitened ``H``, not of ``H^T H`` -- the normal
+    equations are never formed.
 
     Parameters
     ----------
     H : array_like, shape (m, n), float64
+        Observation (design) matrix; a 1-D array is taken as one column.
     z : array_like, shape (m,), float64
+        Measurements, in measurement units.
     sigma : float or array_like, shape (m,), float64
         Per-measurement standard deviation (a diagonal ``R``), meas. units.
     x0 : array_like, shape (n,), optional
-        Prior mean.  Requires ``sigma0``.
+        Prior mean (state units).  Requires ``sigma0``.
     sigma0 : float or array_like, shape (n,), optional
-        Prior standard deviation per state component.
+        Prior standard deviation per state component (state units).
 
     Returns
     -------
     x_hat : ndarray, shape (n,), float64
+        The estimate.
     P_hat : ndarray, shape (n, n), float64
         ``(A^T A)^-1 = R_qr^-1 R_qr^-T``, from the triangular QR factor.
 
     Raises
     ------
+    ValueError
+        If shapes disagree, a standard deviation is not positive and finite,
+        or only one of ``x0``/``sigma0`` is given.
     numpy.linalg.LinAlgError
         If the stacked, whitened system is rank deficient.
 
@@ -193,9 +234,7 @@ def wls_sqrt(H, z, sigma, x0=None, sigma0=None):
     ### BEGIN SOLUTION
     H, z = _as_design(H, z)
     m, n = H.shape
-    sigma = np.broadcast_to(np.asarray(sigma, dtype=float), (m,))
-    if np.any(sigma <= 0) or not np.all(np.isfinite(sigma)):
-        raise ValueError("sigma must be positive and finite")
+    sigma = _std_devs(sigma, m, "sigma")
     A = H / sigma[:, None]
     b = z / sigma
     if (x0 is None) != (sigma0 is None):
@@ -204,11 +243,11 @@ def wls_sqrt(H, z, sigma, x0=None, sigma0=None):
         x0 = np.asarray(x0, dtype=float).reshape(-1)
         if x0.shape != (n,):
             raise ValueError(f"x0 must have shape ({n},); got {x0.shape}")
-        sigma0 = np.broadcast_to(np.asarray(sigma0, dtype=float), (n,))
-        if np.any(sigma0 <= 0) or not np.all(np.isfinite(sigma0)):
-            raise ValueError("sigma0 must be positive and finite")
-        A = np.vstack([A, np.diag(1.0 / sigma0)])
-        b = np.concatenate([b, x0 / sigma0])
+        sigma0 = _std_devs(sigma0, n, "sigma0")
+        prior_A = np.eye(n) / sigma0[:, None]            # one pseudo-measurement per state
+        prior_b = x0 / sigma0
+        A = np.concatenate([A, prior_A])
+        b = np.concatenate([b, prior_b])
     if A.shape[0] < n:
         raise np.linalg.LinAlgError(f"{A.shape[0]} rows cannot determine {n} unknowns")
     Q, Rq = np.linalg.qr(A, mode="reduced")
@@ -233,20 +272,30 @@ def kalman_update(x, P, z, H, R):
     Parameters
     ----------
     x : array_like, shape (n,), float64
-        Prior (predicted) state.
+        Prior (predicted) state, state units.
     P : array_like, shape (n, n), float64
-        Prior covariance.
+        Prior covariance, state units squared; symmetric.
     z : array_like, shape (m,), float64
-        Measurement.
+        Measurement, measurement units.
     H : array_like, shape (m, n), float64
+        Observation matrix.
     R : float or array_like (m,) or (m, m), float64
-        Measurement-noise covariance, or variances.
+        Measurement-noise covariance, or variances (meas. units squared).
 
     Returns
     -------
     x_post : ndarray, shape (n,), float64
+        Posterior state.
     P_post : ndarray, shape (n, n), float64
-        Symmetric by construction.
+        Posterior covariance; symmetric by construction.
+
+    Raises
+    ------
+    ValueError
+        If shapes disagree.
+    numpy.linalg.LinAlgError
+        If ``P`` is not symmetric, or ``R`` or ``S = H P H^T + R`` is not
+        positive definite.
 
     Examples
     --------
@@ -260,12 +309,13 @@ def kalman_update(x, P, z, H, R):
     P = np.asarray(P, dtype=float)
     if P.shape != (n, n):
         raise ValueError(f"P must have shape ({n}, {n}); got {P.shape}")
+    if not np.allclose(P, P.T, rtol=1e-10, atol=0.0):
+        raise np.linalg.LinAlgError("P is not symmetric, so it is not a covariance")
     H, z = _as_design(H, z)
     m = z.size
     if H.shape[1] != n:
         raise ValueError(f"H has {H.shape[1]} columns but the state has n = {n}")
-    LR = _whitener(R, m, "R")
-    Rm = LR @ LR.T
+    Rm = _covariance(_whitener(R, m, "R"), m)
     S = H @ P @ H.T + Rm
     c = cho_factor(S, lower=True)                       # raises if S is not PD
     K = cho_solve(c, H @ P).T                           # K^T = S^-1 H P
