@@ -174,13 +174,18 @@ def wls(H, z, R=None, x0=None, P0=None):
         A0 = _whiten(L0, np.eye(n))                                     # prior rows P0^-1/2
         Lam = Lam + A0.T @ A0
         eta = eta + A0.T @ _whiten(L0, x0)
+    unobserved = ("the information matrix H^T R^-1 H (+ P0^-1) is not positive definite: "
+                  "some direction of x is unobserved (rank-deficient H); add a prior or "
+                  "fix the gauge")
     try:
         L = np.linalg.cholesky(Lam)
     except np.linalg.LinAlgError as exc:
-        raise np.linalg.LinAlgError(
-            "the information matrix H^T R^-1 H (+ P0^-1) is not positive definite: "
-            "some direction of x is unobserved (rank-deficient H); add a prior or "
-            "fix the gauge") from exc
+        raise np.linalg.LinAlgError(unobserved) from exc
+    # Rounding lets Cholesky "succeed" on an exactly singular Lam with a pivot
+    # of order eps (a covariance of order 1e15 follows).  A pivot L_ii^2 below
+    # n eps max(diag Lam) carries no information: treat it as unobserved.
+    if np.min(np.diag(L)) ** 2 <= n * np.finfo(float).eps * np.max(np.diag(Lam)):
+        raise np.linalg.LinAlgError(unobserved + " (numerically singular)")
     w = solve_triangular(L, eta, lower=True)
     x_hat = solve_triangular(L.T, w, lower=False)
     return x_hat, _factor_covariance(L)

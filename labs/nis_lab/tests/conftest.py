@@ -1,0 +1,13 @@
+"""Say which nis_lab is under test, so a mix-up of packages is visible at once."""
+
+from pathlib import Path
+
+import nis_lab
+
+HERE = Path(__file__).resolve().parent.parent
+PACKAGE = Path(nis_lab.__file__).resolve().parent
+
+
+def pytest_report_header(config):
+    where = "your stub package" if PACKAGE == HERE / "nis_lab" else "NOT the stub in this folder"
+    return f"testing nis_lab from {PACKAGE} ({where})"
