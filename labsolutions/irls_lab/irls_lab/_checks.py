@@ -22,6 +22,8 @@ def as_residuals(r, name="r"):
 
 def as_tune(value, name):
     """A kernel threshold or width: a positive, finite Python float."""
+    if isinstance(value, (str, bytes, bool)):
+        raise ValueError(f"{name} must be a positive number; got {value!r}")
     try:
         v = float(value)
     except (TypeError, ValueError):
