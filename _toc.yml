@@ -13,3 +13,8 @@ parts:
     chapters:
       - file: book/errata
       - file: book/ledger
+  - caption: Labs
+    chapters:
+      - file: book/labs/nis_lab
+      - file: book/labs/wls_lab
+      - file: book/labs/irls_lab

@@ -42,11 +42,13 @@ def lstsq(H, z):
 def solve2_exact(w, x, z):
     """Weighted normal equations of a line, by Cramer's rule in exact rationals (hand route)."""
     w, x, z = ([Fraction(v).limit_denominator(10 ** 12) for v in seq] for seq in (w, x, z))
-    s11, s12 = sum(w), sum(wi * xi for wi, xi in zip(w, x))
-    s22 = sum(wi * xi * xi for wi, xi in zip(w, x))
-    b1, b2 = sum(wi * zi for wi, zi in zip(w, z)), sum(wi * xi * zi for wi, xi, zi in zip(w, x, z))
-    det = s11 * s22 - s12 * s12
-    return (s22 * b1 - s12 * b2) / det, (s11 * b2 - s12 * b1) / det
+    m0 = sum(w)                                       # moments of the weighted abscissae
+    m1 = sum(wi * xi for wi, xi in zip(w, x))
+    m2 = sum(wi * xi * xi for wi, xi in zip(w, x))
+    c0 = sum(wi * zi for wi, zi in zip(w, z))
+    c1 = sum(wi * xi * zi for wi, xi, zi in zip(w, x, z))
+    D = m0 * m2 - m1 ** 2
+    return (m2 * c0 - m1 * c1) / D, (m0 * c1 - m1 * c0) / D
 
 
 # --------------------------------------------------------------------------
@@ -531,12 +533,12 @@ def starts():
     return huber, il.two_point_line(XB, ZB, K, K + 1)
 
 
-BASIN_TABLE = {   # Chapter 4: c -> sensible fit and J, cold-start fit and J
-    0.2: (("0.970", "2.008"), "0.4794", ("\u221288.706", "18.573"), "2.5997"),
-    0.3: (("0.970", "2.013"), "0.8041", ("\u221287.958", "18.423"), "5.4067"),
-    0.5: (("0.992", "2.011"), "1.4961", ("\u221238.345", "7.727"), "10.2464"),
-    0.6: (("1.008", "2.009"), "1.8649", ("1.008", "2.009"), "1.8649"),
-    1.0: (("1.065", "2.000"), "3.5076", ("1.065", "2.000"), "3.5076"),
+BASIN_TABLE = {   # Chapter 4 (costs first): c -> J_a, J_b, sensible fit, cold-start fit
+    0.2: ("0.4794", "2.5997", ("0.970", "2.008"), ("\u221288.706", "18.573")),
+    0.3: ("0.8041", "5.4067", ("0.970", "2.013"), ("\u221287.958", "18.423")),
+    0.5: ("1.4961", "10.2464", ("0.992", "2.011"), ("\u221238.345", "7.727")),
+    0.6: ("1.8649", "1.8649", ("1.008", "2.009"), ("1.008", "2.009")),
+    1.0: ("3.5076", "3.5076", ("1.065", "2.000"), ("1.065", "2.000")),
 }
 
 
@@ -545,7 +547,7 @@ def test_basin_table(lesson, starts, c):
     """Chapter 4's two-start table: both fits and both costs at each c; each fit is a genuine local
     minimum (SciPy's Cauchy fit started there stays put)."""
     out = il.basin_gap(HB, ZB, c, *starts)
-    (pa, Ja, pb, Jb) = BASIN_TABLE[c]
+    (Ja, Jb, pa, pb) = BASIN_TABLE[c]
     assert out["converged"]
     for key, pt, pJ, Jkey in (("theta_a", pa, Ja, "J_a"), ("theta_b", pb, Jb, "J_b")):
         for v, p in zip(out[key], pt):

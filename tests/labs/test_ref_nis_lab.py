@@ -10,6 +10,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 from scipy.linalg import cholesky
+from scipy.signal import lfilter
 from scipy.stats import chi2
 
 import nis_lab as nl
@@ -157,7 +158,8 @@ def test_rolling_nis_against_a_naive_window_loop(lesson):
     assert k.tolist() == list(range(50, 301)) and mean == pytest.approx(naive, rel=1e-12)
     lo, hi = chi2.ppf(0.025, 100) / 50, chi2.ppf(0.975, 100) / 50
     assert inside.tolist() == ((naive >= lo) & (naive <= hi)).tolist()
-    k, mean, inside = nl.rolling_nis(np.full((50, 1), 0.40), np.full((50, 1, 1), 0.0004), N=50)
+    bad = np.full((50, 1), 0.4)
+    k, mean, inside = nl.rolling_nis(bad, np.full((50, 1, 1), 4e-4), N=50)
     assert int(k[0]) == 50 and not inside[0]
     lesson.agrees(mean[0], "400.0", "window mean of the 20x filter")
     with pytest.raises(ValueError):
@@ -182,9 +184,8 @@ def test_ar1_whiteness_printouts(lesson):
     rng = np.random.default_rng(0)
     phi, N = 0.64, 200
     kicks = rng.standard_normal(N) * np.sqrt(1 - phi ** 2)
-    v = np.zeros(N)
-    for k in range(1, N):
-        v[k] = phi * v[k - 1] + kicks[k]
+    kicks[0] = 0.0                                   # the chain starts at exactly 0
+    v = lfilter([1.0], [1.0, -phi], kicks)           # v_k = phi v_(k-1) + kick_k
     rho1, thr, white = nl.whiteness(0.30 * v)
     lesson.agrees(rho1, "0.6917", "AR(1) rho1")
     lesson.agrees(thr, "0.1386", "threshold, N = 200")
