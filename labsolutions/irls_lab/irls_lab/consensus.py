@@ -34,6 +34,11 @@ def line_design(x):
     H : ndarray, shape (N, 2), float64
         Column 0 multiplies the intercept ``a``, column 1 the slope ``b``.
 
+    Raises
+    ------
+    ValueError
+        If ``x`` is not one-dimensional.
+
     Examples
     --------
     >>> line_design([0.0, 1.0, 2.0])
