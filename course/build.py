@@ -48,8 +48,11 @@ def invalidate_stale_cache(root: Path = ROOT, build: Path = BUILD) -> bool:
     current = code_hash(root)
     stale = not stamp.exists() or stamp.read_text().strip() != current
     if stale:
-        shutil.rmtree(build / ".jupyter_cache", ignore_errors=True)
-        shutil.rmtree(build / "ledger", ignore_errors=True)
+        # Sphinx keeps its own record of which pages are up to date (.doctrees);
+        # a page whose source did not change is not re-read, so its notebook is
+        # not re-executed.  Forget all three, or the stale numbers survive.
+        for name in (".jupyter_cache", ".doctrees", "jupyter_execute", "ledger"):
+            shutil.rmtree(build / name, ignore_errors=True)
     build.mkdir(exist_ok=True)
     stamp.write_text(current + "\n")
     return stale

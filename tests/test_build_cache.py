@@ -26,14 +26,17 @@ def test_a_change_to_shared_code_empties_the_cache(tmp_path):
     root = _mini_repo(tmp_path)
     build = tmp_path / "_build"
     assert invalidate_stale_cache(root, build) is True            # first build: nothing cached
-    cache = build / ".jupyter_cache"
-    cache.mkdir()
-    (cache / "entry").write_text("cached outputs")
+    kept = [build / ".jupyter_cache", build / ".doctrees", build / "jupyter_execute"]
+    for folder in kept:
+        folder.mkdir()
+        (folder / "entry").write_text("cached")
     assert invalidate_stale_cache(root, build) is False           # nothing changed: kept
-    assert (cache / "entry").exists()
+    assert all((folder / "entry").exists() for folder in kept)
     (root / "course" / "model.py").write_text("Q = 0.2\n")        # shared code moves
     assert invalidate_stale_cache(root, build) is True
-    assert not cache.exists()
+    # the execution cache and Sphinx's record of up-to-date pages both go,
+    # so every notebook is re-read and re-executed
+    assert not any(folder.exists() for folder in kept)
 
 
 def test_the_hash_sees_content_and_names(tmp_path):
