@@ -749,7 +749,8 @@ PRACTICE = [
              target_s=_practice_target(2),
              printed=(Printed("0.2625", what="mean of ψ over the inliers, Cauchy c = 1"),)),
     Question("p3-psi-of-mean", "practice", "Ch. 4 drill 3", "Cauchy: ψ of the mean", "number",
-             lambda p: "And ψ evaluated at the inliers' mean |r| instead (the tempting shortcut)?",
+             lambda p: "Cauchy with c = 1 on the bench: ψ evaluated at the inliers' mean |r| (the "
+                       "tempting shortcut)?",
              _p3b_solve, {"c": 1.0}, _plain(4), rule=Rule(min_sig=2),
              target_s=_practice_target(2),
              printed=(Printed("0.2990", what="ψ at the inliers' mean |r|, Cauchy c = 1"),)),
@@ -771,7 +772,8 @@ PRACTICE = [
                         "entries of JᵀWJ and 6 of JᵀWr per row, 6³/3 for the Cholesky.",
              printed=(Printed("23", scale=1e3, unit="kMAC", what="MAC per sweep"),)),
     Question("p5-mac-total", "practice", "Ch. 4 drill 5", "MAC for the solve", "mac",
-             lambda p: f"And for {p['sweeps']} sweeps of that?",
+             lambda p: f"The same pose-only problem ({p['L']} landmarks, {p['dof']} DoF): "
+                       f"multiply-accumulates for {p['sweeps']} IRLS sweeps?",
              _p5b_solve, {"L": 400, "dof": 6, "sweeps": 5, "rate": 2e9},
              lambda v: f"{v:,.0f} MAC", vary=_p5_vary, rule=Rule(min_sig=2),
              target_s=_practice_target(3),
@@ -781,8 +783,8 @@ PRACTICE = [
                               erratum="5 × 23,272 = 116,360 MAC, i.e. 116 k; 117 k is five times "
                                       "the per-sweep count after rounding it to 23,300"),)),
     Question("p5-time", "practice", "Ch. 4 drill 5", "Solve time at 2 GMAC/s", "second",
-             lambda p: f"At {p['rate'] / 1e9:g} GMAC/s, how long is that arithmetic "
-                       f"(µs; '58 us' is fine)?",
+             lambda p: f"{p['sweeps']} IRLS sweeps of the {p['L']}-landmark, {p['dof']}-DoF problem at "
+                       f"{p['rate'] / 1e9:g} GMAC/s: how long (µs; '58 us' is fine)?",
              _p5c_solve, {"L": 400, "dof": 6, "sweeps": 5, "rate": 2e9},
              lambda v: f"{v * 1e6:.3g} µs", vary=_p5_vary, rule=Rule(min_sig=2),
              target_s=_practice_target(3),
@@ -795,14 +797,16 @@ PRACTICE = [
              target_s=_practice_target(3),
              printed=(Printed("574", what="P3P hypotheses at 20 % inliers"),)),
     Question("p6-reprojections", "practice", "Ch. 4 drill 6", "Consensus reprojections", "count",
-             lambda p: f"Each hypothesis is scored on all {p['L']} landmarks. Reprojections?",
+             lambda p: f"P3P RANSAC at {100 * p['w']:g} % inliers, {100 * p['p']:g} % confidence, each "
+                       f"hypothesis scored on all {p['L']} landmarks: reprojections?",
              _p6b_solve, {"w": 0.2, "p": 0.99, "L": 400, "sweeps": 5},
              lambda v: f"{v:,.0f}", vary=_p6_vary, rule=Rule(min_sig=2),
              target_s=_practice_target(3),
              printed=(Printed("230", scale=1e3, unit="k", what="consensus reprojections"),)),
     Question("p6-vs-irls", "practice", "Ch. 4 drill 6", "RANSAC vs IRLS", "times",
-             lambda p: f"How many times the {p['sweeps']}-sweep IRLS route "
-                       f"({p['sweeps']} × {p['L']} evaluations) is that?",
+             lambda p: f"Those consensus reprojections ({100 * p['w']:g} % inliers) against the "
+                       f"{p['sweeps']}-sweep IRLS route ({p['sweeps']} × {p['L']} evaluations): "
+                       f"how many times the cost?",
              _p6c_solve, {"w": 0.2, "p": 0.99, "L": 400, "sweeps": 5},
              _plain(3, "×"), vary=_p6_vary, rule=Rule(min_sig=2), target_s=_practice_target(3),
              printed=(Printed("115", unit="×", what="RANSAC cost over IRLS cost"),)),
@@ -869,7 +873,8 @@ PRACTICE = [
              rule=Rule(min_sig=2), target_s=_practice_target(3),
              printed=(Printed("−0.0924", what="Huber intercept offset at δ = 1"),)),
     Question("p10-db", "practice", "Ch. 4 drill 10", "Frozen Huber offset Δb", "number",
-             lambda p: f"And the slope offset Δb at δ = {p['delta']:g}?",
+             lambda p: f"Huber, δ = {p['delta']:g}, the outlier far past δ: the slope offset Δb from "
+                       f"the inlier-only fit?",
              _p10b_solve, {"delta": 1.0}, _plain(4),
              vary=lambda rng: {"delta": float(rng.choice([0.5, 1.345, 2.0]))},
              rule=Rule(min_sig=2), target_s=_practice_target(3),
@@ -1048,7 +1053,8 @@ REHEARSAL = [
              printed=(Printed("2.50", what="d² of y = (0.30, 0.05)"),)),
     Question("r-d2-reject", "rehearsal", "Ch. 5 §3, worked example 5", "d² after the push",
              "number",
-             lambda p: f"Same S, y = ({p['y'][0]:g}, {p['y'][1]:g}). d²?",
+             lambda p: f"S = diag({p['sa']:g}², {p['sc']:g}²), innovation pushed to y = "
+                       f"({p['y'][0]:g}, {p['y'][1]:g}). d²?",
              _d2_solve, {"sa": 0.2, "sc": 0.1, "y": (0.60, 0.05)}, _plain(3),
              vary=_d2_vary, rule=Rule(min_sig=2), target_s=REHEARSAL_TARGET_S,
              printed=(Printed("9.25", what="d² of y = (0.60, 0.05)"),)),
@@ -1082,8 +1088,8 @@ REHEARSAL = [
                       Printed("0.2991", part="delta", what="δ from the robust scale"))),
     Question("r-weight-std", "rehearsal", "Ch. 5 §3, worked example 7", "Outlier weight, std scale",
              "number",
-             lambda p: f"Same residuals, but δ = 1.345 × the sample standard deviation. The "
-                       f"outlier's weight now?",
+             lambda p: f"Residuals {', '.join(f'{v:g}' for v in p['r'])}. Huber with δ = 1.345 × "
+                       f"the sample standard deviation: the weight of the largest?",
              _masked_w_solve, _RESID, _plain(3), vary=_resid_vary, rule=Rule(min_sig=2),
              target_s=REHEARSAL_TARGET_S,
              printed=(Printed("0.605", what="outlier weight, masked scale"),
@@ -1099,13 +1105,15 @@ REHEARSAL = [
                       Printed("-8.835e-4", part="Sxy", unit="m²", what="Σy[0,1]"),
                       Printed("2.0173e-3", part="Syy", unit="m²", what="Σy[1,1]"))),
     Question("r-det", "rehearsal", "Ch. 5 §3, worked example 8", "det of J Σ Jᵀ", "m^4",
-             lambda p: "And its determinant (m⁴)?", _det_solve, _POLAR,
+             lambda p: f"Range {p['r']:g} m, bearing {p['th']:g} rad, σr = {p['sr']:g} m, "
+                       f"σθ = {p['st']:g} rad: determinant of the Cartesian covariance (m⁴)?", _det_solve, _POLAR,
              lambda v: _sci(v, 3) + " m⁴", vary=_polar_vary, rule=Rule(min_sig=2),
              target_s=REHEARSAL_TARGET_S,
              printed=(Printed("1.00e-6", unit="m⁴", what="determinant of the propagated "
                                                          "covariance"),)),
     Question("r-sxx", "rehearsal", "Ch. 5 §3, worked example 8", "Σy[0,0] by hand", "m^2",
-             lambda p: "Its top-left entry, cos²θ σr² + (r sinθ)² σθ² (m²)?", _sxx_solve, _POLAR,
+             lambda p: f"Range {p['r']:g} m, bearing {p['th']:g} rad, σr = {p['sr']:g} m, "
+                       f"σθ = {p['st']:g} rad: the xx entry of the Cartesian covariance (m²)?", _sxx_solve, _POLAR,
              lambda v: _sci(v, 4) + " m²", vary=_polar_vary, rule=Rule(min_sig=2),
              target_s=REHEARSAL_TARGET_S),
     Question("r-map-x", "rehearsal", "Ch. 5 §1b(d)", "MAP = Kalman, the mean", "number",
@@ -1116,7 +1124,8 @@ REHEARSAL = [
              printed=(Printed("3.2", what="posterior mean"),
                       Printed("0.20", part="P", what="posterior variance"))),
     Question("r-map-p", "rehearsal", "Ch. 5 §1b(d)", "MAP = Kalman, the variance", "number",
-             lambda p: "And the posterior variance?", _map_p_solve,
+             lambda p: f"Prior x ~ N({p['x0']:g}, {p['s0']:g}²), one measurement z = {p['z']:g} "
+                       f"with σ = {p['s']:g}. Posterior variance?", _map_p_solve,
              {"x0": 0.0, "s0": 1.0, "z": 4.0, "s": 0.5}, _plain(3), vary=_map_vary,
              rule=Rule(min_sig=2), target_s=REHEARSAL_TARGET_S),
     Question("r-ellipse-mass", "rehearsal", "Ch. 5 §1b(a)", "Mass inside a 1.96σ ellipse",

@@ -1,0 +1,174 @@
+"""``python -m drills``: the timed, closed-book numbers quiz and practice studio.
+
+    python -m drills                          the fifteen order-of-magnitude rows, in order
+    python -m drills --set practice           the Chapter 4 closed-book set (ten minutes)
+    python -m drills --variants --shuffle     fresh parameters, shuffled
+    python -m drills --only gate ransac       chosen rows (ids, id prefixes or set names)
+    python -m drills --answers answers.txt    non-interactive: one answer per line ('-': stdin)
+    python -m drills list                     every row in the bank
+    python -m drills history [--plot p.png]   progress per row over time
+    python -m drills prompt diagnosis         the ninety-second out-loud pass (or A, B, C, D, all)
+
+History: $DRILLS_HOME/history.jsonl if set, else the user data directory; --history overrides.
+"""
+
+from __future__ import annotations
+
+import argparse
+import secrets
+import sys
+import time
+
+COMMANDS = ("quiz", "list", "history", "prompt")
+SETS = ("numbers", "constants", "practice", "rehearsal", "all")
+
+
+def _parser() -> argparse.ArgumentParser:
+    ap = argparse.ArgumentParser(prog="drills", description=__doc__.splitlines()[0],
+                                 formatter_class=argparse.RawDescriptionHelpFormatter,
+                                 epilog="\n".join(__doc__.splitlines()[2:]))
+    sub = ap.add_subparsers(dest="command")
+
+    q = sub.add_parser("quiz", help="a timed session (the default command)")
+    q.add_argument("--set", default="numbers", choices=SETS,
+                   help="which rows: the numbers drill (default), constants, practice, "
+                        "rehearsal, or all")
+    q.add_argument("--only", nargs="+", metavar="ROW", help="only these rows (ids, prefixes, sets)")
+    q.add_argument("--variants", action="store_true", help="fresh parameters for every row")
+    q.add_argument("--shuffle", action="store_true", help="ask the rows in random order")
+    q.add_argument("--seed", type=int, help="seed for --variants and --shuffle (printed if omitted)")
+    q.add_argument("--time-limit", type=float, metavar="SECONDS",
+                   help="time target per row for 'known' (default: 5 s for the numbers drill, the "
+                        "ten-minute budget shared out for the practice set)")
+    q.add_argument("--answers", metavar="FILE", help="read answers from FILE, one per line ('-' = stdin)")
+    q.add_argument("--history", metavar="PATH", help="history file (default: see above)")
+    q.add_argument("--no-save", action="store_true", help="do not append this session to the history")
+
+    ls = sub.add_parser("list", help="list the rows of the bank")
+    ls.add_argument("--set", default="all", choices=SETS)
+
+    h = sub.add_parser("history", help="progress per row over time")
+    h.add_argument("--history", metavar="PATH")
+    h.add_argument("--plot", metavar="FILE", help="also save a chart of it to FILE (PNG)")
+
+    p = sub.add_parser("prompt", help="the timed out-loud passes with a self-marking checklist")
+    p.add_argument("which", nargs="?", default="diagnosis",
+                   choices=["diagnosis", "A", "B", "C", "D", "all"])
+    p.add_argument("--seconds", type=float, help="override the time on the clock")
+    p.add_argument("--answers", metavar="FILE", help="scripted input ('-' = stdin)")
+    p.add_argument("--history", metavar="PATH")
+    p.add_argument("--no-save", action="store_true")
+    return ap
+
+
+def _io(answers):
+    from .session import TerminalIO
+
+    if answers is None:
+        return TerminalIO()
+    if answers == "-":
+        return TerminalIO(inp=sys.stdin)
+    try:
+        return TerminalIO(inp=open(answers, encoding="utf-8"))
+    except OSError as exc:
+        raise SystemExit(f"drills: cannot read answers from {answers}: {exc.strerror}")
+
+
+def _quiz(args) -> int:
+    import numpy as np
+
+    from .bank import SOURCES, select
+    from .history import History
+    from .session import Session
+
+    sources = SOURCES if args.set == "all" else (args.set,)
+    try:
+        rows = select(sources, args.only)
+    except KeyError as exc:
+        raise SystemExit(f"drills: {exc.args[0]}")
+    seed = args.seed if args.seed is not None else secrets.randbelow(10 ** 6)
+    rng = np.random.default_rng(seed)
+    if args.shuffle:
+        rows = [rows[i] for i in rng.permutation(len(rows))]
+    items = [q.variant(rng) if args.variants else q.item() for q in rows]
+    io = _io(args.answers)
+    if args.variants or args.shuffle:
+        io.say(f"seed {seed} (repeat this session with --seed {seed})")
+    io.say(f"{len(items)} row(s). Answer to one significant figure unless the row says "
+           f"otherwise; forms like 6, 2e4, 20k, 2 kB, 1.3σ are fine.")
+    started = time.strftime("%Y-%m-%dT%H:%M:%S")
+    t0 = time.monotonic()
+    session = Session(items, io=io, time_limit=args.time_limit)
+    session.run()
+    io.say("")
+    io.say(session.summary())
+    if not args.no_save and session.results:
+        hist = History(args.history, warn=io.say)
+        path = hist.append(session.record(started=started, set=args.set, only=args.only,
+                                          variants=args.variants, shuffle=args.shuffle,
+                                          seed=seed, time_limit=args.time_limit,
+                                          seconds=round(time.monotonic() - t0, 2)))
+        io.say(f"Saved to {path}.")
+    return 0
+
+
+def _list(args) -> int:
+    from .bank import BANK
+
+    for q in BANK:
+        if args.set in ("all", q.source):
+            flag = "  [erratum]" if q.erratum else ""
+            print(f"{q.id:<18} {q.source:<10} {q.where:<28} {q.title}{flag}")
+    return 0
+
+
+def _history(args) -> int:
+    from .history import History, plot_history, render_history
+
+    hist = History(args.history)
+    records = hist.load()
+    print(f"History: {hist.path}")
+    print(render_history(records))
+    if args.plot:
+        try:
+            out = plot_history(records, args.plot)
+        except ValueError as exc:
+            print(f"drills: no plot: {exc}", file=sys.stderr)
+            return 1
+        print(f"Plot saved to {out}")
+    return 0
+
+
+def _prompt(args) -> int:
+    from .history import History
+    from .prompts import all_prompts, run_prompt
+
+    prompts = all_prompts()
+    chosen = list(prompts.values()) if args.which == "all" else [prompts[args.which]]
+    io = _io(args.answers)
+    hist = History(args.history, warn=io.say)
+    try:
+        for p in chosen:
+            rec = run_prompt(p, io, seconds=args.seconds)
+            if not args.no_save:
+                hist.append(dict(rec, started=time.strftime("%Y-%m-%dT%H:%M:%S")))
+    except (KeyboardInterrupt, EOFError):
+        io.say("")
+        io.say("Stopped; passes completed so far are saved.")
+    return 0
+
+
+def main(argv=None) -> int:
+    argv = list(sys.argv[1:] if argv is None else argv)
+    if not argv or (argv[0] not in COMMANDS and argv[0] not in ("-h", "--help")):
+        argv.insert(0, "quiz")
+    args = _parser().parse_args(argv)
+    handler = {"quiz": _quiz, "list": _list, "history": _history, "prompt": _prompt}
+    try:
+        return handler[args.command](args)
+    except KeyboardInterrupt:
+        return 130
+
+
+if __name__ == "__main__":
+    sys.exit(main())
