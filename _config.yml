@@ -49,6 +49,7 @@ sphinx:
           T: "{\\mathsf{T}}"
     course_ledger_docs:
       - book/ch0_lying_filter
+      - book/drills
     html_theme_options:
       use_download_button: true
       use_fullscreen_button: false

@@ -13,3 +13,6 @@ parts:
     chapters:
       - file: book/errata
       - file: book/ledger
+  - caption: Practice
+    chapters:
+      - file: book/drills

@@ -1,0 +1,146 @@
+"""The bank: every answer computed, variants recomputed, sessions deterministic.
+
+Each expected value is an independent computation written out in the test
+(closed forms, SciPy, a direct solve), never the module's own output.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from scipy.stats import chi2, norm
+
+from drills.bank import BANK, BY_ID, PRACTICE_BUDGET_S, select
+
+INDEPENDENT = {
+    "gate-2d": lambda p: chi2.ppf(p["p"], p["m"]),
+    "gate-6dof": lambda p: chi2.ppf(p["p"], p["m"]),
+    "bytes-ins": lambda p: 8.0 * p["n"] ** 2,
+    "bytes-slam": lambda p: 8.0 * (p["nav"] + p["L"] * p["d"]) ** 2,
+    "flops-1515": lambda p: float(p["n"]) ** 3,
+    "nis-20x": lambda p: float(p["k"]) ** 2,
+    "wire-6x6": lambda p: float(p["blocks"] * p["dim"] ** 2 * 8 * p["hz"]),
+    "ransac-h": lambda p: math.ceil(math.log(1 - p["p"]) / math.log(1 - p["w"] ** p["s"])),
+    "cross-range": lambda p: p["r"] * p["st_mrad"] / 1000,
+    "schur": lambda p: ((p["kf"] * 15 + p["L"] * 3) / (p["kf"] * 15)) ** 3,
+    "mc-samples": lambda p: 2 / p["eps"] ** 2,
+    "nis-window-sd": lambda p: math.sqrt(2 * p["m"] / p["N"]),
+    "digits-lost": lambda p: 2.0 * p["e"],
+    "r-d2-keep": lambda p: float(np.array(p["y"]) @ np.linalg.solve(
+        np.diag([p["sa"] ** 2, p["sc"] ** 2]), np.array(p["y"]))),
+    "r-d2-reject": lambda p: (p["y"][0] / p["sa"]) ** 2 + (p["y"][1] / p["sc"]) ** 2,
+    "r-prior-worth": lambda p: (p["s"] / p["s0"]) ** 2,
+    "r-prior-weak": lambda p: p["N"] / p["s"] ** 2 * p["s0"] ** 2,
+    "r-weight-std": lambda p: min(1.0, 1.345 * np.std(p["r"], ddof=1) / np.max(np.abs(p["r"]))),
+    "r-trace": lambda p: p["sr"] ** 2 + (p["r"] * p["st"]) ** 2,          # rotation invariant
+    "r-det": lambda p: (p["sr"] * p["r"] * p["st"]) ** 2,                 # rotation invariant
+    "r-map-x": lambda p: p["x0"] + p["s0"] ** 2 / (p["s0"] ** 2 + p["s"] ** 2) * (p["z"] - p["x0"]),
+    "r-map-p": lambda p: 1 / (1 / p["s"] ** 2 + 1 / p["s0"] ** 2),
+    "r-ellipse-mass": lambda p: 100 * (1 - math.exp(-p["k"] ** 2 / 2)),
+    "p10-da": None,  # checked below against the 13-inlier fit difference
+}
+
+
+def test_the_bank_covers_the_lesson():
+    """15 drill rows, the 3 constants, every one of the 11 practice drills, the rehearsal set."""
+    by = {s: [q for q in BANK if q.source == s] for s in ("numbers", "constants", "practice",
+                                                           "rehearsal")}
+    assert len(by["numbers"]) == 15
+    assert len(by["constants"]) == 3
+    drills = {q.where for q in by["practice"]}
+    assert drills == {f"Ch. 4 drill {i}" for i in range(1, 12)}
+    rehearsal = {q.id for q in by["rehearsal"]}
+    assert {"r-d2-keep", "r-prior-worth", "r-weight-mad", "r-weight-std", "r-trace",
+            "r-det"} <= rehearsal
+
+
+@pytest.mark.parametrize("qid", [k for k, f in INDEPENDENT.items() if f])
+def test_lesson_rows_agree_with_an_independent_computation(qid):
+    item = BY_ID[qid].item()
+    assert item.solution.value == pytest.approx(INDEPENDENT[qid](item.params), rel=1e-9)
+
+
+@pytest.mark.parametrize("qid", [k for k, f in INDEPENDENT.items() if f and BY_ID[k].vary])
+def test_variants_are_recomputed_not_stale(qid):
+    """A variant changes the parameters, and the answer follows the new parameters."""
+    q = BY_ID[qid]
+    lesson_value = q.item().solution.value
+    changed = 0
+    for seed in range(8):
+        item = q.variant(np.random.default_rng(seed))
+        assert item.params != q.lesson and not item.is_lesson
+        expected = INDEPENDENT[qid](item.params)
+        assert item.solution.value == pytest.approx(expected, rel=1e-9)
+        changed += not math.isclose(item.solution.value, lesson_value, rel_tol=1e-12)
+        assert item.text != q.item().text
+    assert changed >= 4
+
+
+def test_huber_and_mad_constants_from_first_principles():
+    """1.4826 = 1/Φ⁻¹(0.75); 1.345 gives 95 % efficiency (checked by integrating ψ²)."""
+    from scipy.integrate import quad
+    assert BY_ID["mad-factor"].item().solution.value == pytest.approx(1 / norm.ppf(0.75))
+    k = BY_ID["huber-delta"].item().solution.value
+    e_psi2 = quad(lambda z: min(abs(z), k) ** 2 * norm.pdf(z), -40, 40, points=[-k, k])[0]
+    e_dpsi = norm.cdf(k) - norm.cdf(-k)
+    assert e_dpsi ** 2 / e_psi2 == pytest.approx(0.95, abs=1e-9)
+    assert k == pytest.approx(1.345, abs=5e-4)       # lesson: 1.345
+
+
+def test_frozen_huber_offset_equals_the_fit_difference():
+    """Drill 10: the closed form equals (Huber fit on 14) − (OLS on the 13 inliers)."""
+    from drills import bench
+    X, Y = bench.BENCH_X, bench.BENCH_Y
+    keep = np.arange(14) != bench.OUTLIER
+    A = np.column_stack([np.ones(keep.sum()), X[keep]])
+    inliers = np.linalg.lstsq(A, Y[keep], rcond=None)[0]
+    w = np.ones(14)
+    theta = np.linalg.lstsq(np.column_stack([np.ones(14), X]), Y, rcond=None)[0]
+    for _ in range(200):                                  # an independent Huber IRLS
+        r = Y - theta[0] - theta[1] * X
+        w = np.minimum(1.0, 1.0 / np.maximum(np.abs(r), 1e-300))
+        sw = np.sqrt(w)
+        theta = np.linalg.lstsq(np.column_stack([sw, sw * X]), sw * Y, rcond=None)[0]
+    da = BY_ID["p10-da"].item().solution.value
+    db = BY_ID["p10-db"].item().solution.value
+    assert da == pytest.approx(theta[0] - inliers[0], abs=1e-7)
+    assert db == pytest.approx(theta[1] - inliers[1], abs=1e-7)
+
+
+def test_second_basin_boundary_is_a_saddle_node():
+    """Drill 11: just below c* a second minimum exists; just above, IRLS from the outlier
+    line reaches the good fit (checked with a long, converged run)."""
+    from drills import bench
+    c_star = BY_ID["p11-basin"].item().solution.value
+    X, Y = bench.BENCH_X, bench.BENCH_Y
+    good = lambda c: bench.cauchy_fit(X, Y, c)
+    start = bench.irls(X, Y, bench.cauchy_weight, 0.5, bench.outlier_line(X, Y), sweeps=100000)
+    below = bench.irls(X, Y, bench.cauchy_weight, c_star - 2e-3, start, sweeps=200000)
+    above = bench.irls(X, Y, bench.cauchy_weight, c_star + 2e-3, below, sweeps=200000)
+    assert np.max(np.abs(below - good(c_star - 2e-3))) > 1.0
+    assert np.max(np.abs(above - good(c_star + 2e-3))) < 1e-6
+
+
+def test_variants_are_deterministic_with_a_seed():
+    rows = select(("numbers", "rehearsal"))
+    a = [q.variant(np.random.default_rng(42)).params for q in rows]
+    b = [q.variant(np.random.default_rng(42)).params for q in rows]
+    assert a == b
+
+
+def test_practice_targets_share_the_ten_minute_budget():
+    """Each of the eleven drills gets 600/11 s, split over its numeric parts."""
+    per_drill = {}
+    for q in select(("practice",)):
+        per_drill[q.where] = per_drill.get(q.where, 0.0) + q.target_s
+    assert len(per_drill) == 11
+    for total in per_drill.values():
+        assert total == pytest.approx(PRACTICE_BUDGET_S / 11)
+    assert BY_ID["gate-2d"].target_s == 5.0
+
+
+def test_select_reports_an_unknown_row():
+    with pytest.raises(KeyError, match="no drill row"):
+        select(("numbers",), ["no-such-row"])
