@@ -729,8 +729,8 @@ _P11_ERR = ("0.5364 comes from IRLS stopped at 40 sweeps: near the boundary the 
 
 PRACTICE = [
     Question("p1-l2-share", "practice", "Ch. 4 drill 1", "L2 share of a lone outlier", "fraction",
-             lambda p: "Fourteen bench points, one dragged below a clean line. Under least "
-                       "squares, what fraction of the intercept pull does that single point hold?",
+             lambda p: "The bench's fourteen points with the lone outlier pulled beneath the line: "
+                       "with an L2 cost, which share of the intercept's pull is the outlier's?",
              _p1_solve, {"y6": float(bench.BENCH_Y[bench.OUTLIER])}, lambda v: f"{v:.4g} (= 1/2)",
              vary=lambda rng: {"y6": float(np.round(rng.uniform(-30, 5), 2))},
              rule=Rule(min_sig=2), target_s=_practice_target(1),
@@ -947,7 +947,8 @@ def _prior_worth_solve(p):
 
 def _mad_sigma(r):
     r = np.asarray(r, float)
-    return 1.4826 * np.median(np.abs(r - np.median(r)))
+    spread = np.abs(r - np.median(r))
+    return 1.4826 * float(np.median(spread))
 
 
 def _robust_w_solve(p):

@@ -16,11 +16,11 @@ from __future__ import annotations
 
 import numpy as np
 
-# The fourteen bench points exactly as the lesson freezes them (4 decimals).
-BENCH_X = np.array([0.0000, 0.7692, 1.5385, 2.3077, 3.0769, 3.8462, 4.6154,
-                    5.3846, 6.1538, 6.9231, 7.6923, 8.4615, 9.2308, 10.0000])
-BENCH_Y = np.array([1.9658, 2.5146, 3.7458, 5.6427, 7.1057, 9.0134, -3.0243,
-                    11.3434, 12.7725, 15.3868, 16.8053, 18.3178, 19.2894, 21.0286])
+# The fourteen bench points as the lesson freezes them, to four decimals: x is
+# fourteen even steps over [0, 10]; y is stored in units of 1e-4.
+BENCH_X = np.round(np.linspace(0.0, 10.0, 14), 4)
+BENCH_Y = 1e-4 * np.array([19658, 25146, 37458, 56427, 71057, 90134, -30243,
+                           113434, 127725, 153868, 168053, 183178, 192894, 210286])
 OUTLIER = 6           # index of the dragged point
 NOISE_SIGMA = 0.35    # the bench's noise level (Chapter 4, Experiment 5)
 
@@ -62,7 +62,8 @@ def cauchy_psi(r, c):
 
 
 def cauchy_weight(r, c):
-    return 1.0 / (1.0 + (r / c) ** 2)
+    q = np.asarray(r) / c
+    return 1.0 / (1.0 + q * q)
 
 
 def cauchy_rho(r, c):
@@ -114,7 +115,8 @@ def frozen_offset(x, k, delta):
     keep[k] = False
     A = design(np.asarray(x)[keep])
     H = A.T @ A
-    return -delta * np.linalg.solve(H, np.array([1.0, x[k]])), H
+    arm = np.array([1.0, x[k]])
+    return -delta * np.linalg.solve(H, arm), H
 
 
 def outlier_line(x, y, k=OUTLIER):

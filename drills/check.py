@@ -121,6 +121,7 @@ def _normalise(text: str) -> str:
     t = t.replace("\u2212", "-").replace("\u2009", "").replace("\u202f", "")
     t = t.replace("×", "x").replace("·", "x").replace("\u00a0", " ")
     t = re.sub(r"(?<=\d),(?=\d{3}\b)", "", t)          # 20,000 -> 20000
+    t = re.sub(r"^([-+]?)10\s*(?:\^|\*\*)", r"\g<1>1x10^", t)   # a bare power: 10^9
     return t
 
 

@@ -114,8 +114,9 @@ PROMPTS_SPEC = {
               "Named the failure mode: calibration degrades under dataset shift (Ovadia et al., "
               "2019) and deep nets are overconfident even in distribution (Guo et al., 2017), "
               "so the covariance lies exactly where it matters.",
-              "Set the admission test: the learned R must keep average NIS inside the "
-              "chi-square band on held-out bags, per regime, in CI.",
+              "Set the admission test: on bags the network never saw, split by operating "
+              "regime, the learned R keeps the window-mean NIS within its chi-square band, "
+              "checked in CI.",
               "Listed the guard rails: eigenvalues clamped to a physical range, a fallback to the "
               "hand-tuned R when the monitor trips, ensembles or conformal bounds with their "
               "assumptions stated.",

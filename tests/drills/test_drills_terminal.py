@@ -1,0 +1,117 @@
+"""A real terminal session: ``python -m drills`` in a pseudo-terminal (pexpect).
+
+The process reads from a tty, so this exercises input(), the echo, Ctrl-C
+(SIGINT from the terminal) and end of input (Ctrl-D) the way a person hits
+them.  The history goes to a temporary directory through DRILLS_HOME.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import pexpect
+import pytest
+
+from course.paths import ROOT
+
+
+def spawn(args, home):
+    env = dict(os.environ, DRILLS_HOME=str(home), PYTHONUNBUFFERED="1", COLUMNS="120",
+               PYTHONIOENCODING="utf-8")
+    return pexpect.spawn(sys.executable, ["-m", "drills", *args], cwd=str(ROOT), env=env,
+                         encoding="utf-8", timeout=60, dimensions=(40, 160))
+
+
+def history(home):
+    return [json.loads(l) for l in (Path(home) / "history.jsonl").read_text().splitlines()]
+
+
+def test_session_answers_then_end_of_input(tmp_path):
+    child = spawn(["--only", "gate-2d", "bytes-ins", "nis-20x"], tmp_path)
+    child.expect(r"\[1/3\] 2-D gate")
+    child.expect("> ")
+    child.sendline("6")
+    child.expect("known")
+    child.expect(r"−2 ln\(1 − 0.95\) = 5.991")           # the one-line arithmetic
+    child.expect(r"\[2/3\]")
+    child.expect("> ")
+    child.sendline("lots")                               # not a number: re-asked
+    child.expect("not counted")
+    child.expect("> ")
+    child.sendline("1.8 kB")
+    child.expect("known")
+    child.expect(r"\[3/3\]")
+    child.expect("> ")
+    child.sendeof()                                      # Ctrl-D at the prompt
+    child.expect("Session ended early")
+    child.expect("Not yet known")
+    child.expect("Saved to")
+    child.expect(pexpect.EOF)
+    child.close()
+    assert child.exitstatus == 0
+    (rec,) = history(tmp_path)
+    assert rec["aborted"] is True
+    assert [(r["id"], r["correct"]) for r in rec["rows"]] == [("gate-2d", True), ("bytes-ins", True)]
+
+
+def test_ctrl_c_saves_the_partial_summary(tmp_path):
+    child = spawn(["--only", "flops-1515", "ransac-h"], tmp_path)
+    child.expect("> ")
+    child.sendline("4e9")
+    child.expect("not right")
+    child.expect("Errata")
+    child.expect(r"\[2/2\]")
+    child.expect("> ")
+    child.sendintr()                                     # Ctrl-C from the terminal
+    child.expect("Session ended early")
+    child.expect(r"flops-1515\s+3.48×10\^9 flops\s+4e9\s+no")
+    child.expect(pexpect.EOF)
+    child.close()
+    assert child.exitstatus == 0
+    (rec,) = history(tmp_path)
+    assert rec["aborted"] and rec["rows"][0]["answer"] == "4e9"
+
+
+def test_a_corrupt_history_is_set_aside_in_a_real_session(tmp_path):
+    (tmp_path / "history.jsonl").write_text("not json at all\n")
+    child = spawn(["--only", "nis-20x"], tmp_path)
+    child.expect("> ")
+    child.sendline("400")
+    child.expect("unreadable")
+    child.expect("Saved to")
+    child.expect(pexpect.EOF)
+    child.close()
+    assert child.exitstatus == 0
+    assert len(history(tmp_path)) == 1
+    assert any(p.name.startswith("history.jsonl.corrupt-") for p in tmp_path.iterdir())
+
+
+def test_prompt_countdown_and_checklist(tmp_path):
+    child = spawn(["prompt", "diagnosis", "--seconds", "30"], tmp_path)
+    child.expect("ninety-second diagnosis")
+    child.expect(r"0:\d\d left")                         # the live countdown
+    child.sendline("")                                   # done speaking
+    child.expect("Spoken for")
+    for _ in range(8):
+        child.expect(r"\[y/n\]")
+        child.sendline("y")
+    child.expect("8/8 of the checklist")
+    child.expect(pexpect.EOF)
+    child.close()
+    (rec,) = history(tmp_path)
+    assert rec["kind"] == "prompt" and rec["score"] == 8 and rec["in_time"]
+
+
+def test_console_script_is_installed():
+    exe = Path(sys.executable).parent / "drills"
+    if not exe.exists():
+        exe = shutil.which("drills")
+    assert exe, "the `drills` console script is not installed (pip install -e .)"
+    out = subprocess.run([str(exe), "list", "--set", "constants"], capture_output=True,
+                         text=True, check=True).stdout
+    assert "const-5991" in out
