@@ -10,12 +10,15 @@ parts:
       - file: book/ch0_lying_filter
       - file: book/ch1_covariance
       - file: book/ch2_least_squares
-  - caption: Back matter
-    chapters:
-      - file: book/errata
-      - file: book/ledger
   - caption: Labs
     chapters:
       - file: book/labs/nis_lab
       - file: book/labs/wls_lab
       - file: book/labs/irls_lab
+  - caption: Practice
+    chapters:
+      - file: book/drills
+  - caption: Back matter
+    chapters:
+      - file: book/errata
+      - file: book/ledger
