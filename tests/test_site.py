@@ -58,7 +58,8 @@ def test_each_chapter_offers_its_notebook(src):
     assert ipynb.exists(), ipynb
     nb = nbformat.read(ipynb, as_version=4)
     nbformat.validate(nb)
-    assert any(c.get("outputs") for c in nb.cells if c.cell_type == "code")
+    code = [c for c in nb.cells if c.cell_type == "code"]
+    assert code and all(c.get("execution_count") for c in code), "the notebook was not executed"
     page = (HTML / rel.with_suffix(".html")).read_text()
     assert f"_sources/{rel.as_posix()}.ipynb" in page
 
