@@ -63,14 +63,16 @@ def build(name: str, out: Path = FIGURES) -> Path:
     return save(REGISTRY[name](), name, out)
 
 
-def glue_figure(name: str) -> Path:
-    """Build figure ``name``, save it, and glue it for ``{glue:figure} name``."""
+def glue_figure(name: str) -> None:
+    """Build figure ``name``, save it, and glue it for ``{glue:figure} name``.
+
+    Returns nothing, so a cell that ends with this call shows no output.
+    """
     from IPython.display import Image
     from myst_nb import glue
 
     path = build(name)
     glue(name, Image(filename=str(path)), display=False)
-    return path
 
 
 def main(argv=None) -> int:

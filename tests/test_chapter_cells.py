@@ -1,0 +1,54 @@
+"""Structure of the chapter notebooks: diffable headers, a ledger, no stray outputs."""
+
+from __future__ import annotations
+
+import ast
+
+import jupytext
+import pytest
+
+from course.paths import ROOT
+
+NOTEBOOKS = [p for p in sorted((ROOT / "book").rglob("*.md"))
+             if p.read_text().startswith("---\njupytext:")]
+PLUMBING = {"rec", "led.record", "glue_figure", "glue_md", "led.at", "led.publish"}
+
+
+@pytest.mark.parametrize("path", NOTEBOOKS, ids=lambda p: p.name)
+def test_header_is_diffable(path):
+    """No volatile jupytext fields; a kernelspec; MyST format."""
+    head = path.read_text().split("\n---\n", 1)[0]
+    assert "jupytext_version:" not in head
+    assert "notebook_metadata_filter" in head
+    nb = jupytext.read(path)
+    assert nb.metadata["kernelspec"]["name"] == "python3"
+    assert nb.metadata["jupytext"]["text_representation"]["format_name"] == "myst"
+
+
+@pytest.mark.parametrize("path", NOTEBOOKS, ids=lambda p: p.name)
+def test_plumbing_cells_show_no_output(path):
+    """A visible cell must not end with a bare ledger/figure call (its value would print)."""
+    bad = []
+    for i, cell in enumerate(jupytext.read(path).cells):
+        if cell.cell_type != "code":
+            continue
+        tags = cell.metadata.get("tags", [])
+        if "remove-cell" in tags or "remove-output" in tags:
+            continue
+        body = ast.parse(cell.source).body
+        if not body:
+            continue
+        last = body[-1]
+        if (isinstance(last, ast.Expr) and isinstance(last.value, ast.Call)
+                and ast.unparse(last.value.func) in PLUMBING
+                and not cell.source.rstrip().endswith(";")):
+            bad.append(i)
+    assert not bad, f"{path.name}: cells {bad} would display a plumbing call's return value"
+
+
+@pytest.mark.parametrize("path", NOTEBOOKS, ids=lambda p: p.name)
+def test_a_ledgered_notebook_publishes_its_ledger(path):
+    src = path.read_text()
+    if "Ledger(" in src:
+        last_code = [c for c in jupytext.read(path).cells if c.cell_type == "code"][-1]
+        assert "publish()" in last_code.source, f"{path.name}: the last cell must publish the ledger"
