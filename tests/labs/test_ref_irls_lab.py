@@ -655,6 +655,44 @@ def test_basin_boundary(lesson, starts):
     lesson.agrees(lo, "0.5364", "40-sweep-capped bisection")
 
 
+def test_basin_fold(starts):
+    """basin_fold is the saddle-node of the cost, not the edge of one start's reach.
+
+    Oracles: fsolve on grad J = 0, det(Hess J) = 0 written out in this file
+    (psi' as (1 - u) / (1 + u)^2); and SciPy's Cauchy fit, which 1e-5 below
+    the fold still finds a genuine local minimum near the outlier line
+    (positive-definite Hessian, far from the sensible fit), and 1e-5 above it
+    slides to the sensible fit.  Between basin_boundary (0.52824) and the fold
+    the minimum exists, but the outlier-line start no longer drains into it.
+    """
+    def equations(v):
+        g, h = _cauchy_grad_hess(v[:2], v[2])
+        return [g[0], g[1], np.linalg.det(h)]
+
+    c_star, theta_star = il.basin_fold(HB, ZB, starts[1], 0.5)
+    cold_05 = il.basin_gap(HB, ZB, 0.5, *starts)["theta_b"]
+    oracle = fsolve(equations, [cold_05[0], cold_05[1], 0.52], xtol=1e-13)
+    assert c_star == pytest.approx(oracle[2], abs=1e-10)
+    assert theta_star == pytest.approx(oracle[:2], abs=1e-7)
+    below = scipy_fit(HB, ZB, "cauchy", c_star - 1e-5, theta_star).x
+    assert np.all(np.linalg.eigvalsh(_cauchy_grad_hess(below, c_star - 1e-5)[1]) > 0)
+    assert np.max(np.abs(below - scipy_fit(HB, ZB, "cauchy", c_star - 1e-5, [1.0, 2.0]).x)) > 10
+    above = scipy_fit(HB, ZB, "cauchy", c_star + 1e-5, theta_star).x
+    assert above == pytest.approx(scipy_fit(HB, ZB, "cauchy", c_star + 1e-5, [1.0, 2.0]).x, abs=1e-6)
+    found = il.basin_boundary(HB, ZB, *starts, lo=0.2, hi=1.5)
+    assert c_star - 2e-4 < found < c_star
+    middle = 0.5 * (found + c_star)
+    assert il.basin_gap(HB, ZB, middle, *starts)["gap"] < 1e-3               # the start misses it
+    lone = scipy_fit(HB, ZB, "cauchy", middle, theta_star).x                  # ... but it is there
+    assert np.all(np.linalg.eigvalsh(_cauchy_grad_hess(lone, middle)[1]) > 0) and lone[1] > 5
+
+
+def test_basin_fold_needs_a_converged_seed():
+    """A seed solve stopped by its cap is refused, not followed."""
+    with pytest.raises(RuntimeError, match="did not converge"):
+        il.basin_fold(HB, ZB, il.two_point_line(XB, ZB, K, K + 1), 0.5, iters=3)
+
+
 def test_basin_boundary_rejects_a_bad_bracket(starts):
     """A bracket that does not straddle the boundary is a ValueError, not a silent answer."""
     with pytest.raises(ValueError):

@@ -14,12 +14,13 @@ import numbers
 
 import numpy as np
 from scipy.linalg import solve_triangular
+from scipy.optimize import fsolve
 
 from ._checks import as_design, as_theta, as_tune
 from .fit import _weighted_solve, irls, robust_cost
-from .kernels import kernel_functions
+from .kernels import cauchy_psi, cauchy_weight, kernel_functions
 
-__all__ = ["shares", "frozen_offset", "basin_gap", "basin_boundary",
+__all__ = ["shares", "frozen_offset", "basin_gap", "basin_boundary", "basin_fold",
            "weight_health", "weight_monitor"]
 
 
@@ -222,6 +223,72 @@ def basin_boundary(H, z, theta_a, theta_b, lo, hi, gap_tol=1e-3, xtol=1e-5,
     0.528
     """
     raise NotImplementedError("basin_boundary is not written yet: replace this line with your code (its docstring is the spec)")
+
+
+def basin_fold(H, z, theta0, c0, iters=100_000, tol=1e-12):
+    """The Cauchy width at which a basin ceases to exist: its minimum meets a saddle.
+
+    As ``c`` grows the Cauchy cost loses its non-convexity, and a second
+    basin does not fade out: its minimum drifts into a saddle and the two
+    annihilate (a fold).  At that width the gradient of ``J`` vanishes *and*
+    its Hessian is singular -- ``p + 1`` equations in the ``p + 1`` unknowns
+    ``(theta, c)``, with ``r = z - H theta``::
+
+        grad J     = -H^T psi(r; c)                 = 0
+        det Hess J = det(H^T diag(psi'(r; c)) H)    = 0
+
+    where ``psi'(r) = (1 - (r/c)^2) / (1 + (r/c)^2)^2``, which is
+    ``w (2 w - 1)`` in terms of the Cauchy weight ``w``.  The search
+    (``scipy.optimize.fsolve``) starts from the minimum that IRLS reaches
+    from ``theta0`` at ``c0``.
+
+    This is a property of the cost; :func:`basin_boundary` is a property of
+    a start.  Close to the fold the set of starts that still drain into the
+    dying minimum shrinks to nothing, so a fixed start stops finding the
+    basin slightly before it vanishes (on the bench: 0.52824 for the
+    outlier-line start, 0.52832 for the fold).
+
+    Parameters
+    ----------
+    H : array_like, shape (N, p), float64
+        Design matrix.
+    z : array_like, shape (N,), float64
+        Measurements, whitened units (the cost is on raw residuals, scale 1,
+        as in :func:`basin_gap`).
+    theta0 : array_like, shape (p,), float64
+        A start inside the basin to follow (e.g. the line through the
+        outlier and a neighbour).
+    c0 : float
+        A Cauchy width, whitened units, at which that basin exists; the
+        nearer below the fold, the surer the search.
+    iters, tol : int, float, optional
+        Sweep cap and step tolerance of the seed IRLS solve at ``c0``.  The
+        cap is generous because IRLS crawls near a fold.
+
+    Returns
+    -------
+    c_star : float
+        The fold width, whitened units.
+    theta_star : ndarray, shape (p,), float64
+        The estimate at which the minimum and the saddle meet.
+
+    Raises
+    ------
+    ValueError
+        If shapes disagree or ``c0`` is not positive.
+    RuntimeError
+        If the seed solve does not converge, or the search does not end on a
+        fold (zero gradient, singular Hessian, positive ``c``).
+
+    Examples
+    --------
+    >>> from irls_lab import bench_points, line_design, two_point_line
+    >>> x, z = bench_points(); H = line_design(x)
+    >>> c_star, theta = basin_fold(H, z, two_point_line(x, z, 6, 7), 0.5)
+    >>> round(c_star, 5), theta.round(2)
+    (0.52832, array([-37.74,   7.63]))
+    """
+    raise NotImplementedError("basin_fold is not written yet: replace this line with your code (its docstring is the spec)")
 
 
 def weight_health(w, expected_outlier_rate, down=0.5, tol=0.10):

@@ -22,6 +22,7 @@ BANNED_CALLS = {}      # never building a dense diag(w) is checked by the hidden
 YOURS = {
     "_weighted_solve",
     "basin_boundary",
+    "basin_fold",
     "basin_gap",
     "cauchy_psi",
     "cauchy_rho",

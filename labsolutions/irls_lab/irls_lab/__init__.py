@@ -12,8 +12,9 @@
 ``shares(H, z, theta, kernel, tune)``        each point's share of every gradient arm
 ``frozen_offset(H, z, k, delta)``            where Huber freezes once the outlier is past delta
 ``basin_gap(H, z, c, theta_a, theta_b)``     two Cauchy solves, two costs: one basin or two?
-``basin_boundary(H, z, theta_a, theta_b,     the c below which a second basin appears
+``basin_boundary(H, z, theta_a, theta_b,     the c below which two starts find two basins
 lo, hi)``
+``basin_fold(H, z, theta0, c0)``             the c at which a basin's minimum meets a saddle
 ``weight_health(w, expected_outlier_rate)``  mean weight, effective sample size, verdict
 ``weight_monitor(mean_weights, window)``     windowed alarm on the mean weight
 ==========================================  =================================================
@@ -31,8 +32,8 @@ from __future__ import annotations
 from .consensus import line_design, lmeds_line, two_point_line
 from .data import BENCH_OUTLIER, BENCH_PULL, bench_points, four_points
 from .fit import irls, robust_cost, weighted_lstsq
-from .instruments import (basin_boundary, basin_gap, frozen_offset, shares, weight_health,
-                          weight_monitor)
+from .instruments import (basin_boundary, basin_fold, basin_gap, frozen_offset, shares,
+                          weight_health, weight_monitor)
 from .kernels import (cauchy_psi, cauchy_rho, cauchy_weight, huber_psi, huber_rho,
                       huber_weight)
 from .scale import MAD_TO_SIGMA, mad_sigma
@@ -43,7 +44,7 @@ __all__ = [
     "mad_sigma", "MAD_TO_SIGMA",
     "weighted_lstsq", "irls", "robust_cost",
     "line_design", "two_point_line", "lmeds_line",
-    "shares", "frozen_offset", "basin_gap", "basin_boundary",
+    "shares", "frozen_offset", "basin_gap", "basin_boundary", "basin_fold",
     "weight_health", "weight_monitor",
     "bench_points", "four_points", "BENCH_OUTLIER", "BENCH_PULL",
 ]
