@@ -2,8 +2,11 @@
 
 Every row is a :class:`Question`: a prompt written for the course, the
 lesson's parameters, a ``solve`` function that computes the answer from first
-principles (NumPy / SciPy, the reference labs where the answer is one of their
-functions), an optional ``vary`` that draws fresh parameters, the rule the
+principles (NumPy / SciPy, and the reference labs for every estimate: NIS and
+whitening from ``nis_lab``, the MAP update from ``wls_lab``, and every fit,
+kernel, share and basin instrument of the practice set from ``irls_lab``,
+through the bench glue of :mod:`drills.bench`), an optional ``vary`` that
+draws fresh parameters, the rule the
 answer is judged by, and the numbers the lesson printed for it.  Nothing in
 an answer is typed: the printed numbers are claims that the book's ledger
 checks against ``solve`` (``book/drills.md``).
@@ -26,6 +29,8 @@ from typing import Callable
 import numpy as np
 from scipy.optimize import brentq, minimize_scalar
 from scipy.stats import chi2, norm
+
+import irls_lab as il
 
 from . import bench
 from .check import Rule, fmt_sig
@@ -253,8 +258,9 @@ def _ransac_vary(rng):
 
 
 def _mad_solve(p):
-    q = float(norm.ppf(0.75))
-    return Solution(1.0 / q, f"1/Φ⁻¹(0.75) = 1/{q:.4f} = {1 / q:.4f}", {"quantile": q})
+    v = il.MAD_TO_SIGMA                            # the lab's 1 / Phi^-1(0.75)
+    q = 1.0 / v
+    return Solution(v, f"1/Φ⁻¹(0.75) = 1/{q:.4f} = {v:.4f}", {"quantile": q})
 
 
 def huber_efficiency(k: float) -> float:
@@ -488,54 +494,44 @@ def _practice_target(parts: int) -> float:
     return _PER_DRILL / parts
 
 
-@lru_cache(maxsize=None)
-def _bench_fits():
-    X, Y = bench.BENCH_X, bench.BENCH_Y
-    return (bench.ols(X, Y), bench.huber_fit(X, Y, 1.0), bench.cauchy_fit(X, Y, 1.0))
-
-
-def _with_y6(y6):
-    Y = bench.BENCH_Y.copy()
-    Y[bench.OUTLIER] = y6
-    return Y
-
-
 def _cauchy_share(y6, c=1.0):
-    X, Y = bench.BENCH_X, _with_y6(y6)
-    th = bench.cauchy_fit(X, Y, c)
-    r = bench.residuals(X, Y, th)
-    return float(bench.intercept_shares(X, Y, th, lambda t: bench.cauchy_psi(t, c))[bench.OUTLIER]), r
+    z = bench.with_outlier_at(y6)
+    th = bench.cauchy_fit(z, c)
+    return bench.outlier_share(z, th, "cauchy", c), bench.residuals(z, th)
 
 
 def _p1_solve(p):
-    X, Y = bench.BENCH_X, _with_y6(p["y6"])
-    th = bench.ols(X, Y)
-    s = bench.intercept_shares(X, Y, th, lambda r: r)[bench.OUTLIER]
-    r = bench.residuals(X, Y, th)
-    return Solution(float(s), f"Σrᵢ = 0 with one opposite sign ⇒ Σ|rᵢ| = 2|r_k| = "
-                              f"{2 * abs(r[bench.OUTLIER]):.3f}; share = 1/2 = {s:.4f}")
+    z = bench.with_outlier_at(p["y6"])
+    th = bench.ols(z)
+    s = bench.outlier_share(z, th, "l2")
+    r = bench.residuals(z, th)
+    k = bench.OUTLIER
+    if np.sum(np.sign(r) == np.sign(r[k])) != 1:
+        raise ValueError(f"at y = {p['y6']:g} the outlier is not the lone residual of its sign")
+    return Solution(s, f"Σrᵢ = 0 with one opposite sign ⇒ Σ|rᵢ| = 2|r_k| = "
+                       f"{2 * abs(r[k]):.3f}; share = 1/2 = {s:.4f}")
 
 
 def _p2_solve(p):
-    X, Y = bench.BENCH_X, bench.BENCH_Y
     d = p["delta"]
-    th = bench.huber_fit(X, Y, d)
-    r = bench.residuals(X, Y, th)
+    th = bench.huber_fit(bench.Z, d)
+    r = bench.residuals(bench.Z, th)
     inl = np.delete(np.abs(r), bench.OUTLIER)
-    psi = np.abs(bench.huber_psi(r, d))
-    s = psi[bench.OUTLIER] / psi.sum()
+    if inl.max() > d:
+        raise ValueError(f"an inlier leaves the quadratic zone of δ = {d:g}")
+    psi = np.abs(il.huber_psi(r, d))
+    s = bench.outlier_share(bench.Z, th, "huber", d)
     return Solution(100 * s, f"13 × {inl.mean():.3f} = {inl.sum():.2f}, plus the clamped "
                              f"{psi[bench.OUTLIER]:.3f}: {psi[bench.OUTLIER]:.3f}/{psi.sum():.3f} = "
                              f"{100 * s:.1f} %", {"inlier_mean_abs_r": float(inl.mean())})
 
 
 def _p3(p):
-    X, Y = bench.BENCH_X, bench.BENCH_Y
     c = p["c"]
-    th = bench.cauchy_fit(X, Y, c)
-    inl = np.delete(np.abs(bench.residuals(X, Y, th)), bench.OUTLIER)
-    mean_psi = float(np.mean(bench.cauchy_psi(inl, c)))
-    psi_mean = float(bench.cauchy_psi(inl.mean(), c))
+    th = bench.cauchy_fit(bench.Z, c)
+    inl = np.delete(np.abs(bench.residuals(bench.Z, th)), bench.OUTLIER)
+    mean_psi = float(np.mean(il.cauchy_psi(inl, c)))
+    psi_mean = float(il.cauchy_psi(inl.mean(), c))
     return mean_psi, psi_mean, float(inl.mean())
 
 
@@ -636,8 +632,7 @@ MC_DRAWS = 20000
 
 @lru_cache(maxsize=None)
 def _weight_stats(delta, draws, seed):
-    w, _ = bench.clean_weight_ensemble(delta, draws=draws, seed=seed)
-    return w
+    return bench.clean_mean_weights(delta, draws, seed)
 
 
 def _p7a_solve(p):
@@ -687,52 +682,60 @@ def _p9b_solve(p):
 def _p9c_solve(p):
     _, r = _cauchy_share(-1e7)
     inl = np.delete(r, bench.OUTLIER)
-    v = float(np.sum(np.abs(bench.cauchy_psi(inl, 1.0))))
+    v = float(np.sum(np.abs(il.cauchy_psi(inl, 1.0))))
     return Solution(v, f"with the point pushed to y = −10⁷, the inliers' Σ|ψ| settles at {v:.4f}; "
                        f"the share then decays like 1/({v:.3f} |r|)")
 
 
 def _p10(p):
-    d, H = bench.frozen_offset(bench.BENCH_X, bench.OUTLIER, p["delta"])
-    return d, H
+    d, holds = il.frozen_offset(bench.H, bench.Z, bench.OUTLIER, p["delta"])
+    if not holds:
+        raise ValueError(f"at δ = {p['delta']:g} an inlier leaves the quadratic zone: the closed "
+                         f"form is not the Huber fit")
+    inl = np.delete(bench.H, bench.OUTLIER, axis=0)
+    return d, inl.T @ inl                         # the inliers' normal matrix G
 
 
 def _p10a_solve(p):
-    d, H = _p10(p)
-    return Solution(float(d[0]), f"Δθ = −δ H⁻¹[1, x_k] by a 2×2 solve, H = [[{H[0, 0]:g}, "
-                                 f"{H[0, 1]:.3f}], [{H[1, 0]:.3f}, {H[1, 1]:.3f}]]: Δa = {d[0]:.4f}")
+    d, G = _p10(p)
+    return Solution(float(d[0]), f"Δθ = −δ G⁻¹[1, x_k] by a 2×2 solve, G = [[{G[0, 0]:g}, "
+                                 f"{G[0, 1]:.3f}], [{G[1, 0]:.3f}, {G[1, 1]:.3f}]]: Δa = {d[0]:.4f}")
 
 
 def _p10b_solve(p):
-    d, H = _p10(p)
+    d, G = _p10(p)
     return Solution(float(d[1]), f"the same solve: Δb = {d[1]:+.5f} (linear in δ = {p['delta']:g})")
 
 
 def _p10c_solve(p):
-    d, H = _p10(p)
-    v = float(np.linalg.det(H))
-    return Solution(v, f"13 × {H[1, 1]:.4f} − {H[0, 1]:.4f}² = {v:.2f}")
+    d, G = _p10(p)
+    v = float(np.linalg.det(G))
+    return Solution(v, f"13 × {G[1, 1]:.4f} − {G[0, 1]:.4f}² = {v:.2f}")
 
 
 def _p11_solve(p):
-    c, a, b = bench.second_basin_threshold()
-    capped = bench.bisect_basin_gap(sweeps=40)
+    c, (a, b) = bench.basin_fold()
+    start = bench.start_boundary()
+    capped = bench.capped_boundary(sweeps=40)
     return Solution(c, f"gradient = 0 and det(Hessian) = 0 in (a, b, c): the outlier's minimum "
-                       f"meets a saddle at c = {c:.4f} (line a = {a:.2f}, b = {b:.2f}); bisecting "
-                       f"the two-start gap with IRLS capped at 40 sweeps gives {capped:.4f}",
-                    {"capped_bisection": capped})
+                       f"meets a saddle at c = {c:.4f} (line a = {a:.2f}, b = {b:.2f}); converged "
+                       f"bisection from the outlier-line start gives {start:.4f} (that start "
+                       f"stops draining into the basin just before it vanishes); with IRLS "
+                       f"capped at 40 sweeps the bisection gives {capped:.4f}",
+                    {"capped_bisection": capped, "start_bisection": start})
 
 
 _P11_ERR = ("0.5364 comes from IRLS stopped at 40 sweeps: near the boundary the iterate drains out "
             "of the bad basin slowly and a capped solve still reports a gap. The basin itself "
-            "(gradient zero, Hessian singular) ends at c = 0.5283; converged bisection agrees.")
+            "(gradient zero, Hessian singular) ends at c = 0.5283; converged bisection from the "
+            "outlier-line start gives 0.5282, the same to three figures.")
 
 PRACTICE = [
     Question("p1-l2-share", "practice", "Ch. 4 drill 1", "L2 share of a lone outlier", "fraction",
              lambda p: "The bench's fourteen points with the lone outlier pulled beneath the line: "
                        "with an L2 cost, which share of the intercept's pull is the outlier's?",
-             _p1_solve, {"y6": float(bench.BENCH_Y[bench.OUTLIER])}, lambda v: f"{v:.4g} (= 1/2)",
-             vary=lambda rng: {"y6": float(np.round(rng.uniform(-30, 5), 2))},
+             _p1_solve, {"y6": float(bench.Z[bench.OUTLIER])}, lambda v: f"{v:.4g} (= 1/2)",
+             vary=lambda rng: {"y6": float(np.round(rng.uniform(-30, 0), 2))},
              rule=Rule(min_sig=2), target_s=_practice_target(1),
              printed=(Printed("50.0", scale=0.01, unit="%", what="L2 share of a lone outlier"),)),
     Question("p2-huber-share", "practice", "Ch. 4 drill 2", "Huber share", "percent",
@@ -869,14 +872,14 @@ PRACTICE = [
              lambda p: f"Huber, δ = {p['delta']:g}, the outlier far past δ: how far does the "
                        f"intercept land from the inlier-only fit (Δa)?",
              _p10a_solve, {"delta": 1.0}, _plain(4),
-             vary=lambda rng: {"delta": float(rng.choice([0.5, 1.345, 2.0]))},
+             vary=lambda rng: {"delta": float(rng.choice([1.345, 1.5, 2.0]))},
              rule=Rule(min_sig=2), target_s=_practice_target(3),
              printed=(Printed("−0.0924", what="Huber intercept offset at δ = 1"),)),
     Question("p10-db", "practice", "Ch. 4 drill 10", "Frozen Huber offset Δb", "number",
              lambda p: f"Huber, δ = {p['delta']:g}, the outlier far past δ: the slope offset Δb from "
                        f"the inlier-only fit?",
              _p10b_solve, {"delta": 1.0}, _plain(4),
-             vary=lambda rng: {"delta": float(rng.choice([0.5, 1.345, 2.0]))},
+             vary=lambda rng: {"delta": float(rng.choice([1.345, 1.5, 2.0]))},
              rule=Rule(min_sig=2), target_s=_practice_target(3),
              printed=(Printed("0.00308", what="Huber slope offset at δ = 1"),)),
     Question("p10-det", "practice", "Ch. 4 drill 10", "det of the inlier normal matrix", "number",
@@ -945,19 +948,14 @@ def _prior_worth_solve(p):
                        f"(1/{p['s']:g})² = {one:g}: worth (σ/σ₀)² = {v:g} measurements")
 
 
-def _mad_sigma(r):
-    r = np.asarray(r, float)
-    spread = np.abs(r - np.median(r))
-    return 1.4826 * float(np.median(spread))
-
-
 def _robust_w_solve(p):
     r = np.array(p["r"])
-    s = _mad_sigma(r)
+    s = il.mad_sigma(r)
+    mad = s / il.MAD_TO_SIGMA
     d = 1.345 * s
-    w = bench.huber_weight(r, d)
+    w = il.huber_weight(r / s, 1.345)             # whitened residuals, δ in sigmas
     k = int(np.argmax(np.abs(r)))
-    return Solution(float(w[k]), f"MAD = {s / 1.4826:.3f}, s = 1.4826 × {s / 1.4826:.3f} = "
+    return Solution(float(w[k]), f"MAD = {mad:.3f}, s = 1.4826 × {mad:.3f} = "
                                  f"{s:.4f}, δ = 1.345 s = {d:.4f}; w = {d:.4f}/{abs(r[k]):g} = "
                                  f"{w[k]:.4f}", {"s": s, "delta": d})
 
@@ -967,7 +965,7 @@ def _masked_w_solve(p):
     s = float(np.std(r, ddof=1))
     d = 1.345 * s
     k = int(np.argmax(np.abs(r)))
-    w = float(bench.huber_weight(r[k], d))
+    w = il.huber_weight(r[k] / s, 1.345)
     return Solution(w, f"sample sd = {s:.4f}, δ = 1.345 × {s:.4f} = {d:.4f}; w = "
                        f"min(1, {d:.4f}/{abs(r[k]):g}) = {w:.3f}", {"s": s, "delta": d})
 

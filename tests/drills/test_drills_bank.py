@@ -10,6 +10,7 @@ import math
 
 import numpy as np
 import pytest
+from scipy.optimize import least_squares
 from scipy.stats import chi2, norm
 
 from drills.bank import BANK, BY_ID, PRACTICE_BUDGET_S, select
@@ -89,38 +90,82 @@ def test_huber_and_mad_constants_from_first_principles():
     assert k == pytest.approx(1.345, abs=5e-4)       # lesson: 1.345
 
 
-def test_frozen_huber_offset_equals_the_fit_difference():
+@pytest.mark.parametrize("delta", [1.0, 1.345, 1.5, 2.0])     # the lesson's, then the variants'
+def test_frozen_huber_offset_equals_the_fit_difference(delta):
     """Drill 10: the closed form equals (Huber fit on 14) − (OLS on the 13 inliers)."""
-    from drills import bench
-    X, Y = bench.BENCH_X, bench.BENCH_Y
-    keep = np.arange(14) != bench.OUTLIER
+    from irls_lab import BENCH_OUTLIER, bench_points
+    X, Y = bench_points()
+    keep = np.arange(14) != BENCH_OUTLIER
     A = np.column_stack([np.ones(keep.sum()), X[keep]])
     inliers = np.linalg.lstsq(A, Y[keep], rcond=None)[0]
     w = np.ones(14)
     theta = np.linalg.lstsq(np.column_stack([np.ones(14), X]), Y, rcond=None)[0]
     for _ in range(200):                                  # an independent Huber IRLS
         r = Y - theta[0] - theta[1] * X
-        w = np.minimum(1.0, 1.0 / np.maximum(np.abs(r), 1e-300))
+        w = np.minimum(1.0, delta / np.maximum(np.abs(r), 1e-300))
         sw = np.sqrt(w)
         theta = np.linalg.lstsq(np.column_stack([sw, sw * X]), sw * Y, rcond=None)[0]
-    da = BY_ID["p10-da"].item().solution.value
-    db = BY_ID["p10-db"].item().solution.value
+    params = {"delta": delta}
+    da = BY_ID["p10-da"].item(params).solution.value
+    db = BY_ID["p10-db"].item(params).solution.value
     assert da == pytest.approx(theta[0] - inliers[0], abs=1e-7)
     assert db == pytest.approx(theta[1] - inliers[1], abs=1e-7)
 
 
+def test_frozen_offset_is_refused_where_an_inlier_leaves_delta():
+    """At δ = 0.5 inliers leave the quadratic zone: the closed form (−0.046) is not where the
+    Huber fit lands (−0.17 from the inlier fit), so the drill refuses to ask it."""
+    with pytest.raises(ValueError, match="quadratic zone"):
+        BY_ID["p10-da"].item({"delta": 0.5}).solution
+
+
+def test_l2_share_variants_keep_the_lone_outlier():
+    """Drill 1's variants move the outlier but keep it the only residual of its sign, so the
+    share is exactly one half (Σr = 0) and the shown '(= 1/2)' is true."""
+    q = BY_ID["p1-l2-share"]
+    for seed in range(8):
+        item = q.variant(np.random.default_rng(seed))
+        assert item.solution.value == pytest.approx(0.5, abs=1e-12)
+    with pytest.raises(ValueError, match="lone residual"):
+        q.item({"y6": 3.0}).solution
+
+
+def _scipy_cauchy(H, z, c, start):
+    """SciPy's Cauchy fit (f_scale is c), tolerances tight: independent of the lab's IRLS."""
+    res = least_squares(lambda t: z - H @ t, np.asarray(start, float), loss="cauchy", f_scale=c,
+                        xtol=1e-15, ftol=1e-15, gtol=1e-15, max_nfev=100_000)
+    assert res.success
+    return res.x
+
+
 def test_second_basin_boundary_is_a_saddle_node():
-    """Drill 11: just below c* a second minimum exists; just above, IRLS from the outlier
-    line reaches the good fit (checked with a long, converged run)."""
-    from drills import bench
+    """Drill 11: just below c* the cost has a second local minimum near the outlier line (a
+    positive-definite Hessian, far from the sensible fit), followed there from the c = 0.5
+    minimum that IRLS reaches from the outlier line; just above, SciPy's Cauchy fit from that
+    point slides to the sensible fit.  The design and the Hessian are written out here; the
+    fits that decide are SciPy's."""
+    import irls_lab as il
     c_star = BY_ID["p11-basin"].item().solution.value
-    X, Y = bench.BENCH_X, bench.BENCH_Y
-    good = lambda c: bench.cauchy_fit(X, Y, c)
-    start = bench.irls(X, Y, bench.cauchy_weight, 0.5, bench.outlier_line(X, Y), sweeps=100000)
-    below = bench.irls(X, Y, bench.cauchy_weight, c_star - 2e-3, start, sweeps=200000)
-    above = bench.irls(X, Y, bench.cauchy_weight, c_star + 2e-3, below, sweeps=200000)
-    assert np.max(np.abs(below - good(c_star - 2e-3))) > 1.0
-    assert np.max(np.abs(above - good(c_star + 2e-3))) < 1e-6
+    x, z = il.bench_points()
+    H = np.column_stack([np.ones_like(x), x])
+    b = (z[7] - z[6]) / (x[7] - x[6])                 # the line through the outlier and its
+    cold = [z[6] - b * x[6], b]                       # neighbour, and where IRLS takes it
+    start = il.irls(H, z, "cauchy", 0.5, theta0=cold, scale=1.0, iters=10_000, tol=1e-12)[0]
+    assert start[1] > 5                               # (SciPy's own step goes elsewhere)
+
+    def hessian(theta, c):
+        u = ((z - H @ theta) / c) ** 2
+        return H.T @ (((1 - u) / (1 + u) ** 2)[:, None] * H)
+
+    for dc in (1e-3, 1e-5):
+        below = start
+        for c in np.linspace(0.5, c_star - dc, 30):     # follow the minimum up to c* − dc
+            below = _scipy_cauchy(H, z, c, below)
+        sensible = _scipy_cauchy(H, z, c_star - dc, [1.0, 2.0])
+        assert np.max(np.abs(below - sensible)) > 10
+        assert np.all(np.linalg.eigvalsh(hessian(below, c_star - dc)) > 0)
+        above = _scipy_cauchy(H, z, c_star + dc, below)
+        assert np.max(np.abs(above - _scipy_cauchy(H, z, c_star + dc, [1.0, 2.0]))) < 1e-6
 
 
 def test_variants_are_deterministic_with_a_seed():
