@@ -2,14 +2,16 @@
 
 Every row is a :class:`Question`: a prompt written for the course, the
 lesson's parameters, a ``solve`` function that computes the answer from first
-principles (NumPy / SciPy, and the reference labs for every estimate: NIS and
-whitening from ``nis_lab``, the MAP update from ``wls_lab``, and every fit,
-kernel, share and basin instrument of the practice set from ``irls_lab``,
-through the bench glue of :mod:`drills.bench`), an optional ``vary`` that
-draws fresh parameters, the rule the
+principles, an optional ``vary`` that draws fresh parameters, the rule the
 answer is judged by, and the numbers the lesson printed for it.  Nothing in
 an answer is typed: the printed numbers are claims that the book's ledger
 checks against ``solve`` (``book/drills.md``).
+
+The solves use NumPy / SciPy for closed forms and the reference labs for
+every estimate: NIS and whitening from ``nis_lab``, the MAP update from
+``wls_lab``, and every fit, kernel, share and basin instrument of the
+practice set from ``irls_lab`` (through :mod:`drills.bench`, which only says
+which data and which solve settings a drill uses).
 
 Four sources:
 
@@ -728,7 +730,7 @@ def _p11_solve(p):
 _P11_ERR = ("0.5364 comes from IRLS stopped at 40 sweeps: near the boundary the iterate drains out "
             "of the bad basin slowly and a capped solve still reports a gap. The basin itself "
             "(gradient zero, Hessian singular) ends at c = 0.5283; converged bisection from the "
-            "outlier-line start gives 0.5282, the same to three figures.")
+            "outlier-line start agrees to three figures.")
 
 PRACTICE = [
     Question("p1-l2-share", "practice", "Ch. 4 drill 1", "L2 share of a lone outlier", "fraction",
