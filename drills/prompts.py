@@ -79,8 +79,9 @@ PROMPTS_SPEC = {
               "wrong by 20× is clearance wrong by 20×.",
               "Said where R honestly comes from (Allan variance for the IMU, a NIS sweep on "
               "recorded bags), not only the datasheet.",
-              "Put consistency in CI: the fraction of NIS windows outside the chi-square band on "
-              "recorded bags, per operating regime.",
+              "Put consistency in CI on recorded bags, per operating regime: the fraction of NIS "
+              "windows outside the chi-square band and the worst window, each against a "
+              "threshold calibrated on honest replays (Chapter 0's CI gate).",
               "Mentioned storing a square-root factor where conditioning or float32 demands it.",
           )),
     "B": ("Prompt B — from an EKF to a factor graph",
