@@ -167,6 +167,17 @@ def _fmt(value, spec: str, unit: str = "") -> str:
     return f"{text} {unit}".strip()
 
 
+DEFAULT_BASIS = ("half a unit in the last printed digit", "log10")
+
+
+def _why(e) -> str:
+    """The erratum's reason, plus the tolerance when it is not the printed precision."""
+    text = e["note"]
+    if e["tolerance"] is not None and e["tolerance_basis"] not in DEFAULT_BASIS:
+        text += f" (compared within {e['tolerance']:.3g}: {e['tolerance_basis']})"
+    return text
+
+
 def _table(header, rows, widths):
     table = nodes.table(classes=["ledger-table"])
     group = nodes.tgroup(cols=len(header))
@@ -204,7 +215,7 @@ def _render(app, doctree, docname):
                 section = nodes.rubric(text=f"{ledger['title'] or chapter}")
                 rows = [[e["section"], e["what"] or e["key"],
                          e["printed"] or (f"\u201c{e['claim']}\u201d" if e.get("claim") else "\u2014"),
-                         _fmt(e["computed"], e["fmt"], e["unit"]), e["note"]]
+                         _fmt(e["computed"], e["fmt"], e["unit"]), _why(e)]
                         for e in entries]
                 out += [section, _table(["Where", "Quantity", "The lesson printed",
                                          "Correct value", "Why it differs"],
