@@ -1,0 +1,75 @@
+"""Command line: ``python -m grader grade|batch|selftest``.
+
+Exit status: 0 whenever grading completed, whatever the score; 2 when the
+grader itself could not run (no sandbox without ``--unsafe-no-sandbox``, a
+broken suite, bad arguments).
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+VISIBILITY = ("hidden", "after_due_date", "after_published", "visible")
+
+
+def _common(p):
+    p.add_argument("--lab", required=True, choices=("nis_lab", "wls_lab", "irls_lab"))
+    p.add_argument("--unsafe-no-sandbox", action="store_true",
+                   help="run student code without bubblewrap (never on a machine you care about)")
+    p.add_argument("--hidden-visibility", choices=VISIBILITY, default=None,
+                   help="Gradescope visibility of hidden tests (default after_due_date)")
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(prog="python -m grader", description=__doc__.splitlines()[0])
+    sub = ap.add_subparsers(dest="cmd", required=True)
+
+    g = sub.add_parser("grade", help="grade one submission")
+    _common(g)
+    g.add_argument("--submission", required=True, type=Path,
+                   help="folder holding <lab>/ (as labs/<lab>/ is laid out), or a .zip of it")
+    g.add_argument("--out", required=True, type=Path, help="results folder")
+    g.add_argument("--student-id", default=None,
+                   help="seeds the randomised tests (default: the submission's name)")
+
+    b = sub.add_parser("batch", help="grade every subfolder or zip of a folder")
+    _common(b)
+    b.add_argument("submissions", type=Path)
+    b.add_argument("--out", required=True, type=Path)
+    b.add_argument("--jobs", type=int, default=2)
+    b.add_argument("--gradebook", default=None, help="nbgrader database, e.g. sqlite:///gradebook.db")
+    b.add_argument("--course-id", default="default_course")
+    b.add_argument("--force", action="store_true", help="re-grade students already graded")
+    b.add_argument("--no-progress", action="store_true")
+
+    s = sub.add_parser("selftest", help="solutions must score full marks, stubs zero")
+    s.add_argument("--lab", action="append", choices=("nis_lab", "wls_lab", "irls_lab"))
+    s.add_argument("--unsafe-no-sandbox", action="store_true")
+
+    args = ap.parse_args(argv)
+    from .runner import GraderError, Options, grade
+
+    try:
+        if args.cmd == "grade":
+            opts = Options(student_id=args.student_id, unsafe_no_sandbox=args.unsafe_no_sandbox,
+                           hidden_visibility=args.hidden_visibility)
+            res = grade(args.lab, args.submission, args.out, opts)
+            print(f"{args.lab} {opts.student_id or args.submission.name}: "
+                  f"{res['score']:g} / {res['max_score']:g}  -> {args.out / 'results.json'}")
+            return 0
+        if args.cmd == "batch":
+            from .batch import run_batch
+            return run_batch(args)
+        if args.cmd == "selftest":
+            from .selftest import run_selftest
+            return run_selftest(args.lab, unsafe=args.unsafe_no_sandbox)
+    except GraderError as exc:
+        print(f"grader: {exc}", file=sys.stderr)
+        return 2
+    return 2
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,245 @@
+"""The data-only wire format between the trusted grader and the sandboxed worker.
+
+A frame is ``MAGIC | json_len (4 B) | blob_len (8 B) | json | blobs``.  The
+JSON part describes the value; every array travels as a complete ``.npy``
+file inside ``blobs`` and is read back with ``np.load(allow_pickle=False)``.
+Nothing is ever unpickled, and every size is capped *before* it is read, so a
+hostile worker can neither run code in the grader nor make it allocate
+without bound.
+
+This module is also copied into the sandbox (the worker speaks the same
+format), so it imports only the standard library and NumPy.
+"""
+
+from __future__ import annotations
+
+import io
+import json
+import math
+import os
+import struct
+
+import numpy as np
+
+MAGIC = b"GRD1"
+HEADER = struct.Struct(">4sIQ")
+MAX_JSON = 1 << 20            # 1 MiB of structure is far more than any answer needs
+MAX_BLOBS = 64 << 20          # 64 MiB of array data per message
+MAX_DEPTH = 16
+MAX_ITEMS = 10_000            # list/tuple/dict entries per message
+MAX_STR = 4_000
+
+# Only plain numeric dtypes cross: no object, string, void, datetime or complex.
+ALLOWED_KINDS = {"b", "i", "u", "f"}
+
+
+class ProtocolError(Exception):
+    """The other side sent something that is not a well-formed message."""
+
+
+class FnRef:
+    """A function passed *by name*: the worker resolves it on its own side.
+
+    ``FnRef("ref", "huber_weight")`` becomes a stub that calls back to the
+    trusted process for the reference value (dependency gating);
+    ``FnRef("student", "huber_weight")`` is the student's own function.
+    """
+
+    def __init__(self, side: str, name: str):
+        if side not in ("ref", "student") or not name.isidentifier():
+            raise ValueError(f"bad function reference {side}:{name}")
+        self.tag = "__ref__" if side == "ref" else "__student__"
+        self.name = name
+
+
+# --------------------------------------------------------------------------
+# encoding (both sides)
+# --------------------------------------------------------------------------
+
+def _npy_bytes(arr: np.ndarray) -> bytes:
+    buf = io.BytesIO()
+    np.save(buf, np.ascontiguousarray(arr), allow_pickle=False)
+    return buf.getvalue()
+
+
+def encode(obj) -> bytes:
+    """Serialise a plain value (None/bool/int/float/str/list/tuple/dict/ndarray)."""
+    blobs: list[bytes] = []
+    count = [0]
+
+    def enc(v, depth):
+        count[0] += 1
+        if depth > MAX_DEPTH or count[0] > MAX_ITEMS:
+            raise ProtocolError("value too deeply nested or too large")
+        # exact type checks: a subclass of float/int/ndarray with a clever
+        # __eq__ is converted to the plain base type, never passed through.
+        if v is None or type(v) is bool:
+            return v
+        if isinstance(v, FnRef):
+            return {v.tag: v.name}
+        if isinstance(v, (bool, np.bool_)):
+            return bool(v)
+        if isinstance(v, np.generic):
+            a = np.asarray(v)
+            if a.dtype.kind not in ALLOWED_KINDS:
+                raise ProtocolError(f"unsupported scalar dtype {a.dtype}")
+            blobs.append(_npy_bytes(a.astype(a.dtype.newbyteorder("<"))))
+            return {"__npscalar__": len(blobs) - 1}
+        if isinstance(v, int):
+            v = int(v)
+            if abs(v) >= 2 ** 63:
+                raise ProtocolError("integer out of range")
+            return v
+        if isinstance(v, float):
+            v = float(v)
+            if math.isfinite(v):
+                return v
+            return {"__float__": repr(v)}            # 'nan', 'inf', '-inf'
+        if isinstance(v, str):
+            return str(v)[:MAX_STR]
+        if isinstance(v, np.ndarray):
+            a = np.array(v, copy=True)               # drops any subclass
+            a = np.asarray(a)
+            if a.dtype.kind not in ALLOWED_KINDS:
+                raise ProtocolError(f"unsupported array dtype {a.dtype}")
+            blobs.append(_npy_bytes(a.astype(a.dtype.newbyteorder("<"), copy=False)))
+            return {"__nd__": len(blobs) - 1}
+        if isinstance(v, tuple):
+            return {"__tuple__": [enc(x, depth + 1) for x in v]}
+        if isinstance(v, list):
+            return [enc(x, depth + 1) for x in v]
+        if isinstance(v, dict):
+            items = []
+            for k, x in v.items():
+                if type(k) is not str:
+                    raise ProtocolError("dict keys must be str")
+                items.append([str(k)[:MAX_STR], enc(x, depth + 1)])
+            return {"__dict__": items}
+        raise ProtocolError(f"cannot send a value of type {type(v).__name__}")
+
+    body = json.dumps(enc(obj, 0), allow_nan=False, separators=(",", ":")).encode()
+    if len(body) > MAX_JSON:
+        raise ProtocolError("message structure too large")
+    index = []
+    offset = 0
+    for b in blobs:
+        index.append([offset, len(b)])
+        offset += len(b)
+    if offset > MAX_BLOBS:
+        raise ProtocolError("message arrays too large")
+    head = json.dumps({"i": index}).encode()
+    payload = struct.pack(">I", len(head)) + head + body
+    return HEADER.pack(MAGIC, len(payload), offset) + payload + b"".join(blobs)
+
+
+# --------------------------------------------------------------------------
+# decoding (the trusted side treats every byte as hostile)
+# --------------------------------------------------------------------------
+
+def _load_blob(raw: bytes) -> np.ndarray:
+    try:
+        a = np.load(io.BytesIO(raw), allow_pickle=False)
+    except Exception as exc:                         # malformed header, pickle request, ...
+        raise ProtocolError(f"unreadable array: {type(exc).__name__}") from None
+    if not isinstance(a, np.ndarray) or type(a) is not np.ndarray:
+        raise ProtocolError("blob is not a plain array")
+    if a.dtype.kind not in ALLOWED_KINDS or a.dtype.fields is not None:
+        raise ProtocolError(f"array dtype {a.dtype} not allowed")
+    return a
+
+
+def decode(payload: bytes, blob_data: bytes):
+    try:
+        (hlen,) = struct.unpack(">I", payload[:4])
+        if hlen > MAX_JSON:
+            raise ProtocolError("index too large")
+        index = json.loads(payload[4:4 + hlen])["i"]
+        tree = json.loads(payload[4 + hlen:])
+    except ProtocolError:
+        raise
+    except Exception:
+        raise ProtocolError("malformed message") from None
+    if not isinstance(index, list) or len(index) > MAX_ITEMS:
+        raise ProtocolError("malformed blob index")
+    blobs = []
+    for entry in index:
+        if (not isinstance(entry, list) or len(entry) != 2
+                or not all(type(x) is int and x >= 0 for x in entry)
+                or entry[0] + entry[1] > len(blob_data)):
+            raise ProtocolError("malformed blob index")
+        blobs.append(entry)
+    count = [0]
+
+    def dec(v, depth):
+        count[0] += 1
+        if depth > MAX_DEPTH or count[0] > MAX_ITEMS:
+            raise ProtocolError("value too deeply nested or too large")
+        if v is None or type(v) in (bool, int, str):
+            return v
+        if type(v) is float:
+            return v
+        if type(v) is list:
+            return [dec(x, depth + 1) for x in v]
+        if type(v) is dict and len(v) == 1:
+            (tag, x), = v.items()
+            if tag == "__tuple__" and type(x) is list:
+                return tuple(dec(y, depth + 1) for y in x)
+            if tag == "__dict__" and type(x) is list:
+                out = {}
+                for pair in x:
+                    if type(pair) is not list or len(pair) != 2 or type(pair[0]) is not str:
+                        raise ProtocolError("malformed dict")
+                    out[pair[0]] = dec(pair[1], depth + 1)
+                return out
+            if tag == "__float__" and x in ("nan", "inf", "-inf"):
+                return float(x)
+            if tag in ("__nd__", "__npscalar__") and type(x) is int and 0 <= x < len(blobs):
+                off, n = blobs[x]
+                a = _load_blob(blob_data[off:off + n])
+                if tag == "__npscalar__":
+                    if a.ndim != 0:
+                        raise ProtocolError("scalar blob is not 0-d")
+                    return a[()]
+                return a
+            if tag in ("__ref__", "__student__") and type(x) is str and x.isidentifier():
+                return {tag: x}
+        raise ProtocolError("unknown value tag")
+
+    return dec(tree, 0)
+
+
+# --------------------------------------------------------------------------
+# framing over file descriptors
+# --------------------------------------------------------------------------
+
+def write_frame(fd: int, data: bytes) -> None:
+    view = memoryview(data)
+    while view:
+        n = os.write(fd, view)
+        view = view[n:]
+
+
+def read_exact(fd: int, n: int, wait=None) -> bytes:
+    """Read exactly n bytes; ``wait(fd)`` blocks until readable or raises."""
+    chunks = []
+    while n:
+        if wait is not None:
+            wait(fd)
+        chunk = os.read(fd, min(n, 1 << 20))
+        if not chunk:
+            raise EOFError("channel closed")
+        chunks.append(chunk)
+        n -= len(chunk)
+    return b"".join(chunks)
+
+
+def read_frame(fd: int, wait=None):
+    head = read_exact(fd, HEADER.size, wait)
+    magic, plen, blen = HEADER.unpack(head)
+    if magic != MAGIC:
+        raise ProtocolError("bad frame magic")
+    if plen > MAX_JSON * 2 + 8 or blen > MAX_BLOBS:
+        raise ProtocolError("frame exceeds the size cap")
+    payload = read_exact(fd, plen, wait)
+    blobs = read_exact(fd, blen, wait) if blen else b""
+    return decode(payload, blobs)

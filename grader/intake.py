@@ -1,0 +1,211 @@
+"""Turn whatever a student handed in into a clean copy of their package.
+
+The submission is a folder (or a ``.zip`` of one) holding ``<lab>/`` as
+``labs/<lab>/`` is laid out.  It is never installed (a build backend runs
+code) and never imported here.  Only regular ``.py`` files inside the package
+folder whose names are plain identifiers are copied; everything else is
+listed as ignored or refused, and a zip entry that would land outside the
+extraction folder refuses the whole archive.
+"""
+
+from __future__ import annotations
+
+import os
+import shutil
+import stat
+import sys
+import zipfile
+from dataclasses import dataclass, field
+from pathlib import Path, PurePosixPath
+
+MAX_FILE = 256 << 10           # one source file
+MAX_TOTAL = 2 << 20            # all copied sources
+MAX_FILES = 64
+MAX_ZIP_ENTRIES = 2000
+MAX_ZIP_UNPACKED = 64 << 20
+
+# Files whose mere presence changes how Python or pytest start up.
+REFUSED_NAMES = {"conftest.py", "sitecustomize.py", "usercustomize.py", "setup.py",
+                 "setup.cfg", "pyproject.toml", "pytest.ini", "tox.ini", "__main__.py"}
+SHADOW_ROOTS = {"numpy", "scipy", "pytest", "_pytest", "pluggy", "grader", "channel",
+                "worker"} | set(sys.stdlib_module_names)
+
+
+class SubmissionError(Exception):
+    """The submission cannot be graded at all (bad archive, no package)."""
+
+
+@dataclass
+class Intake:
+    package_dir: Path                      # the copy: <dest>/<lab>/
+    root: Path                             # <dest>, to put on sys.path
+    files: list[str] = field(default_factory=list)
+    ignored: list[str] = field(default_factory=list)
+    refused: list[str] = field(default_factory=list)
+    sources: dict[str, str] = field(default_factory=dict)
+
+
+def safe_extract(archive: Path, dest: Path) -> None:
+    """Extract a zip, refusing absolute paths, '..', links and bombs."""
+    try:
+        zf = zipfile.ZipFile(archive)
+    except (zipfile.BadZipFile, OSError) as exc:
+        raise SubmissionError(f"not a readable zip archive ({exc})") from None
+    with zf:
+        infos = zf.infolist()
+        if len(infos) > MAX_ZIP_ENTRIES:
+            raise SubmissionError(f"archive has {len(infos)} entries (limit {MAX_ZIP_ENTRIES})")
+        total = 0
+        dest_real = dest.resolve()
+        plan = []
+        for info in infos:
+            name = info.filename.replace("\\", "/")
+            p = PurePosixPath(name)
+            if p.is_absolute() or ".." in p.parts or (p.parts and ":" in p.parts[0]):
+                raise SubmissionError(f"archive entry escapes the folder: {info.filename!r}")
+            target = (dest / Path(*p.parts)).resolve() if p.parts else dest_real
+            if dest_real not in target.parents and target != dest_real:
+                raise SubmissionError(f"archive entry escapes the folder: {info.filename!r}")
+            mode = (info.external_attr >> 16) & 0o170000
+            if mode == stat.S_IFLNK:
+                plan.append((info, None))          # never materialise a link
+                continue
+            total += info.file_size
+            if total > MAX_ZIP_UNPACKED:
+                raise SubmissionError("archive unpacks to more than 64 MiB")
+            plan.append((info, target))
+        for info, target in plan:
+            if target is None or info.is_dir():
+                if target is not None:
+                    target.mkdir(parents=True, exist_ok=True)
+                continue
+            target.parent.mkdir(parents=True, exist_ok=True)
+            with zf.open(info) as src, open(target, "wb") as out:
+                # read at most the declared size + 1 byte: a lying header stops here
+                data = src.read(min(info.file_size, MAX_ZIP_UNPACKED) + 1)
+                if len(data) > info.file_size:
+                    raise SubmissionError(f"archive entry larger than declared: {info.filename!r}")
+                out.write(data)
+
+
+def find_package(root: Path, lab: str) -> Path:
+    """The folder D with D/<lab>/__init__.py, searched to depth 3, shallowest first."""
+    for depth in range(4):
+        hits = []
+        for d in _dirs_at(root, depth):
+            cand = d / lab / "__init__.py"
+            if not cand.is_symlink() and cand.is_file() and not (d / lab).is_symlink():
+                hits.append(d / lab)
+        if len(hits) == 1:
+            return hits[0]
+        if len(hits) > 1:
+            raise SubmissionError(f"more than one {lab}/ package in the submission")
+    raise SubmissionError(f"no {lab}/__init__.py found in the submission")
+
+
+def _dirs_at(root: Path, depth: int):
+    level = [root]
+    for _ in range(depth):
+        nxt = []
+        for d in level:
+            try:
+                for c in sorted(d.iterdir()):
+                    if c.is_dir() and not c.is_symlink() and not c.name.startswith("."):
+                        nxt.append(c)
+            except OSError:
+                pass
+        level = nxt[:200]
+    return level
+
+
+def copy_package(pkg: Path, dest: Path, lab: str) -> Intake:
+    """Copy the whitelisted sources of ``pkg`` to ``dest/<lab>/``."""
+    out = dest / lab
+    out.mkdir(parents=True)
+    intake = Intake(package_dir=out, root=dest)
+    total = 0
+    # also report what sits beside the package: it is never copied
+    for sib in sorted(pkg.parent.iterdir()):
+        if sib == pkg:
+            continue
+        rel = sib.name
+        if sib.is_symlink():
+            intake.refused.append(f"{rel} (symlink)")
+        elif sib.name in REFUSED_NAMES or sib.suffix == ".pth":
+            intake.refused.append(f"{rel} (changes how Python or pytest start)")
+        elif sib.suffix == ".py" and sib.stem in SHADOW_ROOTS:
+            intake.refused.append(f"{rel} (shadows the module {sib.stem})")
+        else:
+            intake.ignored.append(rel)
+    for dirpath, dirnames, filenames in os.walk(pkg, followlinks=False):
+        d = Path(dirpath)
+        rel_d = d.relative_to(pkg)
+        keep = []
+        for name in sorted(dirnames):
+            sub = d / name
+            rel = f"{lab}/{(rel_d / name).as_posix()}"
+            if sub.is_symlink():
+                intake.refused.append(f"{rel} (symlink)")
+            elif name == "__pycache__" or name.startswith("."):
+                intake.ignored.append(rel)
+            elif not name.isidentifier():
+                intake.ignored.append(rel)
+            else:
+                keep.append(name)
+        dirnames[:] = keep
+        for name in sorted(filenames):
+            src = d / name
+            rel = f"{lab}/{(rel_d / name).as_posix()}"
+            if src.is_symlink():
+                intake.refused.append(f"{rel} (symlink)")
+                continue
+            if name in REFUSED_NAMES or name.endswith(".pth"):
+                intake.refused.append(f"{rel} (changes how Python or pytest start)")
+                continue
+            if not name.endswith(".py") or not name[:-3].isidentifier():
+                intake.ignored.append(rel)
+                continue
+            st = src.lstat()
+            if not stat.S_ISREG(st.st_mode):
+                intake.refused.append(f"{rel} (not a regular file)")
+                continue
+            if st.st_size > MAX_FILE or total + st.st_size > MAX_TOTAL \
+                    or len(intake.files) >= MAX_FILES:
+                intake.refused.append(f"{rel} (too large)")
+                continue
+            data = src.read_bytes()
+            total += len(data)
+            target = out / rel_d / name
+            target.parent.mkdir(parents=True, exist_ok=True)
+            target.write_bytes(data)
+            intake.files.append(rel)
+            intake.sources[rel] = data.decode("utf-8", errors="replace")
+    # every directory Python must traverse needs an __init__.py to be a package
+    return intake
+
+
+def take_in(submission: Path, lab: str, work: Path) -> Intake:
+    """Extract (if zipped), locate and copy; ``work`` is a fresh private folder."""
+    submission = Path(submission)
+    if submission.is_symlink():
+        raise SubmissionError("the submission itself is a symlink")
+    if submission.is_file() and submission.suffix == ".zip":
+        unpacked = work / "unpacked"
+        unpacked.mkdir()
+        safe_extract(submission, unpacked)
+        root = unpacked
+    elif submission.is_dir():
+        root = submission
+    else:
+        raise SubmissionError(f"{submission.name}: neither a folder nor a .zip")
+    pkg = find_package(root, lab)
+    dest = work / "sub"
+    dest.mkdir()
+    intake = copy_package(pkg, dest, lab)
+    if f"{lab}/__init__.py" not in intake.files:
+        raise SubmissionError(f"{lab}/__init__.py was refused ({', '.join(intake.refused)})")
+    return intake
+
+
+def cleanup(work: Path) -> None:
+    shutil.rmtree(work, ignore_errors=True)

@@ -1,0 +1,1 @@
+"""Hidden test suites, one package per lab.  Never copied into a sandbox."""
