@@ -52,3 +52,84 @@ def test_eight_innovations(student, ref, credit):
     credit.part(1, lambda: expect_scalar(got[0], rho, rtol=1e-9), "rho1 wrong")
     credit.part(1, lambda: expect_scalar(got[1], thr, rtol=1e-9), "threshold wrong")
     credit.part(1, lambda: expect_bool(got[2], ok), "white / not-white verdict wrong")
+
+
+@spec(points=1, timeout=10, fail="nis() on the lesson's 2x2 example: value wrong")
+def test_two_by_two_nis(student, ref):
+    """nis(): the same 2x2 example read as an innovation is also 45"""
+    expect_scalar(student.nis(E_2x2, P_2x2), ref.nis(E_2x2, P_2x2), rtol=1e-9, what="nis(y, S)")
+
+
+BAND_ROWS = [(30, 1), (50, 1), (50, 2), (100, 2), (500, 1), (50, 6)]
+
+
+@spec(points=3, timeout=15, fail="nis_band(): a row of the lesson's band table is wrong")
+def test_band_table(student, ref, credit):
+    """nis_band(): all six rows of the band table, (30, 1) to (50, 6)"""
+    for N, m in BAND_ROWS:
+        def row(N=N, m=m):
+            got = as_tuple(student.nis_band(N, m), 2, "nis_band")
+            lo, hi = ref.nis_band(N, m)
+            expect_scalar(got[0], lo, rtol=1e-6)
+            expect_scalar(got[1], hi, rtol=1e-6)
+        credit.part(1, row, f"nis_band({N}, {m}) wrong")
+
+
+@spec(points=2, timeout=10, fail="nis_band_wh(): the Wilson-Hilferty band is wrong")
+def test_band_wilson_hilferty(student, ref, credit):
+    """nis_band_wh(): the N = 50, m = 1 row without SciPy (0.647, 1.4285), and the other rows"""
+    for N, m in BAND_ROWS:
+        def row(N=N, m=m):
+            got = as_tuple(student.nis_band_wh(N, m), 2, "nis_band_wh")
+            lo, hi = ref.nis_band_wh(N, m)
+            expect_scalar(got[0], lo, rtol=1e-9)
+            expect_scalar(got[1], hi, rtol=1e-9)
+        credit.part(3 if (N, m) == (50, 1) else 1, row, f"nis_band_wh({N}, {m}) wrong")
+
+
+def _ar1_innovations():
+    """The lesson's 200-sample AR(1) innovation (phi = 0.64, seed 0), and a healthy draw."""
+    rng = np.random.default_rng(0)
+    phi, N = 0.64, 200
+    v = np.zeros(N)
+    e = rng.standard_normal(N) * np.sqrt(1 - phi ** 2)
+    for k in range(1, N):
+        v[k] = phi * v[k - 1] + e[k]
+    return 0.30 * v, rng.standard_normal(200)
+
+
+@spec(points=2, timeout=10, fail="whiteness() on the 200-sample AR(1) log: verdict or numbers wrong")
+def test_ar1_convicted(student, ref, credit):
+    """whiteness(): 200 samples of the phi = 0.64 defect are convicted; a healthy draw is not"""
+    bad, good = _ar1_innovations()
+    for y, label in ((bad, "the AR(1) log"), (good, "the healthy log")):
+        def one(y=y):
+            got = as_tuple(student.whiteness(y), 3, "whiteness")
+            rho, thr, ok = ref.whiteness(y)
+            expect_scalar(got[0], rho, rtol=1e-9)
+            expect_scalar(got[1], thr, rtol=1e-9)
+            expect_bool(got[2], ok)
+        credit.part(1, one, f"whiteness() on {label} wrong")
+
+
+@spec(points=2, timeout=10, fail="rolling_nis() on 50 copies of the 2 cm claim: window wrong")
+def test_rolling_two_cm(student, ref, credit):
+    """rolling_nis(): fifty copies of the 2 cm claim give one window at 400, outside the band"""
+    Y, S = [[0.40]] * 50, [[0.0004]]
+    got = as_tuple(student.rolling_nis(Y, S, N=50), 3, "rolling_nis")
+    k, mean, inside = ref.rolling_nis(Y, S, N=50)
+    credit.part(1, lambda: expect_array(got[0], k, what="k", kind="i"), "window end index wrong")
+    credit.part(2, lambda: expect_array(got[1], mean, rtol=1e-9, what="mean"), "window mean wrong")
+    credit.part(1, lambda: expect_array(got[2], inside, what="inside", kind="b"),
+                "inside-band verdict wrong")
+
+
+@spec(points=2, timeout=10, fail="gate_batch() on the lesson's lidar gate example: decision wrong")
+def test_drill_gate(student, ref, credit):
+    """gate_batch(): the drill's lidar gate -- d2 = 2.50 kept, 9.25 rejected at 5.991"""
+    Y = [[0.30, 0.05], [0.60, 0.05]]
+    S = [[0.04, 0.0], [0.0, 0.01]]
+    got = as_tuple(student.gate_batch(Y, S), 2, "gate_batch")
+    d2, keep = ref.gate_batch(Y, S)
+    credit.part(1, lambda: expect_array(got[0], d2, rtol=1e-9, what="d2"), "d2 wrong")
+    credit.part(1, lambda: expect_array(got[1], keep, what="keep", kind="b"), "keep wrong")

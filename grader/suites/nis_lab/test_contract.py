@@ -1,0 +1,126 @@
+"""nis_lab hidden suite: shapes and dtypes, edge cases, conditioning."""
+
+import numpy as np
+
+from grader.harness import (as_array, as_float, as_tuple, expect_array, expect_raises,
+                            expect_scalar, spec)
+from grader.suites.common import indefinite, spd, spd_stack
+
+LinAlgError = np.linalg.LinAlgError
+
+
+@spec(points=1, timeout=10, fail="nis(): wrong return type or shape")
+def test_nis_shapes(student, rng, credit):
+    """nis(): a float for one innovation, a (K,) float64 array for a (K, m) batch"""
+    S = spd(rng, 3)
+    credit.part(1, lambda: as_float(student.nis(rng.standard_normal(3), S)),
+                "one innovation should give a single float")
+    credit.part(1, lambda: as_array(student.nis(rng.standard_normal((7, 3)), S), (7,)),
+                "a (K, m) batch should give a (K,) float array")
+
+
+@spec(points=1, timeout=10, fail="whiten(): wrong return shape")
+def test_whiten_shapes(student, rng, credit):
+    """whiten(): the output has the innovation's shape, for (m,), (K, m) and a (K, m, m) stack"""
+    credit.part(1, lambda: as_array(student.whiten(rng.standard_normal(4), spd(rng, 4)), (4,)),
+                "(m,) in should give (m,) out")
+    credit.part(1, lambda: as_array(student.whiten(rng.standard_normal((5, 2)), spd(rng, 2)),
+                                    (5, 2)), "(K, m) in should give (K, m) out")
+    credit.part(1, lambda: as_array(student.whiten(rng.standard_normal((5, 2)),
+                                                   spd_stack(rng, 5, 2)), (5, 2)),
+                "(K, m) with a (K, m, m) stack should give (K, m) out")
+
+
+@spec(points=1, timeout=10, fail="rolling_nis(): wrong return types or shapes")
+def test_rolling_shapes(student, rng):
+    """rolling_nis(): (k int64, mean float64, inside bool), each of length K - N + 1"""
+    got = as_tuple(student.rolling_nis(rng.standard_normal((60, 2)), np.eye(2), N=10), 3,
+                   "rolling_nis")
+    as_array(got[0], (51,), "k", kind="i")
+    as_array(got[1], (51,), "mean")
+    as_array(got[2], (51,), "inside", kind="b")
+
+
+@spec(points=1, timeout=10, fail="whiteness() / whiteness_vec(): wrong return types or shapes")
+def test_whiteness_shapes(student, rng, credit):
+    """whiteness() returns (float, float, bool); whiteness_vec() returns ((m,), float, (m,) bool)"""
+    def scalar():
+        rho, thr, ok = as_tuple(student.whiteness(rng.standard_normal(40)), 3, "whiteness")
+        as_float(rho)
+        as_float(thr)
+        assert isinstance(ok, (bool, np.bool_))
+    def vector():
+        rho, thr, ok = as_tuple(student.whiteness_vec(rng.standard_normal((40, 3)), spd(rng, 3)),
+                                3, "whiteness_vec")
+        as_array(rho, (3,))
+        as_float(thr)
+        as_array(ok, (3,), kind="b")
+    credit.part(1, scalar, "whiteness() return types wrong")
+    credit.part(1, vector, "whiteness_vec() return types or shapes wrong")
+
+
+@spec(points=1, timeout=10, fail="gate_batch(): wrong return types or shapes")
+def test_gate_shapes(student, rng):
+    """gate_batch(): (d2 float64 of shape (K,), keep bool of shape (K,))"""
+    got = as_tuple(student.gate_batch(rng.standard_normal((9, 2)), spd(rng, 2)), 2, "gate_batch")
+    as_array(got[0], (9,), "d2")
+    as_array(got[1], (9,), "keep", kind="b")
+
+
+@spec(points=2, timeout=10, fail="nis(): m = 1 given as a scalar, (1,) or (1, 1) disagrees")
+def test_m_equals_one(student, ref, credit):
+    """nis() and whiten(): m = 1 as a scalar S, a (1, 1) S and a (1,) innovation agree"""
+    exp = ref.nis(0.40, 0.0004)
+    credit.part(1, lambda: expect_scalar(student.nis(0.40, 0.0004), exp), "scalar y, scalar S")
+    credit.part(1, lambda: expect_scalar(student.nis([0.40], [[0.0004]]), exp), "(1,) y, (1, 1) S")
+    credit.part(1, lambda: expect_array(student.whiten([0.40], [[0.0004]]),
+                                        ref.whiten([0.40], [[0.0004]])), "whiten with m = 1")
+
+
+@spec(points=3, timeout=10,
+      fail="a non-positive-definite S must raise numpy.linalg.LinAlgError (the raise is the feature)")
+def test_non_pd_raises(student, rng, credit):
+    """nis(), whiten() and gate_batch() raise LinAlgError on an indefinite S instead of returning numbers"""
+    S = indefinite(rng, 3)
+    y = rng.standard_normal(3)
+    credit.part(1, lambda: expect_raises(LinAlgError, student.nis, y, S, what="nis"),
+                "nis() did not raise LinAlgError")
+    credit.part(1, lambda: expect_raises(LinAlgError, student.whiten, y, S, what="whiten"),
+                "whiten() did not raise LinAlgError")
+    credit.part(1, lambda: expect_raises(LinAlgError, student.gate_batch,
+                                         rng.standard_normal((4, 3)), S, what="gate_batch"),
+                "gate_batch() did not raise LinAlgError")
+
+
+@spec(points=2, timeout=10, fail="inconsistent shapes of y and S must raise ValueError")
+def test_mismatched_shapes(student, rng, credit):
+    """nis(), whiten() and gate_batch() raise ValueError when y and S do not fit together"""
+    credit.part(1, lambda: expect_raises(ValueError, student.nis, rng.standard_normal(3),
+                                         spd(rng, 2), what="nis"),
+                "nis() with a 3-vector and a 2x2 S did not raise ValueError")
+    credit.part(1, lambda: expect_raises(ValueError, student.whiten, rng.standard_normal((4, 2)),
+                                         spd_stack(rng, 5, 2), what="whiten"),
+                "whiten() with 4 innovations and 5 covariances did not raise ValueError")
+    credit.part(1, lambda: expect_raises(ValueError, student.gate_batch,
+                                         rng.standard_normal((4, 3)), spd(rng, 2),
+                                         what="gate_batch"),
+                "gate_batch() with m = 3 innovations and a 2x2 S did not raise ValueError")
+
+
+@spec(points=2, timeout=10, fail="nis() on a 2x2 ill-conditioned S: value wrong")
+def test_ill_conditioned_nis(student, ref, rng):
+    """nis() keeps its digits on a 2x2 S with condition number 1e8 (a range-bearing scale mix)"""
+    S = spd(rng, 2, cond=1e8, scale=0.04)
+    Y = rng.standard_normal((6, 2)) * 0.2
+    expect_array(student.nis(Y, S), ref.nis(Y, S), rtol=1e-6, what="nis on ill-conditioned S")
+
+
+@spec(points=2, timeout=10, fail="gate_batch() on an ill-conditioned range-bearing S: decision wrong")
+def test_ill_conditioned_gate(student, ref, rng):
+    """gate_batch() on a range (cm) and bearing (mrad) covariance, condition number about 1e4"""
+    S = np.array([[0.02 ** 2, 0.0], [0.0, 0.0002 ** 2]])
+    Y = rng.standard_normal((50, 2)) * np.array([0.02, 0.0002]) * 2.0
+    got = as_tuple(student.gate_batch(Y, S), 2, "gate_batch")
+    d2, keep = ref.gate_batch(Y, S)
+    expect_array(got[0], d2, rtol=1e-7, what="d2")
+    expect_array(got[1], keep, what="keep", kind="b")

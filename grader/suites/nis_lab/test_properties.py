@@ -1,0 +1,185 @@
+"""nis_lab hidden suite: randomised properties against the reference, and complexity.
+
+Inputs are drawn from ``rng``, which is seeded per student: two students
+never see the same numbers, so answers cannot be shared.  Tests of a
+function that builds on another one run gated (``student.gated("nis")``):
+the student's helper is replaced by the reference, answered over the
+channel, so a bug in ``nis`` is charged once, in the nis tests.
+"""
+
+import numpy as np
+
+from grader.harness import as_tuple, expect_array, expect_bool, expect_scalar, spec
+from grader.suites.common import fastest_of, spd, spd_stack
+
+
+@spec(points=2, timeout=15, fail="nis() on random batches with a shared S: values wrong")
+def test_nis_random_shared(student, ref, rng, credit):
+    """nis(): random (K, m) batches against one S, m from 1 to 6"""
+    for m in range(1, 7):
+        S = spd(rng, m)
+        Y = rng.standard_normal((int(rng.integers(3, 40)), m))
+        credit.part(1, lambda: expect_array(student.nis(Y, S), ref.nis(Y, S), rtol=1e-8),
+                    f"wrong for m = {m}")
+
+
+@spec(points=2, timeout=15, fail="nis() with one covariance per update: values wrong")
+def test_nis_random_stack(student, ref, rng):
+    """nis(): random (K, m) innovations with a (K, m, m) stack of covariances"""
+    K, m = int(rng.integers(5, 30)), int(rng.integers(2, 5))
+    Y, S = rng.standard_normal((K, m)), spd_stack(rng, K, m)
+    expect_array(student.nis(Y, S), ref.nis(Y, S), rtol=1e-8)
+
+
+@spec(points=2, timeout=15, fail="whiten(): whitened innovations wrong")
+def test_whiten_random(student, ref, rng, credit):
+    """whiten(): random innovations; u matches L^-1 y and u @ u is the NIS"""
+    m = int(rng.integers(2, 6))
+    S, Y = spd(rng, m), rng.standard_normal((12, m))
+    U = student.whiten(Y, S)
+    credit.part(2, lambda: expect_array(U, ref.whiten(Y, S), rtol=1e-8, atol=1e-12),
+                "u differs from L^-1 y with L the lower Cholesky factor")
+    credit.part(1, lambda: expect_array(np.einsum("km,km->k", np.asarray(U, float),
+                                                  np.asarray(U, float)), ref.nis(Y, S),
+                                        rtol=1e-8), "u @ u is not the NIS")
+
+
+@spec(points=1, timeout=15, fail="nees(): values wrong on random state errors")
+def test_nees_random(student, ref, rng):
+    """nees(): random state errors against a random P"""
+    n = int(rng.integers(2, 7))
+    P, e = spd(rng, n, scale=0.01), rng.standard_normal(n) * 0.1
+    expect_scalar(student.nees(e, P), ref.nees(e, P), rtol=1e-8)
+
+
+@spec(points=2, timeout=15, fail="nis_band() / nis_band_wh(): edges wrong for random N, m, alpha")
+def test_bands_random(student, ref, rng, credit):
+    """nis_band() and nis_band_wh(): random window lengths, dimensions and tail probabilities"""
+    for _ in range(3):
+        N, m = int(rng.integers(5, 400)), int(rng.integers(1, 7))
+        alpha = float(rng.uniform(0.01, 0.2))
+        z = float(rng.uniform(1.5, 3.0))
+
+        def exact(N=N, m=m, alpha=alpha):
+            got = as_tuple(student.nis_band(N, m, alpha), 2, "nis_band")
+            lo, hi = ref.nis_band(N, m, alpha)
+            expect_scalar(got[0], lo, rtol=1e-6)
+            expect_scalar(got[1], hi, rtol=1e-6)
+
+        def wh(N=N, m=m, z=z):
+            got = as_tuple(student.nis_band_wh(N, m, z), 2, "nis_band_wh")
+            lo, hi = ref.nis_band_wh(N, m, z)
+            expect_scalar(got[0], lo, rtol=1e-9)
+            expect_scalar(got[1], hi, rtol=1e-9)
+
+        credit.part(1, exact, "nis_band() wrong")
+        credit.part(1, wh, "nis_band_wh() wrong")
+
+
+@spec(points=2, timeout=15, fail="rolling_nis(): window means or verdicts wrong")
+def test_rolling_random(student, ref, rng, credit):
+    """rolling_nis() on a random log (your nis() replaced by the reference)"""
+    K, m, N = int(rng.integers(80, 300)), int(rng.integers(1, 4)), int(rng.integers(5, 60))
+    S = spd(rng, m)
+    Y = rng.multivariate_normal(np.zeros(m), S * rng.uniform(0.5, 2.0), size=K)
+    got = as_tuple(student.gated("nis").rolling_nis(Y, S, N=N), 3, "rolling_nis")
+    k, mean, inside = ref.rolling_nis(Y, S, N=N)
+    credit.part(1, lambda: expect_array(got[0], k, kind="i"), "window end indices wrong")
+    credit.part(2, lambda: expect_array(got[1], mean, rtol=1e-8), "window means wrong")
+    credit.part(1, lambda: expect_array(got[2], inside, kind="b"), "inside-band verdicts wrong")
+
+
+@spec(points=2, timeout=15, fail="whiteness(): rho1, threshold or verdict wrong on random logs")
+def test_whiteness_random(student, ref, rng, credit):
+    """whiteness(): random white and correlated scalar logs"""
+    for phi in (0.0, float(rng.uniform(0.3, 0.9))):
+        N = int(rng.integers(30, 300))
+        e = rng.standard_normal(N)
+        y = np.empty(N)
+        y[0] = e[0]
+        for i in range(1, N):
+            y[i] = phi * y[i - 1] + e[i]
+
+        def one(y=y):
+            got = as_tuple(student.whiteness(y), 3, "whiteness")
+            rho, thr, ok = ref.whiteness(y)
+            expect_scalar(got[0], rho, rtol=1e-8)
+            expect_scalar(got[1], thr, rtol=1e-8)
+            expect_bool(got[2], ok)
+        credit.part(1, one, "wrong on a white log" if phi == 0 else "wrong on a correlated log")
+
+
+@spec(points=2, timeout=15, fail="whiteness_vec(): per-axis numbers wrong")
+def test_whiteness_vec_random(student, ref, rng):
+    """whiteness_vec(): whiten, then test each axis (your whiten() and whiteness() replaced by the reference)"""
+    K, m = int(rng.integers(60, 300)), int(rng.integers(2, 5))
+    S = spd(rng, m)
+    Y = rng.multivariate_normal(np.zeros(m), S, size=K)
+    got = as_tuple(student.gated("whiten", "whiteness").whiteness_vec(Y, S), 3, "whiteness_vec")
+    rho, thr, ok = ref.whiteness_vec(Y, S)
+    expect_array(got[0], rho, rtol=1e-8)
+    expect_scalar(got[1], thr, rtol=1e-8)
+    expect_array(got[2], ok, kind="b")
+
+
+@spec(points=2, timeout=15, fail="gate_batch(): distances or decisions wrong on random batches")
+def test_gate_random(student, ref, rng, credit):
+    """gate_batch(): random candidates, a random gate probability, shared and stacked S"""
+    m, K = int(rng.integers(2, 5)), int(rng.integers(20, 200))
+    p = float(rng.uniform(0.8, 0.999))
+    S = spd(rng, m)
+    Y = rng.standard_normal((K, m)) * 2.0
+
+    def shared():
+        got = as_tuple(student.gate_batch(Y, S, p), 2, "gate_batch")
+        d2, keep = ref.gate_batch(Y, S, p)
+        expect_array(got[0], d2, rtol=1e-8)
+        expect_array(got[1], keep, kind="b")
+
+    def stacked():
+        St = spd_stack(rng, K, m)
+        got = as_tuple(student.gate_batch(Y, St, p), 2, "gate_batch")
+        d2, keep = ref.gate_batch(Y, St, p)
+        expect_array(got[0], d2, rtol=1e-8)
+        expect_array(got[1], keep, kind="b")
+
+    credit.part(2, shared, "wrong with one shared S")
+    credit.part(1, stacked, "wrong with one S per candidate")
+
+
+# --------------------------------------------------------------------------
+# complexity: scaling ratios of the fastest of three runs, never a raw time
+# --------------------------------------------------------------------------
+
+def _ratio(call_small, call_big):
+    call_small()                                   # warm the worker's imports and caches
+    return fastest_of(call_big) / max(fastest_of(call_small), 1e-6)
+
+
+@spec(points=2, timeout=60, fail="rolling_nis(): cost grows faster than linearly in the number of updates")
+def test_rolling_linear_in_K(student, rng):
+    """rolling_nis() scales linearly in K: 16x the updates costs far less than 16^2 x the time"""
+    S = spd(rng, 2)
+    Ys, Yb = rng.standard_normal((2_000, 2)), rng.standard_normal((32_000, 2))
+    r = _ratio(lambda: student.rolling_nis(Ys, S, N=50), lambda: student.rolling_nis(Yb, S, N=50))
+    # linear predicts ~16 (less, with fixed overheads); quadratic predicts ~256
+    assert r < 64, "rolling_nis() superlinear in K"
+
+
+@spec(points=2, timeout=60, fail="rolling_nis(): cost grows with the window length (prefix sums make it independent of N)")
+def test_rolling_independent_of_N(student, rng):
+    """rolling_nis() with prefix sums: a 500x longer window costs about the same"""
+    S = spd(rng, 2)
+    Y = rng.standard_normal((20_000, 2))
+    r = _ratio(lambda: student.rolling_nis(Y, S, N=10), lambda: student.rolling_nis(Y, S, N=5_000))
+    # prefix sums predict ~1; summing each window predicts hundreds
+    assert r < 4, "rolling_nis() cost grows with N"
+
+
+@spec(points=2, timeout=60, fail="gate_batch(): cost grows faster than linearly in the batch size")
+def test_gate_linear_in_K(student, rng):
+    """gate_batch() scales linearly in K (no K x K intermediate such as diag(Y S^-1 Y^T))"""
+    S = spd(rng, 3)
+    Ys, Yb = rng.standard_normal((1_000, 3)), rng.standard_normal((16_000, 3))
+    r = _ratio(lambda: student.gate_batch(Ys, S), lambda: student.gate_batch(Yb, S))
+    assert r < 64, "gate_batch() superlinear in K"
