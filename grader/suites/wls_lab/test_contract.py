@@ -1,0 +1,179 @@
+"""wls_lab hidden suite: shapes, edge cases, conditioning and randomised properties."""
+
+import numpy as np
+
+from grader.harness import as_array, as_tuple, expect_array, expect_raises, spec
+from grader.suites.common import spd
+
+LinAlgError = np.linalg.LinAlgError
+
+
+def _design(rng, m=None, n=None):
+    m = m or int(rng.integers(6, 30))
+    n = n or int(rng.integers(2, 5))
+    return rng.standard_normal((m, n)), m, n
+
+
+@spec(points=2, timeout=10, fail="wls() / wls_sqrt() / kalman_update(): wrong return shapes")
+def test_shapes(student, rng, credit):
+    """Every function returns (x_hat of shape (n,), P_hat of shape (n, n)), float64"""
+    H, m, n = _design(rng)
+    z = rng.standard_normal(m)
+
+    def pair(got):
+        x, P = as_tuple(got, 2, "result")
+        as_array(x, (n,), "x_hat")
+        as_array(P, (n, n), "P_hat")
+
+    credit.part(1, lambda: pair(student.wls(H, z)), "wls() shapes wrong")
+    credit.part(1, lambda: pair(student.wls_sqrt(H, z, 1.0)), "wls_sqrt() shapes wrong")
+    credit.part(1, lambda: pair(student.kalman_update(np.zeros(n), np.eye(n), z, H, np.eye(m))),
+                "kalman_update() shapes wrong")
+
+
+@spec(points=2, timeout=10, fail="wls(): R given as None, a scalar, variances or a matrix disagree")
+def test_R_forms(student, ref, rng, credit):
+    """wls(): R = sigma^2 as a scalar, as (m,) variances and as an (m, m) matrix give one answer"""
+    H, m, n = _design(rng)
+    z = rng.standard_normal(m)
+    s2 = float(rng.uniform(0.1, 2.0))
+    exp = ref.wls(H, z, R=s2)
+    for R, label in ((s2, "a scalar"), (np.full(m, s2), "(m,) variances"), (s2 * np.eye(m), "an (m, m) matrix")):
+        def one(R=R):
+            x, P = as_tuple(student.wls(H, z, R=R), 2, "wls")
+            expect_array(x, exp[0], rtol=1e-8)
+            expect_array(P, exp[1], rtol=1e-8)
+        credit.part(1, one, f"R as {label}: result wrong")
+
+
+@spec(points=2, timeout=10, fail="a rank-deficient H with no prior must raise numpy.linalg.LinAlgError")
+def test_rank_deficient(student, rng, credit):
+    """wls() and wls_sqrt() raise LinAlgError when a direction of x is unobserved (rank-deficient H)"""
+    H, m, n = _design(rng, n=3)
+    H[:, 2] = 0.0                                # no measurement sees the third component
+    z = rng.standard_normal(m)
+    credit.part(1, lambda: expect_raises(LinAlgError, student.wls, H, z, what="wls"),
+                "wls() did not raise LinAlgError")
+    credit.part(1, lambda: expect_raises(LinAlgError, student.wls_sqrt, H, z, 1.0,
+                                         what="wls_sqrt"), "wls_sqrt() did not raise LinAlgError")
+
+
+@spec(points=1, timeout=10, fail="wls(): a prior on the unobserved direction should make the problem solvable")
+def test_rank_deficient_with_prior(student, ref, rng):
+    """wls(): the same rank-deficient H becomes solvable once a prior covers every direction"""
+    H, m, n = _design(rng, n=3)
+    H[:, 2] = 0.0
+    z = rng.standard_normal(m)
+    x0, P0 = np.zeros(3), np.eye(3) * 4.0
+    x, P = as_tuple(student.wls(H, z, x0=x0, P0=P0), 2, "wls")
+    xr, Pr = ref.wls(H, z, x0=x0, P0=P0)
+    expect_array(x, xr, rtol=1e-7, atol=1e-10)
+    expect_array(P, Pr, rtol=1e-7, atol=1e-10)
+
+
+@spec(points=2, timeout=10, fail="inconsistent shapes must raise ValueError")
+def test_mismatched_shapes(student, rng, credit):
+    """wls(), wls_sqrt() and kalman_update() raise ValueError on shapes that do not fit together"""
+    H, m, n = _design(rng)
+    credit.part(1, lambda: expect_raises(ValueError, student.wls, H, rng.standard_normal(m + 1),
+                                         what="wls"), "wls() with len(z) != rows of H did not raise")
+    credit.part(1, lambda: expect_raises(ValueError, student.wls_sqrt, H, rng.standard_normal(m),
+                                         1.0, x0=np.zeros(n + 1), sigma0=1.0, what="wls_sqrt"),
+                "wls_sqrt() with a prior of the wrong length did not raise")
+    credit.part(1, lambda: expect_raises(ValueError, student.kalman_update, np.zeros(n),
+                                         np.eye(n + 1), rng.standard_normal(m), H, np.eye(m),
+                                         what="kalman_update"),
+                "kalman_update() with P of the wrong size did not raise")
+
+
+@spec(points=1, timeout=10, fail="a non-positive-definite R must raise numpy.linalg.LinAlgError")
+def test_non_pd_R(student, rng):
+    """wls() raises LinAlgError when R is not positive definite"""
+    H, m, n = _design(rng)
+    R = np.eye(m)
+    R[0, 0] = -1.0
+    expect_raises(LinAlgError, student.wls, H, rng.standard_normal(m), R=R, what="wls")
+
+
+def _ill_conditioned(rng, m=20, n=3, kappa=1e8):
+    U, _ = np.linalg.qr(rng.standard_normal((m, n)))
+    V, _ = np.linalg.qr(rng.standard_normal((n, n)))
+    return (U * np.geomspace(1.0, 1.0 / kappa, n)) @ V.T
+
+
+@spec(points=3, timeout=10,
+      fail="wls_sqrt() on an ill-conditioned design: digits lost (forming H^T H squares the condition number)")
+def test_sqrt_keeps_digits(student, ref, rng):
+    """wls_sqrt() on a design with condition number 1e8 recovers x to 1e-5, where the normal equations cannot"""
+    H = _ill_conditioned(rng)
+    x_true = rng.standard_normal(H.shape[1])
+    z = H @ x_true                                  # consistent: QR error ~ kappa * eps
+    xr, _ = ref.wls_sqrt(H, z, 1.0)
+    x, _ = as_tuple(student.wls_sqrt(H, z, 1.0), 2, "wls_sqrt")
+    x = as_array(x, xr.shape, "x_hat")
+    err = np.linalg.norm(x - xr) / np.linalg.norm(xr)
+    assert err < 1e-5, "digits lost"
+
+
+@spec(points=2, timeout=15, fail="wls(): OLS and WLS estimates or covariances wrong on random problems")
+def test_wls_random(student, ref, rng, credit):
+    """wls(): random OLS and full-R WLS problems"""
+    H, m, n = _design(rng)
+    z = rng.standard_normal(m)
+    R = spd(rng, m, scale=0.5)
+    for args, label in (((H, z), "OLS"), ((H, z, R), "WLS with a full R")):
+        def one(args=args):
+            x, P = as_tuple(student.wls(*args), 2, "wls")
+            xr, Pr = ref.wls(*args)
+            expect_array(x, xr, rtol=1e-8, atol=1e-12)
+            expect_array(P, Pr, rtol=1e-8, atol=1e-12)
+        credit.part(1, one, f"{label}: wrong")
+
+
+@spec(points=2, timeout=15, fail="wls(): MAP estimate or covariance wrong on random problems")
+def test_map_random(student, ref, rng):
+    """wls(): random MAP problems (R and a prior x0, P0)"""
+    H, m, n = _design(rng)
+    z = rng.standard_normal(m)
+    R, P0 = spd(rng, m, scale=0.3), spd(rng, n)
+    x0 = rng.standard_normal(n)
+    x, P = as_tuple(student.wls(H, z, R, x0=x0, P0=P0), 2, "wls")
+    xr, Pr = ref.wls(H, z, R, x0=x0, P0=P0)
+    expect_array(x, xr, rtol=1e-8, atol=1e-12)
+    expect_array(P, Pr, rtol=1e-8, atol=1e-12)
+
+
+@spec(points=2, timeout=15, fail="wls_sqrt(): estimate or covariance wrong on random problems")
+def test_sqrt_random(student, ref, rng, credit):
+    """wls_sqrt(): random per-row sigmas, with and without a prior"""
+    H, m, n = _design(rng)
+    z = rng.standard_normal(m)
+    sigma = rng.uniform(0.1, 2.0, m)
+    x0, s0 = rng.standard_normal(n), rng.uniform(0.2, 3.0, n)
+    for kwargs, label in (({}, "no prior"), ({"x0": x0, "sigma0": s0}, "with a prior")):
+        def one(kwargs=kwargs):
+            x, P = as_tuple(student.wls_sqrt(H, z, sigma, **kwargs), 2, "wls_sqrt")
+            xr, Pr = ref.wls_sqrt(H, z, sigma, **kwargs)
+            expect_array(x, xr, rtol=1e-8, atol=1e-12)
+            expect_array(P, Pr, rtol=1e-8, atol=1e-12)
+        credit.part(1, one, f"{label}: wrong")
+
+
+@spec(points=3, timeout=15, fail="kalman_update(): posterior wrong, not symmetric, or not the MAP answer")
+def test_kalman_random(student, ref, rng, credit):
+    """kalman_update(): random updates agree with the reference, are symmetric, and equal wls() on the MAP problem"""
+    n, m = int(rng.integers(2, 6)), int(rng.integers(1, 5))
+    x, P = rng.standard_normal(n), spd(rng, n)
+    H, R = rng.standard_normal((m, n)), spd(rng, m, scale=0.2)
+    z = rng.standard_normal(m)
+    got = as_tuple(student.kalman_update(x, P, z, H, R), 2, "kalman_update")
+    xr, Pr = ref.kalman_update(x, P, z, H, R)
+    xm, Pm = ref.wls(H, z, R, x0=x, P0=P)
+    credit.part(1, lambda: expect_array(got[0], xr, rtol=1e-8, atol=1e-12), "posterior mean wrong")
+    credit.part(1, lambda: expect_array(got[1], Pr, rtol=1e-8, atol=1e-12), "posterior covariance wrong")
+
+    def symmetric_and_map():
+        Pg = as_array(got[1], (n, n))
+        assert np.array_equal(Pg, Pg.T), "not symmetric"
+        expect_array(got[0], xm, rtol=1e-7, atol=1e-10)
+    credit.part(1, symmetric_and_map, "not exactly symmetric, or not the MAP estimate of wls()")
