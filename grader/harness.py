@@ -144,6 +144,11 @@ def as_tuple(got, n, what="result"):
     return tuple(got)
 
 
+def first(got, n=2, what="result"):
+    """The first element of an n-tuple answer (e.g. x_hat of (x_hat, P_hat))."""
+    return as_tuple(got, n, what)[0]
+
+
 def expect_scalar(got, expected, rtol=1e-9, atol=0.0, what="value"):
     v = as_float(got, what)
     e = float(expected)

@@ -94,7 +94,9 @@ def find_package(root: Path, lab: str) -> Path:
         hits = []
         for d in _dirs_at(root, depth):
             cand = d / lab / "__init__.py"
-            if not cand.is_symlink() and cand.is_file() and not (d / lab).is_symlink():
+            if (d / lab).is_symlink() or cand.is_symlink():
+                raise SubmissionError(f"{lab}/ or {lab}/__init__.py is a symlink: refused")
+            if cand.is_file():
                 hits.append(d / lab)
         if len(hits) == 1:
             return hits[0]

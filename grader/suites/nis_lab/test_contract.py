@@ -2,7 +2,7 @@
 
 import numpy as np
 
-from grader.harness import (as_array, as_float, as_tuple, expect_array, expect_raises,
+from grader.harness import (as_array, as_float, as_tuple, first, expect_array, expect_raises,
                             expect_scalar, spec)
 from grader.suites.common import indefinite, spd, spd_stack
 
@@ -77,34 +77,55 @@ def test_m_equals_one(student, ref, credit):
                                         ref.whiten([0.40], [[0.0004]])), "whiten with m = 1")
 
 
+def _works_then_raises(good, bad):
+    """A raise earns credit only from a function that also answers valid input:
+    a function that raises on everything has not rejected anything."""
+    def check():
+        good()
+        bad()
+    return check
+
+
 @spec(points=3, timeout=10,
       fail="a non-positive-definite S must raise numpy.linalg.LinAlgError (the raise is the feature)")
-def test_non_pd_raises(student, rng, credit):
+def test_non_pd_raises(student, ref, rng, credit):
     """nis(), whiten() and gate_batch() raise LinAlgError on an indefinite S instead of returning numbers"""
-    S = indefinite(rng, 3)
-    y = rng.standard_normal(3)
-    credit.part(1, lambda: expect_raises(LinAlgError, student.nis, y, S, what="nis"),
-                "nis() did not raise LinAlgError")
-    credit.part(1, lambda: expect_raises(LinAlgError, student.whiten, y, S, what="whiten"),
-                "whiten() did not raise LinAlgError")
-    credit.part(1, lambda: expect_raises(LinAlgError, student.gate_batch,
-                                         rng.standard_normal((4, 3)), S, what="gate_batch"),
-                "gate_batch() did not raise LinAlgError")
+    S, G = indefinite(rng, 3), spd(rng, 3)
+    y, Y = rng.standard_normal(3), rng.standard_normal((4, 3))
+    credit.part(1, _works_then_raises(
+        lambda: expect_scalar(student.nis(y, G), ref.nis(y, G), rtol=1e-8),
+        lambda: expect_raises(LinAlgError, student.nis, y, S, what="nis")),
+        "nis() did not raise LinAlgError (or fails on a valid S)")
+    credit.part(1, _works_then_raises(
+        lambda: expect_array(student.whiten(y, G), ref.whiten(y, G), rtol=1e-8),
+        lambda: expect_raises(LinAlgError, student.whiten, y, S, what="whiten")),
+        "whiten() did not raise LinAlgError (or fails on a valid S)")
+    credit.part(1, _works_then_raises(
+        lambda: expect_array(first(student.gate_batch(Y, G)), ref.gate_batch(Y, G)[0],
+                                          rtol=1e-8),
+        lambda: expect_raises(LinAlgError, student.gate_batch, Y, S, what="gate_batch")),
+        "gate_batch() did not raise LinAlgError (or fails on a valid S)")
 
 
 @spec(points=2, timeout=10, fail="inconsistent shapes of y and S must raise ValueError")
-def test_mismatched_shapes(student, rng, credit):
+def test_mismatched_shapes(student, ref, rng, credit):
     """nis(), whiten() and gate_batch() raise ValueError when y and S do not fit together"""
-    credit.part(1, lambda: expect_raises(ValueError, student.nis, rng.standard_normal(3),
-                                         spd(rng, 2), what="nis"),
-                "nis() with a 3-vector and a 2x2 S did not raise ValueError")
-    credit.part(1, lambda: expect_raises(ValueError, student.whiten, rng.standard_normal((4, 2)),
-                                         spd_stack(rng, 5, 2), what="whiten"),
-                "whiten() with 4 innovations and 5 covariances did not raise ValueError")
-    credit.part(1, lambda: expect_raises(ValueError, student.gate_batch,
-                                         rng.standard_normal((4, 3)), spd(rng, 2),
-                                         what="gate_batch"),
-                "gate_batch() with m = 3 innovations and a 2x2 S did not raise ValueError")
+    S2, S3 = spd(rng, 2), spd(rng, 3)
+    y3, Y42, Y43 = rng.standard_normal(3), rng.standard_normal((4, 2)), rng.standard_normal((4, 3))
+    credit.part(1, _works_then_raises(
+        lambda: expect_scalar(student.nis(y3, S3), ref.nis(y3, S3), rtol=1e-8),
+        lambda: expect_raises(ValueError, student.nis, y3, S2, what="nis")),
+        "nis() with a 3-vector and a 2x2 S did not raise ValueError")
+    stack = spd_stack(rng, 5, 2)
+    credit.part(1, _works_then_raises(
+        lambda: expect_array(student.whiten(Y42, S2), ref.whiten(Y42, S2), rtol=1e-8),
+        lambda: expect_raises(ValueError, student.whiten, Y42, stack, what="whiten")),
+        "whiten() with 4 innovations and 5 covariances did not raise ValueError")
+    credit.part(1, _works_then_raises(
+        lambda: expect_array(first(student.gate_batch(Y43, S3)),
+                                         ref.gate_batch(Y43, S3)[0], rtol=1e-8),
+        lambda: expect_raises(ValueError, student.gate_batch, Y43, S2, what="gate_batch")),
+        "gate_batch() with m = 3 innovations and a 2x2 S did not raise ValueError")
 
 
 @spec(points=2, timeout=10, fail="nis() on a 2x2 ill-conditioned S: value wrong")

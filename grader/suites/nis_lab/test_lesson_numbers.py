@@ -49,9 +49,11 @@ def test_eight_innovations(student, ref, credit):
     """whiteness(): the eight hand-worked innovations -- rho1 = 0.64 inside a 0.69 band: white"""
     got = as_tuple(student.whiteness(Y8), 3, "whiteness(y)")
     rho, thr, ok = ref.whiteness(Y8)
-    credit.part(1, lambda: expect_scalar(got[0], rho, rtol=1e-9), "rho1 wrong")
-    credit.part(1, lambda: expect_scalar(got[1], thr, rtol=1e-9), "threshold wrong")
-    credit.part(1, lambda: expect_bool(got[2], ok), "white / not-white verdict wrong")
+    rho_ok = credit.part(1, lambda: expect_scalar(got[0], rho, rtol=1e-9), "rho1 wrong")
+    thr_ok = credit.part(1, lambda: expect_scalar(got[1], thr, rtol=1e-9), "threshold wrong")
+    # a verdict can be guessed; it counts only on top of the right numbers
+    credit.part(1, rho_ok and thr_ok and (lambda: expect_bool(got[2], ok)),
+                "white / not-white verdict wrong")
 
 
 @spec(points=1, timeout=10, fail="nis() on the lesson's 2x2 example: value wrong")
@@ -119,8 +121,9 @@ def test_rolling_two_cm(student, ref, credit):
     got = as_tuple(student.rolling_nis(Y, S, N=50), 3, "rolling_nis")
     k, mean, inside = ref.rolling_nis(Y, S, N=50)
     credit.part(1, lambda: expect_array(got[0], k, what="k", kind="i"), "window end index wrong")
-    credit.part(2, lambda: expect_array(got[1], mean, rtol=1e-9, what="mean"), "window mean wrong")
-    credit.part(1, lambda: expect_array(got[2], inside, what="inside", kind="b"),
+    mean_ok = credit.part(2, lambda: expect_array(got[1], mean, rtol=1e-9, what="mean"),
+                          "window mean wrong")
+    credit.part(1, mean_ok and (lambda: expect_array(got[2], inside, what="inside", kind="b")),
                 "inside-band verdict wrong")
 
 
@@ -131,5 +134,6 @@ def test_drill_gate(student, ref, credit):
     S = [[0.04, 0.0], [0.0, 0.01]]
     got = as_tuple(student.gate_batch(Y, S), 2, "gate_batch")
     d2, keep = ref.gate_batch(Y, S)
-    credit.part(1, lambda: expect_array(got[0], d2, rtol=1e-9, what="d2"), "d2 wrong")
-    credit.part(1, lambda: expect_array(got[1], keep, what="keep", kind="b"), "keep wrong")
+    d2_ok = credit.part(1, lambda: expect_array(got[0], d2, rtol=1e-9, what="d2"), "d2 wrong")
+    credit.part(1, d2_ok and (lambda: expect_array(got[1], keep, what="keep", kind="b")),
+                "keep decisions wrong")

@@ -85,8 +85,9 @@ def test_rolling_random(student, ref, rng, credit):
     got = as_tuple(student.gated("nis").rolling_nis(Y, S, N=N), 3, "rolling_nis")
     k, mean, inside = ref.rolling_nis(Y, S, N=N)
     credit.part(1, lambda: expect_array(got[0], k, kind="i"), "window end indices wrong")
-    credit.part(2, lambda: expect_array(got[1], mean, rtol=1e-8), "window means wrong")
-    credit.part(1, lambda: expect_array(got[2], inside, kind="b"), "inside-band verdicts wrong")
+    mean_ok = credit.part(2, lambda: expect_array(got[1], mean, rtol=1e-8), "window means wrong")
+    credit.part(1, mean_ok and (lambda: expect_array(got[2], inside, kind="b")),
+                "inside-band verdicts wrong")
 
 
 @spec(points=2, timeout=15, fail="whiteness(): rho1, threshold or verdict wrong on random logs")
@@ -134,7 +135,7 @@ def test_gate_random(student, ref, rng, credit):
         got = as_tuple(student.gate_batch(Y, S, p), 2, "gate_batch")
         d2, keep = ref.gate_batch(Y, S, p)
         expect_array(got[0], d2, rtol=1e-8)
-        expect_array(got[1], keep, kind="b")
+        expect_array(got[1], keep, kind="b")      # counts only with the right d2 above
 
     def stacked():
         St = spd_stack(rng, K, m)
@@ -151,35 +152,59 @@ def test_gate_random(student, ref, rng, credit):
 # complexity: scaling ratios of the fastest of three runs, never a raw time
 # --------------------------------------------------------------------------
 
-def _ratio(call_small, call_big):
-    call_small()                                   # warm the worker's imports and caches
+def _ratio(call_small, call_big, check):
+    """Time ratio big/small; both answers must be right, or speed earns nothing."""
+    check(call_small(), "small")                   # also warms the worker's imports
+    check(call_big(), "big")
     return fastest_of(call_big) / max(fastest_of(call_small), 1e-6)
 
 
+def _rolling_check(ref, S, cases):
+    def check(got, which):
+        Y, N = cases[which]
+        k, mean, inside = ref.rolling_nis(Y, S, N=N)
+        got = as_tuple(got, 3, "rolling_nis")
+        expect_array(got[1], mean, rtol=1e-7, what="rolling_nis (timed run)")
+    return check
+
+
+def _gate_check(ref, S, cases):
+    def check(got, which):
+        d2, keep = ref.gate_batch(cases[which], S)
+        got = as_tuple(got, 2, "gate_batch")
+        expect_array(got[0], d2, rtol=1e-7, what="gate_batch (timed run)")
+    return check
+
+
 @spec(points=2, timeout=60, fail="rolling_nis(): cost grows faster than linearly in the number of updates")
-def test_rolling_linear_in_K(student, rng):
+def test_rolling_linear_in_K(student, ref, rng):
     """rolling_nis() scales linearly in K: 16x the updates costs far less than 16^2 x the time"""
     S = spd(rng, 2)
     Ys, Yb = rng.standard_normal((2_000, 2)), rng.standard_normal((32_000, 2))
-    r = _ratio(lambda: student.rolling_nis(Ys, S, N=50), lambda: student.rolling_nis(Yb, S, N=50))
+    check = _rolling_check(ref, S, {"small": (Ys, 50), "big": (Yb, 50)})
+    r = _ratio(lambda: student.rolling_nis(Ys, S, N=50), lambda: student.rolling_nis(Yb, S, N=50),
+               check)
     # linear predicts ~16 (less, with fixed overheads); quadratic predicts ~256
     assert r < 64, "rolling_nis() superlinear in K"
 
 
 @spec(points=2, timeout=60, fail="rolling_nis(): cost grows with the window length (prefix sums make it independent of N)")
-def test_rolling_independent_of_N(student, rng):
+def test_rolling_independent_of_N(student, ref, rng):
     """rolling_nis() with prefix sums: a 500x longer window costs about the same"""
     S = spd(rng, 2)
     Y = rng.standard_normal((20_000, 2))
-    r = _ratio(lambda: student.rolling_nis(Y, S, N=10), lambda: student.rolling_nis(Y, S, N=5_000))
+    check = _rolling_check(ref, S, {"small": (Y, 10), "big": (Y, 5_000)})
+    r = _ratio(lambda: student.rolling_nis(Y, S, N=10), lambda: student.rolling_nis(Y, S, N=5_000),
+               check)
     # prefix sums predict ~1; summing each window predicts hundreds
     assert r < 4, "rolling_nis() cost grows with N"
 
 
 @spec(points=2, timeout=60, fail="gate_batch(): cost grows faster than linearly in the batch size")
-def test_gate_linear_in_K(student, rng):
+def test_gate_linear_in_K(student, ref, rng):
     """gate_batch() scales linearly in K (no K x K intermediate such as diag(Y S^-1 Y^T))"""
     S = spd(rng, 3)
     Ys, Yb = rng.standard_normal((1_000, 3)), rng.standard_normal((16_000, 3))
-    r = _ratio(lambda: student.gate_batch(Ys, S), lambda: student.gate_batch(Yb, S))
+    check = _gate_check(ref, S, {"small": Ys, "big": Yb})
+    r = _ratio(lambda: student.gate_batch(Ys, S), lambda: student.gate_batch(Yb, S), check)
     assert r < 64, "gate_batch() superlinear in K"

@@ -2,7 +2,7 @@
 
 import numpy as np
 
-from grader.harness import as_array, as_tuple, expect_array, expect_raises, spec
+from grader.harness import as_array, as_tuple, expect_array, expect_raises, first, spec
 from grader.suites.common import spd
 
 LinAlgError = np.linalg.LinAlgError
@@ -47,15 +47,24 @@ def test_R_forms(student, ref, rng, credit):
 
 
 @spec(points=2, timeout=10, fail="a rank-deficient H with no prior must raise numpy.linalg.LinAlgError")
-def test_rank_deficient(student, rng, credit):
+def test_rank_deficient(student, ref, rng, credit):
     """wls() and wls_sqrt() raise LinAlgError when a direction of x is unobserved (rank-deficient H)"""
     H, m, n = _design(rng, n=3)
+    G = H.copy()                                 # full rank: must be answered
     H[:, 2] = 0.0                                # no measurement sees the third component
     z = rng.standard_normal(m)
-    credit.part(1, lambda: expect_raises(LinAlgError, student.wls, H, z, what="wls"),
-                "wls() did not raise LinAlgError")
-    credit.part(1, lambda: expect_raises(LinAlgError, student.wls_sqrt, H, z, 1.0,
-                                         what="wls_sqrt"), "wls_sqrt() did not raise LinAlgError")
+
+    def wls_case():
+        expect_array(first(student.wls(G, z)), ref.wls(G, z)[0], rtol=1e-8, atol=1e-12)
+        expect_raises(LinAlgError, student.wls, H, z, what="wls")
+
+    def sqrt_case():
+        expect_array(first(student.wls_sqrt(G, z, 1.0)), ref.wls_sqrt(G, z, 1.0)[0], rtol=1e-8,
+                     atol=1e-12)
+        expect_raises(LinAlgError, student.wls_sqrt, H, z, 1.0, what="wls_sqrt")
+
+    credit.part(1, wls_case, "wls() did not raise LinAlgError (or fails on a full-rank H)")
+    credit.part(1, sqrt_case, "wls_sqrt() did not raise LinAlgError (or fails on a full-rank H)")
 
 
 @spec(points=1, timeout=10, fail="wls(): a prior on the unobserved direction should make the problem solvable")
@@ -72,27 +81,44 @@ def test_rank_deficient_with_prior(student, ref, rng):
 
 
 @spec(points=2, timeout=10, fail="inconsistent shapes must raise ValueError")
-def test_mismatched_shapes(student, rng, credit):
+def test_mismatched_shapes(student, ref, rng, credit):
     """wls(), wls_sqrt() and kalman_update() raise ValueError on shapes that do not fit together"""
     H, m, n = _design(rng)
-    credit.part(1, lambda: expect_raises(ValueError, student.wls, H, rng.standard_normal(m + 1),
-                                         what="wls"), "wls() with len(z) != rows of H did not raise")
-    credit.part(1, lambda: expect_raises(ValueError, student.wls_sqrt, H, rng.standard_normal(m),
-                                         1.0, x0=np.zeros(n + 1), sigma0=1.0, what="wls_sqrt"),
-                "wls_sqrt() with a prior of the wrong length did not raise")
-    credit.part(1, lambda: expect_raises(ValueError, student.kalman_update, np.zeros(n),
-                                         np.eye(n + 1), rng.standard_normal(m), H, np.eye(m),
-                                         what="kalman_update"),
-                "kalman_update() with P of the wrong size did not raise")
+    z = rng.standard_normal(m)
+
+    def wls_case():
+        expect_array(first(student.wls(H, z)), ref.wls(H, z)[0], rtol=1e-8, atol=1e-12)
+        expect_raises(ValueError, student.wls, H, rng.standard_normal(m + 1), what="wls")
+
+    def sqrt_case():
+        good = first(student.wls_sqrt(H, z, 1.0, x0=np.zeros(n), sigma0=1.0))
+        expect_array(good, ref.wls_sqrt(H, z, 1.0, x0=np.zeros(n), sigma0=1.0)[0], rtol=1e-8,
+                     atol=1e-12)
+        expect_raises(ValueError, student.wls_sqrt, H, z, 1.0, x0=np.zeros(n + 1), sigma0=1.0,
+                      what="wls_sqrt")
+
+    def kalman_case():
+        good = first(student.kalman_update(np.zeros(n), np.eye(n), z, H, np.eye(m)))
+        expect_array(good, ref.kalman_update(np.zeros(n), np.eye(n), z, H, np.eye(m))[0],
+                     rtol=1e-8, atol=1e-12)
+        expect_raises(ValueError, student.kalman_update, np.zeros(n), np.eye(n + 1), z, H,
+                      np.eye(m), what="kalman_update")
+
+    credit.part(1, wls_case, "wls() with len(z) != rows of H did not raise ValueError")
+    credit.part(1, sqrt_case, "wls_sqrt() with a prior of the wrong length did not raise ValueError")
+    credit.part(1, kalman_case, "kalman_update() with P of the wrong size did not raise ValueError")
 
 
 @spec(points=1, timeout=10, fail="a non-positive-definite R must raise numpy.linalg.LinAlgError")
-def test_non_pd_R(student, rng):
+def test_non_pd_R(student, ref, rng):
     """wls() raises LinAlgError when R is not positive definite"""
     H, m, n = _design(rng)
+    z = rng.standard_normal(m)
     R = np.eye(m)
+    expect_array(first(student.wls(H, z, R=R)), ref.wls(H, z, R=R)[0], rtol=1e-8, atol=1e-12,
+                 what="wls with a valid R")
     R[0, 0] = -1.0
-    expect_raises(LinAlgError, student.wls, H, rng.standard_normal(m), R=R, what="wls")
+    expect_raises(LinAlgError, student.wls, H, z, R=R, what="wls")
 
 
 def _ill_conditioned(rng, m=20, n=3, kappa=1e8):
