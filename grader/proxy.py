@@ -13,6 +13,7 @@ tuples, lists and ``ndarray``s -- never an object the student made.
 from __future__ import annotations
 
 import builtins
+import sys
 import time
 from pathlib import Path
 
@@ -276,16 +277,29 @@ class Session:
             raise BadAnswer(str(reply.get("detail", ""))[:200])
         raise BadAnswer("malformed reply")
 
+    def _ref_function(self, name):
+        """The reference's function ``name``, from the package or one of its modules."""
+        if self.ref is None or not isinstance(name, str):
+            return None
+        fn = getattr(self.ref, name, None)
+        if callable(fn):
+            return fn
+        prefix = self.ref.__name__ + "."
+        for key, mod in sorted(sys.modules.items()):
+            if key.startswith(prefix) and callable(getattr(mod, name, None)):
+                return getattr(mod, name)
+        return None
+
     def _answer_callback(self, w, msg, allowed):
         name = msg.get("fn")
         args = msg.get("args", [])
         kwargs = msg.get("kwargs", {})
-        if (name not in allowed or self.ref is None or not isinstance(args, list)
-                or not isinstance(kwargs, dict) or not callable(getattr(self.ref, name, None))):
+        fn = self._ref_function(name) if name in allowed else None
+        if fn is None or not isinstance(args, list) or not isinstance(kwargs, dict):
             w.send({"ok": False, "exc": "RuntimeError", "msg": "callback not allowed"})
             return
         try:
-            value = getattr(self.ref, name)(*args, **kwargs)
+            value = fn(*args, **kwargs)
             data = {"ok": True, "value": value}
         except np.linalg.LinAlgError as exc:
             data = {"ok": False, "exc": "LinAlgError", "msg": str(exc)[:200]}

@@ -59,16 +59,35 @@ def public_tests_dir(lab, opts):
     return d if d.is_dir() else None
 
 
-def _proxy_module(lab, get_session):
-    """What ``import <lab>`` gives the public tests: calls go to the worker."""
-    from .proxy import Student
+def _proxy_module(lab, session, package_dir):
+    """What ``import <lab>`` gives the public tests: calls go to the worker.
+
+    ``__file__`` points at the trusted copy of the submission's sources, so a
+    public rules check can *read* (never import) them; exported constants
+    come from the worker's greeting, as data.
+    """
+    from .proxy import Student, StudentFailure
 
     mod = types.ModuleType(lab, f"grader proxy for the submitted {lab}")
-    student = Student(get_session)
+    student = Student(lambda: session)
+    if package_dir is not None:
+        mod.__file__ = str(Path(package_dir) / "__init__.py")
+
+    def constants():
+        # asked lazily: waiting for the greeting here would serialise the
+        # worker's start-up with ours
+        try:
+            hello = session._ensure().hello if session.import_error is None else None
+        except StudentFailure:
+            hello = None
+        return (hello or {}).get("constants") or {}
 
     def __getattr__(name):
         if name.startswith("__"):
             raise AttributeError(name)
+        consts = constants()
+        if name in consts:
+            return consts[name]
         return getattr(student, name)
 
     mod.__getattr__ = __getattr__
@@ -147,7 +166,8 @@ def grade(lab, submission, out_dir, opts: Options | None = None, runner=None):
         ref = importlib.import_module(lab)           # the reference, in this trusted process
         session.ref = ref
         rep = noinv.check_sources(taken.sources if taken else {})
-        plugin = _run_pytest(lab, session, ref, student_id, visibility, cfg, opts)
+        plugin = _run_pytest(lab, session, ref, student_id, visibility, cfg, opts,
+                             taken.package_dir if taken else None)
         outcomes = list(plugin.outcomes.values())
         grader_errors = list(plugin.errors)
         lost = plugin.lost()
@@ -217,7 +237,7 @@ def _write_log(out_dir, session, plugin, rep, grader_errors):
     (out_dir / "grader.log").write_text("\n".join(lines) + "\n")
 
 
-def _run_pytest(lab, session, ref, student_id, visibility, cfg, opts):
+def _run_pytest(lab, session, ref, student_id, visibility, cfg, opts, package_dir):
     import pytest
 
     from .plugin import GraderPlugin
@@ -238,7 +258,7 @@ def _run_pytest(lab, session, ref, student_id, visibility, cfg, opts):
     saved_env = {k: os.environ.pop(k) for k in ("PYTEST_ADDOPTS", "PYTEST_PLUGINS")
                  if k in os.environ}
     saved_mod = sys.modules.get(lab)
-    sys.modules[lab] = _proxy_module(lab, lambda: session)
+    sys.modules[lab] = _proxy_module(lab, session, package_dir)
     try:
         code = pytest.main(args, plugins=[plugin])
     finally:

@@ -206,10 +206,53 @@ def main():
               "msg": str(exc)[:500]})
         return
     names = [n for n in dir(module) if not n.startswith("_") and callable(getattr(module, n, None))]
-    send({"op": "hello", "ok": True, "functions": names, "inv_calls": INV_CALLS[0],
-          "import_seconds": time.perf_counter() - t0})
+    constants = {}
+    for n in dir(module):                 # public data the package exports (e.g. an index)
+        v = getattr(module, n, None)
+        if not n.startswith("_") and isinstance(v, (bool, int, float, str)):
+            constants[n] = v
+    send({"op": "hello", "ok": True, "functions": names, "constants": constants,
+          "inv_calls": INV_CALLS[0], "import_seconds": time.perf_counter() - t0})
+
+    def own_modules():
+        return [m for k, m in list(sys.modules.items())
+                if m is not None and (k == lab or k.startswith(lab + "."))]
+
+    def find_own(name):
+        for m in own_modules():
+            if name in vars(m):
+                return vars(m)[name]
+        return None
+
+    def patch_all(name, stub):
+        """Rebind every reference the student's modules hold to their ``name``:
+        module globals (so ``from .kernels import huber_weight`` elsewhere is
+        patched too) and entries of module-level dicts of functions or of
+        tuples of them (a kernel table).  Returns the undo list."""
+        original = find_own(name)
+        undo = []
+
+        def swap(container, key, old_value, new_value):
+            undo.append((container, key, old_value))
+            container[key] = new_value
+
+        for m in own_modules():
+            g = vars(m)
+            for attr, val in list(g.items()):
+                if original is not None and val is original:
+                    swap(g, attr, val, stub)
+                elif isinstance(val, dict) and original is not None:
+                    for k, t in list(val.items()):
+                        if t is original:
+                            swap(val, k, t, stub)
+                        elif isinstance(t, tuple) and any(e is original for e in t):
+                            swap(val, k, t, tuple(stub if e is original else e for e in t))
+        if original is None:
+            swap(vars(module), name, None, stub)
+        return undo
 
     def callback(name):
+        """A stand-in for ``name`` that asks the trusted side for the reference value."""
         def ref_function(*args, **kwargs):
             send({"op": "callback", "fn": name, "args": list(args), "kwargs": kwargs})
             reply = channel.read_frame(req)
@@ -252,10 +295,9 @@ def main():
         if not callable(fn):
             send({"ok": False, "error": "missing", "detail": msg["fn"]})
             continue
-        saved = {}
+        saved = []
         for name in msg.get("patch", []):     # dependency gating: reference by callback
-            saved[name] = getattr(module, name, None)
-            setattr(module, name, callback(name))
+            saved += patch_all(name, callback(name))
         args = [resolve(a) for a in msg.get("args", [])]
         kwargs = {k: resolve(v) for k, v in msg.get("kwargs", {}).items()}
         before = INV_CALLS[0]
@@ -266,8 +308,8 @@ def main():
             reply = {"ok": False, "error": "raised", "exc": _exc_name(exc, np),
                      "msg": str(exc)[:300]}
         finally:
-            for name, old in saved.items():
-                setattr(module, name, old)
+            for container, key, old in reversed(saved):
+                container[key] = old
         reply["inv_calls"] = INV_CALLS[0] - before
         sys.stdout.flush()
         sys.stderr.flush()

@@ -1,0 +1,236 @@
+"""irls_lab hidden suite: shapes, r = 0, bad inputs, conditioning, randomised properties."""
+
+import numpy as np
+
+from grader.channel import FnRef
+from grader.harness import (as_array, as_float, as_tuple, expect_array, expect_bool,
+                            expect_raises, expect_scalar, first, spec)
+
+LinAlgError = np.linalg.LinAlgError
+KERNELS = ("huber_rho", "huber_psi", "huber_weight", "cauchy_rho", "cauchy_psi", "cauchy_weight")
+
+
+def _line(x):
+    return np.column_stack([np.ones_like(x), x])
+
+
+def _contaminated_line(rng, N=None, rate=0.15, noise=0.3):
+    N = N or int(rng.integers(20, 60))
+    x = np.sort(rng.uniform(0.0, 10.0, N))
+    a, b = rng.uniform(-2, 2), rng.uniform(0.5, 3.0)
+    z = a + b * x + noise * rng.standard_normal(N)
+    bad = rng.choice(N, max(1, int(rate * N)), replace=False)
+    z[bad] += rng.choice([-1, 1], bad.size) * rng.uniform(5, 15, bad.size)
+    return x, z
+
+
+@spec(points=2, timeout=10, fail="a kernel returns the wrong type or shape")
+def test_kernel_shapes(student, rng, credit):
+    """Kernels: a float for a scalar residual, an array of the residuals' shape for an array"""
+    r = rng.standard_normal((3, 4))
+    for name in KERNELS:
+        def one(name=name):
+            as_float(getattr(student, name)(0.7, 1.3))
+            as_array(getattr(student, name)(r, 1.3), (3, 4))
+        credit.part(1, one, f"{name}(): type or shape wrong")
+
+
+@spec(points=2, timeout=10, fail="a kernel is wrong at r = 0 (w(0) must be 1, with no division by zero)")
+def test_kernels_at_zero(student, ref, credit):
+    """Kernels at r = 0: rho = 0, psi = 0 and w = 1, alone and inside an array"""
+    r = np.array([0.0, 0.0, 1.5, -0.0])
+    for name in KERNELS:
+        credit.part(1, lambda name=name: (
+            expect_scalar(getattr(student, name)(0.0, 1.345), getattr(ref, name)(0.0, 1.345),
+                          rtol=0, atol=0),
+            expect_array(getattr(student, name)(r, 1.345), getattr(ref, name)(r, 1.345),
+                         rtol=1e-12)), f"{name}() at r = 0 wrong")
+
+
+@spec(points=3, timeout=15, fail="a kernel is wrong on random residuals")
+def test_kernels_random(student, ref, rng, credit):
+    """Kernels on random residuals and random widths, against the reference"""
+    r = rng.standard_normal(200) * rng.uniform(0.5, 5.0)
+    tune = float(rng.uniform(0.3, 3.0))
+    for name in KERNELS:
+        credit.part(1, lambda name=name: expect_array(getattr(student, name)(r, tune),
+                                                      getattr(ref, name)(r, tune), rtol=1e-9,
+                                                      atol=1e-14), f"{name}() wrong")
+
+
+@spec(points=2, timeout=10, fail="kernels must raise ValueError for a non-positive delta or c")
+def test_kernels_reject_bad_tune(student, ref, credit):
+    """Kernels raise ValueError for delta <= 0 or c <= 0 (and still answer a valid one)"""
+    for name in ("huber_weight", "cauchy_weight"):
+        def one(name=name):
+            expect_scalar(getattr(student, name)(2.0, 1.0), getattr(ref, name)(2.0, 1.0))
+            expect_raises(ValueError, getattr(student, name), 2.0, 0.0, what=name)
+            expect_raises(ValueError, getattr(student, name), 2.0, -1.0, what=name)
+        credit.part(1, one, f"{name}() accepted a non-positive width")
+
+
+@spec(points=2, timeout=10, fail="mad_sigma() wrong on random residuals")
+def test_mad_random(student, ref, rng, credit):
+    """mad_sigma(): random residual vectors of odd and even length, with outliers"""
+    for N in (int(rng.integers(5, 50)) * 2 + 1, int(rng.integers(5, 50)) * 2):
+        r = rng.standard_normal(N)
+        r[: N // 8] += 20.0
+        credit.part(1, lambda r=r: expect_scalar(student.mad_sigma(r), ref.mad_sigma(r), rtol=1e-9),
+                    f"wrong for N = {N}")
+
+
+@spec(points=2, timeout=10, fail="weighted_lstsq() wrong on random problems")
+def test_weighted_lstsq_random(student, ref, rng):
+    """weighted_lstsq(): random designs and weights, some of them zero"""
+    N, p = int(rng.integers(8, 40)), int(rng.integers(2, 5))
+    H, z = rng.standard_normal((N, p)), rng.standard_normal(N)
+    w = rng.uniform(0, 1, N)
+    w[rng.choice(N, N // 5, replace=False)] = 0.0
+    expect_array(student.weighted_lstsq(H, z, w), ref.weighted_lstsq(H, z, w), rtol=1e-8,
+                 atol=1e-12)
+
+
+@spec(points=2, timeout=10, fail="weighted_lstsq() on an ill-conditioned design: digits lost")
+def test_weighted_lstsq_keeps_digits(student, ref, rng):
+    """weighted_lstsq() on a design with condition number 1e8 keeps the digits QR keeps (H^T W H would lose them)"""
+    N, p = 30, 3
+    U, _ = np.linalg.qr(rng.standard_normal((N, p)))
+    V, _ = np.linalg.qr(rng.standard_normal((p, p)))
+    H = (U * np.geomspace(1.0, 1e-8, p)) @ V.T
+    theta = rng.standard_normal(p)
+    z, w = H @ theta, rng.uniform(0.5, 1.0, N)
+    exp = ref.weighted_lstsq(H, z, w)
+    got = as_array(student.weighted_lstsq(H, z, w), exp.shape)
+    assert np.linalg.norm(got - exp) / np.linalg.norm(exp) < 1e-5, "digits lost"
+
+
+@spec(points=2, timeout=10, fail="weighted_lstsq() / irls(): bad inputs must raise")
+def test_bad_inputs(student, ref, rng, credit):
+    """weighted_lstsq() raises LinAlgError when fewer than p rows carry weight, ValueError on mismatched shapes"""
+    H, z = _line(np.arange(6.0)), rng.standard_normal(6)
+    w = np.ones(6)
+
+    def rank():
+        expect_array(student.weighted_lstsq(H, z, w), ref.weighted_lstsq(H, z, w), rtol=1e-9)
+        expect_raises(LinAlgError, student.weighted_lstsq, H, z, np.eye(6)[0], what="weighted_lstsq")
+
+    def shapes():
+        expect_array(student.weighted_lstsq(H, z, w), ref.weighted_lstsq(H, z, w), rtol=1e-9)
+        expect_raises(ValueError, student.weighted_lstsq, H, z[:5], w, what="weighted_lstsq")
+        expect_raises(ValueError, student.weighted_lstsq, H, z, -w, what="weighted_lstsq")
+
+    credit.part(1, rank, "one weighted row cannot fit a line: must raise LinAlgError")
+    credit.part(1, shapes, "mismatched shapes or negative weights must raise ValueError")
+
+
+@spec(points=2, timeout=15, fail="irls(): wrong return types or trace shapes")
+def test_irls_contract(student, rng):
+    """irls() returns (theta (p,), w (N,), sweeps int, trace with theta (sweeps, p), sum_w (sweeps,), converged bool)"""
+    x, z = _contaminated_line(rng)
+    N = x.size
+    theta, w, sweeps, trace = as_tuple(
+        student.gated("weighted_lstsq", "mad_sigma")
+        .irls(_line(x), z, FnRef("ref", "huber_weight"), 1.345), 4, "irls")
+    as_array(theta, (2,), "theta")
+    as_array(w, (N,), "w")
+    if isinstance(sweeps, bool) or not isinstance(sweeps, (int, np.integer)):
+        raise AssertionError("sweeps is not an int")
+    if not isinstance(trace, dict):
+        raise AssertionError("trace is not a dict")
+    as_array(trace.get("theta"), (int(sweeps), 2), "trace theta")
+    as_array(trace.get("sum_w"), (int(sweeps),), "trace sum_w")
+    assert isinstance(trace.get("converged"), (bool, np.bool_)), "trace converged is not a bool"
+
+
+@spec(points=3, timeout=20, fail="irls() wrong on random contaminated lines")
+def test_irls_random(student, ref, rng, credit):
+    """irls() on random lines with 15 % outliers: Huber from OLS and Cauchy from a consensus start, MAD scale"""
+    x, z = _contaminated_line(rng)
+    H = _line(x)
+    g = student.gated("weighted_lstsq", "mad_sigma")
+    start = ref.lmeds_line(x, z)
+    for kernel, tune, theta0 in (("huber", 1.345, None), ("cauchy", 2.3849, start)):
+        def one(kernel=kernel, tune=tune, theta0=theta0):
+            got = as_tuple(g.irls(H, z, FnRef("ref", f"{kernel}_weight"), tune, theta0=theta0,
+                                  iters=200, tol=1e-11), 4, "irls")
+            rt, rw, _, _ = ref.irls(H, z, kernel, tune, theta0=theta0, iters=200, tol=1e-11)
+            expect_array(got[0], rt, rtol=1e-6, atol=1e-8)
+            expect_array(got[1], rw, rtol=1e-5, atol=1e-8)
+        credit.part(1, one, f"{kernel}: fit or weights wrong")
+
+    def by_name():           # the kernel may also be given by name, with the student's own kernels
+        got = as_tuple(student.gated("weighted_lstsq", "mad_sigma", "huber_weight")
+                       .irls(H, z, "huber", 1.345, iters=200, tol=1e-11), 4, "irls")
+        expect_array(got[0], ref.irls(H, z, "huber", 1.345, iters=200, tol=1e-11)[0],
+                     rtol=1e-6, atol=1e-8)
+    credit.part(1, by_name, "kernel given by name: fit wrong")
+
+
+@spec(points=2, timeout=15, fail="lmeds_line() / two_point_line() wrong on random data")
+def test_consensus_random(student, ref, rng, credit):
+    """lmeds_line() is deterministic and matches the reference on random contaminated lines; two_point_line() is exact"""
+    x, z = _contaminated_line(rng, N=int(rng.integers(10, 40)), rate=0.3)
+    i, j = sorted(rng.choice(x.size, 2, replace=False).tolist())
+    credit.part(1, lambda: expect_array(student.lmeds_line(x, z), ref.lmeds_line(x, z),
+                                        rtol=1e-9, atol=1e-12), "lmeds_line() wrong")
+    credit.part(1, lambda: expect_array(student.two_point_line(x, z, i, j),
+                                        ref.two_point_line(x, z, i, j), rtol=1e-9, atol=1e-12),
+                "two_point_line() wrong")
+
+
+@spec(points=2, timeout=15, fail="shares() / robust_cost() wrong on random data")
+def test_instruments_random(student, ref, rng, credit):
+    """shares() columns sum to 1 and match the reference; robust_cost() matches for l2, Huber and Cauchy"""
+    x, z = _contaminated_line(rng)
+    H = _line(x)
+    theta = ref.irls(H, z, "huber", 1.0, scale=1.0)[0]
+    for kernel in ("l2", "huber", "cauchy"):
+        credit.part(1, lambda kernel=kernel: expect_array(
+            student.shares(H, z, theta, kernel, 1.0), ref.shares(H, z, theta, kernel, 1.0),
+            rtol=1e-8, atol=1e-12), f"shares() with {kernel} wrong")
+        credit.part(1, lambda kernel=kernel: expect_scalar(
+            student.robust_cost(H, z, theta, kernel, 1.0), ref.robust_cost(H, z, theta, kernel, 1.0),
+            rtol=1e-9), f"robust_cost() with {kernel} wrong")
+
+
+@spec(points=2, timeout=15, fail="frozen_offset() wrong on another data set")
+def test_frozen_offset_random(student, ref, rng):
+    """frozen_offset(): a random clean line with one far outlier, at a random delta"""
+    x = np.linspace(0.0, 10.0, int(rng.integers(10, 25)))
+    z = 1.0 + 2.0 * x + 0.1 * rng.standard_normal(x.size)
+    k = int(rng.integers(0, x.size))
+    z[k] -= 12.0
+    delta = float(rng.uniform(0.5, 1.5))
+    got = as_tuple(student.gated("weighted_lstsq").frozen_offset(_line(x), z, k, delta), 2,
+                   "frozen_offset")
+    d, holds = ref.frozen_offset(_line(x), z, k, delta)
+    expect_array(got[0], d, rtol=1e-8, atol=1e-12)
+    expect_bool(got[1], holds)
+
+
+@spec(points=2, timeout=15, fail="weight_health() / weight_monitor() wrong on random inputs")
+def test_weight_monitors_random(student, ref, rng, credit):
+    """weight_health() on random weights; weight_monitor() windows on a random mean-weight log"""
+    w = np.clip(rng.uniform(0.0, 1.3, int(rng.integers(10, 60))), 0.0, 1.0)
+    rate = float(rng.uniform(0.0, 0.4))
+
+    def health():
+        got = student.weight_health(w, rate)
+        exp = ref.weight_health(w, rate)
+        assert isinstance(got, dict), "not a dict"
+        for key in ("mean_weight", "n_eff_frac", "frac_downweighted"):
+            expect_scalar(got.get(key), exp[key], rtol=1e-9)
+        expect_bool(got.get("looks_right"), exp["looks_right"])
+
+    def monitor():
+        m = np.clip(0.93 + 0.05 * rng.standard_normal(int(rng.integers(30, 90))), 0.0, 1.0)
+        window = int(rng.integers(3, 15))
+        got = student.weight_monitor(m, window)
+        exp = ref.weight_monitor(m, window)
+        assert isinstance(got, dict), "not a dict"
+        expect_array(got.get("k"), exp["k"], kind="i")
+        expect_array(got.get("mean"), exp["mean"], rtol=1e-9)
+        assert list(got.get("verdict", [])) == exp["verdict"], "verdicts wrong"
+
+    credit.part(1, health, "weight_health() wrong")
+    credit.part(1, monitor, "weight_monitor() wrong")
