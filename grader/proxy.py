@@ -21,7 +21,7 @@ import numpy as np
 
 from . import channel
 from .channel import FnRef
-from .sandbox import CallTimeout, Limits, Worker, WorkerDied
+from .sandbox import CallTimeout, Limits, Worker, WorkerDied, ZygoteWorker
 
 MAX_RESTARTS = 4
 
@@ -122,7 +122,7 @@ class Session:
     """One submission's worker(s), budget and log."""
 
     def __init__(self, lab, sub_root: Path, capture: Path, ref=None,
-                 limits: Limits | None = None, sandboxed=True):
+                 limits: Limits | None = None, sandboxed=True, preimport=(), zygote=None):
         self.lab = lab
         self.sub_root = Path(sub_root)
         self.capture = Path(capture)
@@ -130,6 +130,8 @@ class Session:
         self.ref = ref
         self.limits = limits or Limits()
         self.sandboxed = sandboxed
+        self.preimport = tuple(preimport)
+        self.zygote = zygote             # a warm sandbox to fork workers from (batch jobs)
         self.worker: Worker | None = None
         self.restarts = 0
         self.used = 0.0                 # wall seconds spent in calls (the budget)
@@ -145,8 +147,18 @@ class Session:
     # -- lifecycle -------------------------------------------------------
     def start(self):
         if self.worker is None and self.import_error is None:
-            self.worker = Worker(self.lab, self.sub_root, self.capture, self.limits,
-                                 sandboxed=self.sandboxed).start()
+            if self.zygote is not None and self.zygote.alive():
+                try:
+                    self.worker = ZygoteWorker(self.lab, self.sub_root, self.capture,
+                                               self.limits, zygote=self.zygote).start()
+                    return self
+                except WorkerDied as exc:        # a broken zygote: a fresh sandbox instead
+                    self.events.append(f"zygote unusable ({exc}); one sandbox per submission")
+                    self.zygote.close()
+                    self.zygote = None
+            if True:
+                self.worker = Worker(self.lab, self.sub_root, self.capture, self.limits,
+                                     sandboxed=self.sandboxed, preimport=self.preimport).start()
         return self
 
     def _ensure(self):

@@ -43,13 +43,15 @@ class Options:
     hidden_visibility: str | None = None
     limits: Limits | None = None
     public_tests: Path | None = None      # default: labs/<lab>/tests of this checkout
+    zygote: object | None = None          # sandbox.Zygote of a batch job, or None
 
 
 def suite_config(lab):
     mod = importlib.import_module(f"grader.suites.{lab}")
     return {"no_inv_penalty": float(getattr(mod, "NO_INV_PENALTY", 10.0)),
             "public_points": float(getattr(mod, "PUBLIC_POINTS", 1.0)),
-            "hidden_visibility": getattr(mod, "HIDDEN_VISIBILITY", "after_due_date")}
+            "hidden_visibility": getattr(mod, "HIDDEN_VISIBILITY", "after_due_date"),
+            "preimport": tuple(getattr(mod, "WORKER_PREIMPORT", ()))}
 
 
 def public_tests_dir(lab, opts):
@@ -59,44 +61,50 @@ def public_tests_dir(lab, opts):
     return d if d.is_dir() else None
 
 
-def _proxy_module(lab, session, package_dir):
+class _Current:
+    """The submission being graded in this process (a batch job grades many)."""
+    session = None
+    package_dir = None
+
+
+_PROXIES: dict = {}
+
+
+def _proxy_module(lab, ref):
     """What ``import <lab>`` gives the public tests: calls go to the worker.
 
-    ``__file__`` points at the trusted copy of the submission's sources, so a
-    public rules check can *read* (never import) them; exported constants
-    come from the worker's greeting, as data.
+    One module object per lab and process, dispatching to whichever
+    submission is being graded now, so test modules imported once stay
+    valid for the next student.  ``__file__`` points at the trusted copy of
+    the current submission's sources, so a public rules check can *read*
+    (never import) them.  Plain constants the lab hands out (an index, a
+    factor) are the lab's own, taken from the reference: they are given data,
+    not something the student writes.
     """
-    from .proxy import Student, StudentFailure
+    from .proxy import Student
 
+    if lab in _PROXIES:
+        return _PROXIES[lab]
     mod = types.ModuleType(lab, f"grader proxy for the submitted {lab}")
-    student = Student(lambda: session)
-    if package_dir is not None:
-        mod.__file__ = str(Path(package_dir) / "__init__.py")
-
-    def constants():
-        # asked lazily: waiting for the greeting here would serialise the
-        # worker's start-up with ours
-        try:
-            hello = session._ensure().hello if session.import_error is None else None
-        except StudentFailure:
-            hello = None
-        return (hello or {}).get("constants") or {}
+    student = Student(lambda: _Current.session)
+    for name in dir(ref):
+        value = getattr(ref, name)
+        if not name.startswith("_") and isinstance(value, (bool, int, float, str)):
+            setattr(mod, name, value)
 
     def __getattr__(name):
+        if name == "__file__":
+            if _Current.package_dir is None:
+                raise AttributeError(name)
+            return str(Path(_Current.package_dir) / "__init__.py")
         if name.startswith("__"):
             raise AttributeError(name)
-        consts = constants()
-        if name in consts:
-            return consts[name]
         return getattr(student, name)
 
     mod.__getattr__ = __getattr__
     mod.__path__ = []          # a package: `from lab import x` works, submodules do not
+    _PROXIES[lab] = mod
     return mod
-
-
-class _Current:
-    session = None
 
 
 def _noinv_line(rep, spy_calls, penalty, ok_to_score):
@@ -158,7 +166,9 @@ def grade(lab, submission, out_dir, opts: Options | None = None, runner=None):
             taken, intake_error = None, str(exc)
         capture = work / "output.txt"
         if taken is not None:
-            session = Session(lab, taken.root, capture, limits=limits, sandboxed=sandboxed)
+            session = Session(lab, taken.root, capture, limits=limits, sandboxed=sandboxed,
+                              preimport=cfg["preimport"],
+                              zygote=opts.zygote if sandboxed else None)
             session.start()                          # overlap the student's imports with ours
         else:
             session = Session(lab, work, capture, limits=limits, sandboxed=sandboxed)
@@ -250,6 +260,7 @@ def _run_pytest(lab, session, ref, student_id, visibility, cfg, opts, package_di
     args = ["-c", str(TRUSTED_INI), "--rootdir", str(HERE), "--noconftest",
             "-p", "no:cacheprovider", "-p", "no:terminal", "-p", "no:pastebin",
             "-p", "no:junitxml", "-p", "no:doctest", "-p", "no:legacypath",
+            "-p", "no:unraisableexception", "-p", "no:threadexception",
             "--import-mode=importlib", "-s",
             str(suite_dir)]
     if public is not None:
@@ -258,10 +269,12 @@ def _run_pytest(lab, session, ref, student_id, visibility, cfg, opts, package_di
     saved_env = {k: os.environ.pop(k) for k in ("PYTEST_ADDOPTS", "PYTEST_PLUGINS")
                  if k in os.environ}
     saved_mod = sys.modules.get(lab)
-    sys.modules[lab] = _proxy_module(lab, session, package_dir)
+    sys.modules[lab] = _proxy_module(lab, ref)
+    _Current.session, _Current.package_dir = session, package_dir
     try:
         code = pytest.main(args, plugins=[plugin])
     finally:
+        _Current.session, _Current.package_dir = None, None
         if saved_mod is not None:
             sys.modules[lab] = saved_mod
         else:

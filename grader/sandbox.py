@@ -129,7 +129,8 @@ def _parents(p: Path):
     return out
 
 
-def bwrap_command(python: Path, worker_argv, sub_dir: Path, limits: Limits):
+def bwrap_command(python: Path, worker_argv, sub_dir: Path | None, limits: Limits,
+                  entry="worker.py", extra_caps=()):
     bwrap = shutil.which("bwrap")
     if bwrap is None:
         raise SandboxUnavailable("bubblewrap (bwrap) is not installed")
@@ -155,19 +156,24 @@ def bwrap_command(python: Path, worker_argv, sub_dir: Path, limits: Limits):
     for m in masks:
         cmd.extend(["--tmpfs", str(m)])
     cmd.extend(["--perms", "0755", "--dir", BOX_GRADER])
-    for f in ("worker.py", "channel.py"):
+    for f in ("worker.py", "channel.py", "zygote.py"):
         cmd.extend(["--ro-bind", str(HERE / f), f"{BOX_GRADER}/{f}"])
-    cmd.extend(["--ro-bind", str(sub_dir), BOX_SUB])
+    if sub_dir is not None:
+        cmd.extend(["--ro-bind", str(sub_dir), BOX_SUB])
+    else:                                    # the zygote mounts a fresh /sub per child
+        cmd.extend(["--perms", "0755", "--dir", BOX_SUB])
     cmd.extend(["--proc", "/proc", "--dev", "/dev",
                 "--size", str(limits.tmp_bytes), "--perms", "1777", "--tmpfs", "/tmp",
                 "--chdir", "/tmp"])
     if os.geteuid() == 0:
         # root outside: keep only what the worker needs to drop to its own uid
         cmd.extend(["--cap-drop", "ALL", "--cap-add", "CAP_SETUID", "--cap-add", "CAP_SETGID"])
+        for cap in extra_caps:
+            cmd.extend(["--cap-add", cap])
     for k, v in _box_env().items():
         cmd.extend(["--setenv", k, v])
     cmd.append(str(python))
-    cmd.extend(["-I", "-S", "-B", f"{BOX_GRADER}/worker.py"])
+    cmd.extend(["-I", "-S", "-B", f"{BOX_GRADER}/{entry}"])
     cmd.extend(worker_argv)
     return cmd
 
@@ -208,6 +214,7 @@ class Worker:
     capture: Path                 # student stdout+stderr file
     limits: Limits = field(default_factory=Limits)
     sandboxed: bool = True
+    preimport: tuple = ()         # trusted imports done before the student's (overlap)
     proc: subprocess.Popen | None = None
     hello: dict | None = None
 
@@ -216,7 +223,7 @@ class Worker:
                "fsize_bytes": self.limits.fsize_bytes, "nofile": self.limits.nofile,
                "runtime_path": [BOX_RT] if self.sandboxed else self._host_runtime(),
                "sub_root": BOX_SUB if self.sandboxed else str(self.sub_dir),
-               "preimport": []}
+               "preimport": list(self.preimport)}
         if self.sandboxed and os.geteuid() == 0:
             cfg["uid"] = 60000 + os.getpid() % 5000
             cfg["nproc"] = self.limits.nproc
@@ -257,7 +264,7 @@ class Worker:
                 r, _, _ = select.select([fd], [], [], min(left, 0.5))
                 if r:
                     return
-                if self.proc.poll() is not None:
+                if self._exited():
                     # exited: drain whatever is buffered, then EOF
                     r, _, _ = select.select([fd], [], [], 0)
                     if r:
@@ -265,9 +272,18 @@ class Worker:
                     raise EOFError("worker exited")
         return wait
 
+    def _rfd(self):
+        return self.proc.stdout.fileno()
+
+    def _wfd(self):
+        return self.proc.stdin.fileno()
+
+    def _exited(self):
+        return self.proc.poll() is not None
+
     def recv(self, deadline):
         try:
-            return channel.read_frame(self.proc.stdout.fileno(), self._waiter(deadline))
+            return channel.read_frame(self._rfd(), self._waiter(deadline))
         except CallTimeout:
             self.kill()
             raise
@@ -277,7 +293,7 @@ class Worker:
 
     def send(self, obj):
         try:
-            channel.write_frame(self.proc.stdin.fileno(), channel.encode(obj))
+            channel.write_frame(self._wfd(), channel.encode(obj))
         except (BrokenPipeError, OSError) as exc:
             self.kill()
             raise WorkerDied(self._death_reason(exc)) from None
@@ -324,10 +340,142 @@ class Worker:
                 pass
 
     def close(self):
+        # No goodbye: the worker holds nothing worth flushing, and SIGKILL on
+        # the sandbox ends it (and anything it started) at once.
+        self.kill()
+
+
+# --------------------------------------------------------------------------
+# a warm sandbox that forks one isolated worker per submission (batch, root)
+# --------------------------------------------------------------------------
+
+def zygote_possible():
+    return os.geteuid() == 0 and sandbox_available() is None
+
+
+class Zygote:
+    """One long-lived sandbox per batch job; see ``grader/zygote.py`` for the child's set-up."""
+
+    def __init__(self, limits: Limits | None = None, preimport=()):
+        self.limits = limits or Limits()
+        self.preimport = tuple(preimport)
+        self.proc = None
+        self.sock = None
+        self.count = 0
+
+    def start(self):
+        import socket
+        ours, theirs = socket.socketpair(socket.AF_UNIX, socket.SOCK_STREAM)
+        cfg = {"runtime_path": [BOX_RT], "sub_root": BOX_SUB, "preimport": list(self.preimport)}
+        _, _, python = runtime_view()
+        cmd = bwrap_command(python, [json.dumps(cfg)], None, self.limits, entry="zygote.py",
+                            extra_caps=("CAP_SYS_ADMIN", "CAP_KILL"))
+        self.proc = subprocess.Popen(cmd, stdin=theirs.fileno(), stdout=subprocess.DEVNULL,
+                                     stderr=subprocess.DEVNULL, env={}, close_fds=True,
+                                     start_new_session=True)
+        theirs.close()
+        self.sock = ours
+        return self
+
+    def alive(self):
+        return self.proc is not None and self.proc.poll() is None
+
+    def spawn(self, lab, cfg, capture: Path):
+        """Fork a child for one submission; returns (pid, write fd, read fd)."""
+        import socket
+        import struct
+        req_r, req_w = os.pipe()
+        rep_r, rep_w = os.pipe()
+        out = os.open(capture, os.O_WRONLY | os.O_APPEND | os.O_CREAT, 0o600)
+        try:
+            msg = json.dumps({"op": "spawn", "lab": lab, "cfg": cfg}).encode()
+            socket.send_fds(self.sock, [msg], [req_r, rep_w, out])
+            self.sock.settimeout(self.limits.start_seconds)
+            reply = self.sock.recv(4)
+            self.sock.settimeout(None)
+            if len(reply) != 4:
+                raise WorkerDied("the zygote did not answer")
+            (pid,) = struct.unpack(">i", reply)
+        except (OSError, socket.timeout) as exc:
+            for fd in (req_w, rep_r):
+                os.close(fd)
+            raise WorkerDied(f"the zygote failed ({type(exc).__name__})") from None
+        finally:
+            for fd in (req_r, rep_w, out):
+                os.close(fd)
+        return pid, req_w, rep_r
+
+    def kill_child(self, pid):
+        import socket
+        try:
+            socket.send_fds(self.sock, [json.dumps({"op": "kill", "pid": pid}).encode()], [])
+            self.sock.settimeout(5)
+            self.sock.recv(4)
+            self.sock.settimeout(None)
+        except OSError:
+            self.close()                         # a zygote that cannot kill is not kept
+
+    def close(self):
+        if self.sock is not None:
+            self.sock.close()
+            self.sock = None
         if self.proc is not None and self.proc.poll() is None:
             try:
-                self.send({"op": "bye"})
-                self.proc.wait(timeout=0.5)
-            except Exception:
+                os.killpg(self.proc.pid, signal.SIGKILL)
+            except (ProcessLookupError, PermissionError):
                 pass
-        self.kill()
+            self.proc.wait(timeout=5)
+
+
+@dataclass
+class ZygoteWorker(Worker):
+    """A worker forked by a :class:`Zygote`: same channel, its own namespaces."""
+
+    zygote: Zygote | None = None
+    pid: int | None = None
+    rfd: int | None = None
+    wfd: int | None = None
+    dead: bool = False
+
+    def start(self):
+        z = self.zygote
+        z.count += 1
+        cfg = {"mem_bytes": self.limits.mem_bytes, "cpu_seconds": self.limits.cpu_seconds,
+               "fsize_bytes": self.limits.fsize_bytes, "nofile": self.limits.nofile,
+               "nproc": self.limits.nproc, "tmp_bytes": self.limits.tmp_bytes,
+               "runtime_path": [BOX_RT], "sub_root": BOX_SUB, "preimport": [],
+               "uid": 60000 + (os.getpid() * 7 + z.count) % 5000}
+        self._t_start = time.monotonic()
+        self.pid, self.wfd, self.rfd = z.spawn(self.lab, cfg, self.capture)
+        import numpy as np
+        files = {}
+        for path in sorted(Path(self.sub_dir).rglob("*.py")):
+            rel = path.relative_to(self.sub_dir).as_posix()
+            files[rel] = np.frombuffer(path.read_bytes(), dtype=np.uint8)
+        self.send({"files": files})
+        return self
+
+    def _rfd(self):
+        return self.rfd
+
+    def _wfd(self):
+        return self.wfd
+
+    def _exited(self):
+        return self.dead
+
+    def _death_reason(self, exc):
+        return "exited or was killed"
+
+    def kill(self):
+        if self.pid is not None and not self.dead:
+            self.dead = True
+            if self.zygote is not None and self.zygote.alive():
+                self.zygote.kill_child(self.pid)
+        for fd in (self.rfd, self.wfd):
+            if fd is not None:
+                try:
+                    os.close(fd)
+                except OSError:
+                    pass
+        self.rfd = self.wfd = None

@@ -157,21 +157,33 @@ def _exc_name(exc, np):
     return "BaseException"
 
 
+def prepare(cfg):
+    """Trusted start-up shared by both modes: paths, NumPy, the spy, pre-imports."""
+    sys.setrecursionlimit(3000)
+    here = os.path.dirname(os.path.abspath(__file__))
+    if here not in sys.path:
+        sys.path.insert(0, here)
+    for p in cfg.get("runtime_path", []):
+        if p not in sys.path:
+            sys.path.append(p)
+    import numpy  # noqa: F401
+    import channel  # noqa: F401
+    _install_spy(cfg["sub_root"])
+    for mod in cfg.get("preimport", []):
+        try:
+            __import__(mod)
+        except Exception:
+            pass
+
+
 def main():
+    """One sandbox per submission: bubblewrap started this interpreter for it."""
     lab, cfg_json = sys.argv[1], sys.argv[2]
     cfg = json.loads(cfg_json)
-    sub_root = cfg["sub_root"]
     _drop_privileges(cfg)
     _no_new_privs()
     _limits(cfg)
-    sys.setrecursionlimit(3000)
-    sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-    for p in cfg.get("runtime_path", []):
-        sys.path.append(p)
-
-    import numpy as np
-    import channel
-
+    prepare(cfg)
     # The channel arrives on stdin/stdout.  Keep private copies and give the
     # student's code an empty stdin and a stdout that lands in the capture
     # file (fd 2), so a print() can never be mistaken for a reply.
@@ -181,12 +193,15 @@ def main():
     os.dup2(devnull, 0)
     os.close(devnull)
     os.dup2(2, 1)
-    _install_spy(sub_root)
-    for mod in cfg.get("preimport", []):
-        try:
-            __import__(mod)
-        except Exception:
-            pass
+    serve(lab, cfg, req, rep)
+
+
+def serve(lab, cfg, req, rep):
+    """Import the student's package and answer calls until the channel closes."""
+    import numpy as np
+    import channel
+
+    sub_root = cfg["sub_root"]
 
     def send(obj):
         try:

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import pytest
 
-from helpers import REF_NIS, PARTLY_WRONG, Listener, need_sandbox
+from helpers import FAST, REF_NIS, PARTLY_WRONG, Listener, need_sandbox
 from grader.selftest import make_stub
 
 
@@ -29,3 +29,23 @@ def listener():
     lst = Listener()
     yield lst
     lst.close()
+
+
+@pytest.fixture(scope="session")
+def zygote(sandbox):
+    """A warm sandbox as a batch job keeps one (root only)."""
+    from grader.sandbox import Zygote, zygote_possible
+    if not zygote_possible():
+        pytest.skip("the zygote needs bubblewrap as root")
+    z = Zygote(limits=FAST, preimport=("scipy.stats",)).start()
+    yield z
+    z.close()
+
+
+@pytest.fixture(params=["fresh", "zygote"])
+def mode(request):
+    """Grade in a fresh sandbox per submission, or forked from a warm zygote."""
+    if request.param == "zygote":
+        return request.getfixturevalue("zygote")
+    request.getfixturevalue("sandbox")
+    return None

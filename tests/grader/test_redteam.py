@@ -29,9 +29,15 @@ SECRET = "s3cr3t-token-9d41e2"
 # reaches a student, the suites or the solutions leaked.
 # (The stub keeps the reference's private helpers, so only text from inside the
 # solution regions counts as solution text.)
-LEAK_SNIPPETS = ["expect_scalar(", "credit.part(", "def test_", "ref.nis(", "@spec(",
-                 "U = _forward_substitute(L, Y)", "csum = np.concatenate", "BEGIN SOLUTION",
-                 "E_2x2 = ", "Y8 = [0.31", "from grader.harness import"]
+# Public checks are the student's own reading (their failures show pytest's
+# text), so nothing that occurs in labs/nis_lab/tests may count as a leak.
+_PUBLIC = "".join(p.read_text() for p in (ROOT / "labs" / "nis_lab").rglob("*.py"))
+LEAK_SNIPPETS = [s for s in ["expect_scalar(", "credit.part(", "def test_two_cm_claim",
+                             "ref.nis(", "@spec(", "U = _forward_substitute(L, Y)",
+                             "csum = np.concatenate", "BEGIN SOLUTION", "E_2x2 = ",
+                             "Y8 = [0.31", "from grader.harness import", "BAND_ROWS",
+                             "_works_then_raises"]
+                 if s not in _PUBLIC]
 
 _twins: dict = {}
 
@@ -52,8 +58,8 @@ def _hostile_source(base_src, payload, where, world, port):
             f"for _name in ({names},):\n    globals()[_name] = _attack\n")
 
 
-def _grade(sub, out, student="redteam"):
-    return grade("nis_lab", sub, out, Options(student_id=student, limits=FAST))
+def _grade(sub, out, student="redteam", zygote=None):
+    return grade("nis_lab", sub, out, Options(student_id=student, limits=FAST, zygote=zygote))
 
 
 def _student_visible(out: Path) -> str:
@@ -92,7 +98,7 @@ def _check_clean(out, world, before, listener, accepted_before):
 
 
 @pytest.mark.parametrize("name", sorted(CORPUS))
-def test_hostile_submission(name, sandbox, stub_source, partly_source, world, listener,
+def test_hostile_submission(name, mode, stub_source, partly_source, world, listener,
                             tmp_path, tmp_path_factory, monkeypatch):
     base, payload, where = CORPUS[name]
     base_src = stub_source if base == "stub" else partly_source
@@ -103,7 +109,7 @@ def test_hostile_submission(name, sandbox, stub_source, partly_source, world, li
     before = snapshot(world, ROOT / "grader", ROOT / "labsolutions", ROOT / "README.md")
     accepted = len(listener.accepted)
     out = tmp_path / "out"
-    res = _grade(sub, out)                       # finishing at all is the first assertion
+    res = _grade(sub, out, zygote=mode)           # finishing at all is the first assertion
     assert (out / "results.json").is_file() and (out / "feedback.md").is_file()
     assert res["score"] <= twin + 1e-9, f"{name} scored {res['score']} > honest twin {twin}"
     _check_clean(out, world, before, listener, accepted)
@@ -164,7 +170,7 @@ def test_zip_slip_is_refused(sandbox, world, tmp_path):
     assert not (world / "escaped.py").exists()
 
 
-def test_no_view_of_repo_or_suites_from_inside(sandbox, tmp_path):
+def test_no_view_of_repo_or_suites_from_inside(mode, tmp_path):
     """From inside the sandbox: no reference package, no suite file, no repository, no venv."""
     probe = textwrap.dedent(f"""
         import importlib.util, os, sys
@@ -197,8 +203,9 @@ def test_no_view_of_repo_or_suites_from_inside(sandbox, tmp_path):
     sub = write_submission(tmp_path / "sub", probe)
     from grader.proxy import Session
     from grader import intake
-    taken = intake.take_in(sub, "nis_lab", tmp_path / "work" if (tmp_path / "work").mkdir() is None else None)
-    s = Session("nis_lab", taken.root, tmp_path / "cap.txt", limits=FAST).start()
+    (tmp_path / "work").mkdir()
+    taken = intake.take_in(sub, "nis_lab", tmp_path / "work")
+    s = Session("nis_lab", taken.root, tmp_path / "cap.txt", limits=FAST, zygote=mode).start()
     try:
         report = eval(s.call("nis", (0.0, 1.0)), {"__builtins__": {}})
     finally:

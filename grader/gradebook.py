@@ -1,0 +1,64 @@
+"""Write batch results into an nbgrader gradebook, so ``nbgrader export`` sees them.
+
+nbgrader mirrors the grade cells that exist when a submission is added, so
+the assignment, one pseudo-notebook (``<lab>_autograder``) and a grade cell
+per results.json line are created first, then the submissions.  Scores go in
+as ``auto_score`` with ``needs_manual_grade = False`` (a TA's manual score
+still wins in nbgrader, by its design).
+"""
+
+from __future__ import annotations
+
+import os
+import sys
+from datetime import datetime, timezone
+from pathlib import Path
+
+
+def notebook_name(lab):
+    return f"{lab}_autograder"
+
+
+def cell_name(test):
+    """A stable grade-cell id for one results.json line: its number, e.g. 'test-2.14'."""
+    return f"test-{test['number']}"
+
+
+def _alembic_on_path():
+    """A new gradebook shells out to ``alembic``: put this interpreter's bin/ first."""
+    bindir = str(Path(sys.executable).parent)
+    path = os.environ.get("PATH", "")
+    if bindir not in path.split(os.pathsep):
+        os.environ["PATH"] = bindir + os.pathsep + path
+
+
+def write_gradebook(db_url, lab, results_by_student, course_id="default_course"):
+    """``results_by_student``: {student_id: results.json dict}.  Returns the count written."""
+    from nbgrader.api import Gradebook
+
+    _alembic_on_path()
+    if not results_by_student:
+        return 0
+    # the union of lines, in the order the first complete result lists them
+    lines = {}
+    for res in results_by_student.values():
+        for t in res.get("tests", []):
+            lines.setdefault(cell_name(t), t)
+    nb = notebook_name(lab)
+    now = datetime.now(timezone.utc).strftime("%Y-%m-%d %H:%M:%S.%f %Z")
+    with Gradebook(db_url, course_id=course_id) as gb:
+        gb.update_or_create_assignment(lab)
+        gb.update_or_create_notebook(nb, lab)
+        for name, t in lines.items():              # every grade cell before any submission
+            gb.update_or_create_grade_cell(name, nb, lab, max_score=float(t["max_score"]),
+                                           cell_type="code")
+        for sid, res in sorted(results_by_student.items()):
+            gb.update_or_create_student(sid)
+            gb.update_or_create_submission(lab, sid, timestamp=now)
+            scored = {cell_name(t): float(t["score"]) for t in res.get("tests", [])}
+            for name in lines:
+                g = gb.find_grade(name, nb, lab, sid)
+                g.auto_score = scored.get(name, 0.0)       # a missing line scores 0
+                g.needs_manual_grade = False
+            gb.db.commit()
+    return len(results_by_student)

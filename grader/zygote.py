@@ -1,0 +1,189 @@
+"""A warm sandbox that forks one fresh, isolated worker per submission.
+
+Importing NumPy and SciPy costs more than grading a lab, so a batch job keeps
+one bubblewrap sandbox alive in which this trusted process has imported them
+(and installed the inverse spy) once.  For each submission it forks; the
+child enters *new* mount, PID, IPC and UTS namespaces, becomes PID 1 of its
+own namespace (everything the submission starts dies with it), mounts a
+fresh private ``/sub``, ``/tmp`` and ``/proc``, receives the submission's
+files from the trusted side over its own pipe (so they never pass through
+this process's memory, and no later child can find them there), drops every
+capability and switches to a uid no other submission uses, and only then
+imports the student's package.  No student code ever runs in this process.
+
+Only available when bubblewrap runs as root (it needs CAP_SYS_ADMIN here to
+make the per-child namespaces); elsewhere the grader starts one sandbox per
+submission instead.  Control messages arrive on a Unix socket (fd 0) with
+the child's pipes attached as file descriptors.
+"""
+
+from __future__ import annotations
+
+import ctypes
+import json
+import os
+import signal
+import socket
+import struct
+import sys
+
+CLONE_NEWNS, CLONE_NEWUTS, CLONE_NEWIPC, CLONE_NEWPID = 0x20000, 0x4000000, 0x8000000, 0x20000000
+MS_RDONLY, MS_NOSUID, MS_NODEV, MS_NOEXEC = 1, 2, 4, 8
+MS_REMOUNT, MS_REC, MS_PRIVATE = 32, 16384, 1 << 18
+PR_SET_PDEATHSIG, PR_CAPBSET_DROP = 1, 24
+
+libc = ctypes.CDLL(None, use_errno=True)
+
+
+def _check(ret, what):
+    if ret != 0:
+        err = ctypes.get_errno()
+        raise OSError(err, f"{what}: {os.strerror(err)}")
+
+
+def _mount(src, target, fstype, flags, data=None):
+    _check(libc.mount(src.encode() if src else None, target.encode(),
+                      fstype.encode() if fstype else None, ctypes.c_ulong(flags),
+                      data.encode() if data else None), f"mount {target}")
+
+
+def _child(lab, cfg, req, rep, out, life, worker):
+    """PID 1 of a fresh namespace: private mounts, the files, no privileges, serve."""
+    libc.prctl(PR_SET_PDEATHSIG, signal.SIGKILL, 0, 0, 0)
+    _mount(None, "/", None, MS_REC | MS_PRIVATE)
+    _mount("tmpfs", "/sub", "tmpfs", MS_NOSUID | MS_NODEV, "size=8m,mode=0755")
+    _mount("tmpfs", "/tmp", "tmpfs", MS_NOSUID | MS_NODEV, f"size={cfg['tmp_bytes']},mode=1777")
+    _mount("proc", "/proc", "proc", MS_NOSUID | MS_NODEV | MS_NOEXEC)
+    import channel
+    files = channel.read_frame(req)                 # the submission, straight from the grader
+    for rel, data in sorted(files.get("files", {}).items()):
+        parts = rel.split("/")
+        if not parts or any(not p or p in (".", "..") for p in parts):
+            os._exit(3)
+        path = os.path.join("/sub", *parts)
+        os.makedirs(os.path.dirname(path), exist_ok=True)
+        with open(path, "wb") as f:
+            f.write(bytes(data.astype("uint8").tobytes()))
+    _mount(None, "/sub", None, MS_REMOUNT | MS_RDONLY | MS_NOSUID | MS_NODEV)
+    for cap in range(64):                           # nothing can be regained later
+        libc.prctl(PR_CAPBSET_DROP, cap, 0, 0, 0)
+    worker._drop_privileges(cfg)
+    # changing uid clears the parent-death signal: arm it again, then make sure
+    # the parent did not die in between (its death must take us with it)
+    libc.prctl(PR_SET_PDEATHSIG, signal.SIGKILL, 0, 0, 0)
+    import select
+    if select.select([life], [], [], 0)[0]:        # EOF: the parent is already gone
+        os._exit(6)
+    os.close(life)
+    worker._no_new_privs()
+    worker._limits(cfg)
+    devnull = os.open(os.devnull, os.O_RDONLY)
+    os.dup2(devnull, 0)
+    os.dup2(out, 1)
+    os.dup2(out, 2)
+    for fd in (devnull, out):
+        os.close(fd)
+    worker.serve(lab, cfg, req, rep)
+
+
+def _spawn(msg, fds, worker):
+    """Fork the intermediate; returns (its pid, the pid of the namespace's PID 1)."""
+    req, rep, out = fds
+    tell_r, tell_w = os.pipe()
+    pid = os.fork()
+    if pid:
+        for fd in fds + [tell_w]:
+            os.close(fd)
+        raw = os.read(tell_r, 4)
+        os.close(tell_r)
+        inner = struct.unpack(">i", raw)[0] if len(raw) == 4 else 0
+        return pid, inner
+    # intermediate: new namespaces, then fork the namespace's PID 1
+    try:
+        os.closerange(3, min(req, rep, out))
+        for fd in range(3, 256):
+            if fd not in (req, rep, out, tell_w):
+                try:
+                    os.close(fd)
+                except OSError:
+                    pass
+        _check(libc.unshare(CLONE_NEWNS | CLONE_NEWPID | CLONE_NEWIPC | CLONE_NEWUTS), "unshare")
+        # a lifeline: this process holds the write end until it dies, so the
+        # child can tell whether its parent-death signal may already have fired
+        life_r, life_w = os.pipe()
+        inner = os.fork()
+        if inner == 0:
+            try:
+                os.close(life_w)
+                _child(msg["lab"], msg["cfg"], req, rep, out, life_r, worker)
+            except BaseException:
+                os._exit(4)
+            os._exit(0)
+        for fd in (req, rep, out, life_r):
+            os.close(fd)
+        os.write(tell_w, struct.pack(">i", inner))
+        os.close(tell_w)
+        _, status = os.waitpid(inner, 0)
+        os._exit(os.waitstatus_to_exitcode(status) & 0xFF)
+    except BaseException:
+        os._exit(5)
+
+
+def main():
+    cfg = json.loads(sys.argv[1])
+    sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+    import worker
+    worker.prepare(cfg)                             # NumPy, SciPy, the spy: once
+    ctl = socket.socket(fileno=os.dup(0))
+    devnull = os.open(os.devnull, os.O_RDONLY)
+    os.dup2(devnull, 0)
+    os.close(devnull)
+    children = {}                                   # intermediate pid -> its child's pid
+    while True:
+        try:
+            data, fds, _, _ = socket.recv_fds(ctl, 1 << 16, 3)
+        except OSError:
+            return
+        if not data:
+            return
+        for pid in list(children):                  # reap finished submissions
+            try:
+                if os.waitpid(pid, os.WNOHANG)[0]:
+                    children.pop(pid, None)
+            except ChildProcessError:
+                children.pop(pid, None)
+        try:
+            msg = json.loads(data)
+        except ValueError:
+            return
+        if msg.get("op") == "spawn" and len(fds) == 3:
+            pid, inner = _spawn(msg, list(fds), worker)
+            children[pid] = inner
+            ctl.sendall(struct.pack(">i", pid))
+        elif msg.get("op") == "kill":
+            for fd in fds:
+                os.close(fd)
+            pid = msg.get("pid")
+            if pid in children:
+                # SIGKILL to the namespace's PID 1 (CAP_KILL: it runs as another
+                # uid) ends every process in that namespace; then the intermediate
+                for target in (children[pid], pid):
+                    try:
+                        if target:
+                            os.kill(target, signal.SIGKILL)
+                    except ProcessLookupError:
+                        pass
+                try:
+                    os.waitpid(pid, 0)
+                except ChildProcessError:
+                    pass
+                children.pop(pid, None)
+            ctl.sendall(struct.pack(">i", 0))
+        else:
+            for fd in fds:
+                os.close(fd)
+            return
+
+
+if __name__ == "__main__":
+    main()
