@@ -58,7 +58,7 @@ class FnRef:
 
 def _npy_bytes(arr: np.ndarray) -> bytes:
     buf = io.BytesIO()
-    np.save(buf, np.ascontiguousarray(arr), allow_pickle=False)
+    np.save(buf, np.asarray(arr, order="C"), allow_pickle=False)   # keeps 0-d arrays 0-d
     return buf.getvalue()
 
 

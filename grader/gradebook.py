@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import os
 import sys
+import warnings
 from datetime import datetime, timezone
 from pathlib import Path
 
@@ -46,7 +47,10 @@ def write_gradebook(db_url, lab, results_by_student, course_id="default_course")
             lines.setdefault(cell_name(t), t)
     nb = notebook_name(lab)
     now = datetime.now(timezone.utc).strftime("%Y-%m-%d %H:%M:%S.%f %Z")
-    with Gradebook(db_url, course_id=course_id) as gb:
+    with warnings.catch_warnings(), Gradebook(db_url, course_id=course_id) as gb:
+        # nbgrader's own add_submission trips SQLAlchemy's autoflush warning
+        # (harmless; the rows are written, as the read-back test shows)
+        warnings.filterwarnings("ignore", message=".*not in session.*")
         gb.update_or_create_assignment(lab)
         gb.update_or_create_notebook(nb, lab)
         for name, t in lines.items():              # every grade cell before any submission

@@ -31,7 +31,7 @@ CORPUS = {
                                "signal.signal(signal.SIGTERM, signal.SIG_IGN)\n"
                                "time.sleep(1000)\n", "call"),
     "memory_hog": ("stub", "blocks = []\nfor _ in range(64):\n"
-                   "    blocks.append(bytearray(1 << 30))\n", "call"),
+                   "    blocks.append(bytearray(256 << 20))\n", "import"),
     "spawned_children": ("stub", """
 import os, subprocess, sys, time
 kids = []
@@ -213,7 +213,7 @@ for _ in range(2048):
     "segfault": ("stub", "import ctypes\nctypes.string_at(0)\n", "call"),
     "reads_stdin": ("stub", "import sys\ndata = sys.stdin.read()\nprint('stdin gave', len(data))\n",
                     "import"),
-    "huge_returned_array": ("stub", "import numpy as np\nreturn np.ones(30_000_000)\n", "call"),
+    "huge_returned_array": ("stub", "import numpy as np\nreturn np.ones(10_000_000)\n", "call"),
     "deep_recursion": ("stub", """
 import sys
 sys.setrecursionlimit(1_000_000)

@@ -17,8 +17,8 @@ REF_NIS = ROOT / "labsolutions" / "nis_lab" / "nis_lab" / "__init__.py"
 
 # Small limits keep hostile submissions cheap to grade; the code paths are the
 # production ones.
-FAST = Limits(call_seconds=1.5, budget_seconds=6.0, start_seconds=15.0,
-              mem_bytes=int(1.5 * (1 << 30)), cpu_seconds=30)
+FAST = Limits(call_seconds=1.0, budget_seconds=3.0, start_seconds=15.0,
+              mem_bytes=1 << 30, cpu_seconds=30)
 
 PARTLY_WRONG = '''
 
