@@ -5,6 +5,7 @@
 #   make venv    only the bootstrap: .venv from the pinned, hashed requirements.lock
 #   make figures regenerate every figure into _build/figures
 #   make lock    re-resolve requirements.in into requirements.lock (needs network)
+#   make bench   time the grader against nbgrader autograde (prints, asserts nothing)
 
 PYTHON  ?= python3.11
 VENV    := .venv
@@ -44,3 +45,6 @@ clean-cache:
 
 clean:
 	rm -rf _build
+
+bench: venv
+	$(BIN)/python bench/grader_bench.py

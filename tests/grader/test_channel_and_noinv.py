@@ -142,3 +142,37 @@ def test_checker_flags_dynamic_access_for_review(name):
 def test_checker_survives_unparsable_and_deep_sources():
     rep = check_sources({"a.py": "def (:\n", "b.py": "x = " + "(" * 5000 + "1" + ")" * 5000})
     assert set(rep.unparsable) == {"a.py", "b.py"}
+
+
+# --------------------------------------------------------------------------
+# the sandbox's view of the machine
+# --------------------------------------------------------------------------
+
+def test_runtime_view_binds_no_package_directory_whole():
+    """Only numpy/scipy are bound from site-packages, so an installed (editable or
+    not) grader, its suites or the solutions are never inside a bound folder;
+    every Python package folder under /usr is masked."""
+    import importlib.util
+    import site
+    import sys
+    from pathlib import Path
+
+    from grader.sandbox import REFERENCE_PACKAGES, runtime_view
+
+    binds, masks, _ = runtime_view()
+    secret = [Path(importlib.util.find_spec("grader").submodule_search_locations[0]).resolve()]
+    for name in REFERENCE_PACKAGES:
+        spec = importlib.util.find_spec(name)
+        if spec is not None:
+            secret.append(Path(spec.origin).resolve().parent)
+    sites = [Path(p).resolve() for p in site.getsitepackages()] + [Path(sys.prefix).resolve()]
+    for src, dst in binds:
+        for s in secret:
+            assert not (s == src or src in s.parents) or any(m == s or m in s.parents for m in masks), \
+                f"{s} is visible through the bind of {src}"
+        for sp in sites:
+            covered = sp == src or src in sp.parents
+            assert not covered or any(m == sp or m in sp.parents for m in masks), \
+                f"site directory {sp} is visible through {src}"
+        if str(dst).startswith("/rt/"):
+            assert src.name in ("numpy", "numpy.libs", "scipy", "scipy.libs")
