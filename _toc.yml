@@ -6,15 +6,19 @@ parts:
     chapters:
       - file: book/notation
   - caption: Chapters
-    numbered: true
     chapters:
       - file: book/ch0_lying_filter
-  - caption: Back matter
-    chapters:
-      - file: book/errata
-      - file: book/ledger
+      - file: book/ch1_covariance
+      - file: book/ch2_least_squares
   - caption: Labs
     chapters:
       - file: book/labs/nis_lab
       - file: book/labs/wls_lab
       - file: book/labs/irls_lab
+  - caption: Practice
+    chapters:
+      - file: book/drills
+  - caption: Back matter
+    chapters:
+      - file: book/errata
+      - file: book/ledger

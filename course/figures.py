@@ -63,14 +63,16 @@ def build(name: str, out: Path = FIGURES) -> Path:
     return save(REGISTRY[name](), name, out)
 
 
-def glue_figure(name: str) -> Path:
-    """Build figure ``name``, save it, and glue it for ``{glue:figure} name``."""
+def glue_figure(name: str) -> None:
+    """Build figure ``name``, save it, and glue it for ``{glue:figure} name``.
+
+    Returns nothing, so a cell that ends with this call shows no output.
+    """
     from IPython.display import Image
     from myst_nb import glue
 
     path = build(name)
     glue(name, Image(filename=str(path)), display=False)
-    return path
 
 
 def main(argv=None) -> int:
@@ -87,4 +89,8 @@ def main(argv=None) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    # Run the registry of the importable module, not of this __main__ copy,
+    # because the figure modules register with ``course.figures``.
+    from course.figures import main as _main
+
+    sys.exit(_main())
