@@ -156,9 +156,8 @@ class Session:
                     self.events.append(f"zygote unusable ({exc}); one sandbox per submission")
                     self.zygote.close()
                     self.zygote = None
-            if True:
-                self.worker = Worker(self.lab, self.sub_root, self.capture, self.limits,
-                                     sandboxed=self.sandboxed, preimport=self.preimport).start()
+            self.worker = Worker(self.lab, self.sub_root, self.capture, self.limits,
+                                 sandboxed=self.sandboxed, preimport=self.preimport).start()
         return self
 
     def _ensure(self):
@@ -171,7 +170,6 @@ class Session:
             self.start()
         w = self.worker
         if w.hello is None:
-            t0 = time.monotonic()
             start_size = self._size()
             try:
                 hello = w.wait_hello()

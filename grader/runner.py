@@ -158,7 +158,7 @@ def grade(lab, submission, out_dir, opts: Options | None = None, runner=None):
     notes = []
     session = None
     try:
-        from .proxy import Session, StudentImportFailed
+        from .proxy import Session
         try:
             taken = intake_mod.take_in(submission, lab, work)
             intake_error = None

@@ -10,7 +10,6 @@ in anything the student sees (results.json, feedback.md).
 
 from __future__ import annotations
 
-import json
 import os
 import textwrap
 import zipfile

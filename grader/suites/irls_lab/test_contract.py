@@ -4,7 +4,7 @@ import numpy as np
 
 from grader.channel import FnRef
 from grader.harness import (as_array, as_float, as_tuple, expect_array, expect_bool,
-                            expect_raises, expect_scalar, first, spec)
+                            expect_raises, expect_scalar, spec)
 
 LinAlgError = np.linalg.LinAlgError
 KERNELS = ("huber_rho", "huber_psi", "huber_weight", "cauchy_rho", "cauchy_psi", "cauchy_weight")
