@@ -32,6 +32,7 @@ class Outcome:
     visibility: str = "visible"
     instructor: str = ""          # never shown to the student
     reported: bool = False
+    seconds: float = 0.0
     order: int = 0
 
 
@@ -131,6 +132,7 @@ class GraderPlugin:
                 out.output = "the test did not finish cleanly"
             return
         out.reported = True
+        out.seconds = float(getattr(rep, "duration", 0.0) or 0.0)
         meta = getattr(getattr(item, "function", None), "_grader_spec", None) or {}
         credit = item.funcargs.get("credit") if hasattr(item, "funcargs") else None
         exc = call.excinfo.value if call.excinfo is not None else None

@@ -174,6 +174,8 @@ def grade(lab, submission, out_dir, opts: Options | None = None, runner=None):
             session = Session(lab, work, capture, limits=limits, sandboxed=sandboxed)
             session.import_error = f"the submission could not be read: {intake_error}"
         ref = importlib.import_module(lab)           # the reference, in this trusted process
+        for mod in cfg["preimport"]:                 # what the reference will need anyway,
+            importlib.import_module(mod)             # loaded while the worker loads its own
         session.ref = ref
         rep = noinv.check_sources(taken.sources if taken else {})
         plugin = _run_pytest(lab, session, ref, student_id, visibility, cfg, opts,
@@ -238,8 +240,8 @@ def _write_log(out_dir, session, plugin, rep, grader_errors):
     lines = ["# grader log (instructor only)"]
     lines += [f"event: {e}" for e in session.events]
     for o in sorted(plugin.outcomes.values(), key=lambda o: o.order):
-        if o.instructor:
-            lines.append(f"{o.nodeid}: {o.instructor}")
+        lines.append(f"{o.seconds:6.3f} s  {o.status:6s} {o.score:g}/{o.points:g}  {o.nodeid}"
+                     + (f"  [{o.instructor}]" if o.instructor else ""))
     lines += [f"review: {f}" for f in rep.review]
     lines += [f"grader error: {e}" for e in grader_errors]
     lines.append(f"calls: {session.calls}, restarts: {session.restarts}, "

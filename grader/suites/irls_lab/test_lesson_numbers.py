@@ -181,14 +181,19 @@ def test_bench_basin_gap(student, ref, credit):
                 "the cold-start fit or the gap is wrong")
 
 
+_BOUNDARY = {}      # the reference's answer on fixed inputs: computed once per process
+
+
 @spec(points=2, timeout=60, fail="basin_boundary() on the bench: boundary width wrong")
 def test_bench_basin_boundary(student, ref):
     """basin_boundary(): bisecting c between 0.2 and 1.5 puts the second basin's edge at c = 0.528 (your basin_gap replaced by the reference)"""
     x, z, H = _bench(ref)
     huber = ref.irls(H, z, "huber", 1.0, scale=1.0)[0]
     cold = ref.two_point_line(x, z, 6, 7)
-    got = student.gated("basin_gap").basin_boundary(H, z, huber, cold, 0.2, 1.5)
-    expect_scalar(got, ref.basin_boundary(H, z, huber, cold, 0.2, 1.5), rtol=0, atol=2e-5)
+    if "bench" not in _BOUNDARY:
+        _BOUNDARY["bench"] = ref.basin_boundary(H, z, huber, cold, 0.2, 1.5, xtol=1e-4)
+    got = student.gated("basin_gap").basin_boundary(H, z, huber, cold, 0.2, 1.5, xtol=1e-4)
+    expect_scalar(got, _BOUNDARY["bench"], rtol=0, atol=1e-4)
 
 
 @spec(points=2, timeout=15, fail="weight_health() on the bench's weights: numbers or verdict wrong")

@@ -153,10 +153,14 @@ def test_gate_random(student, ref, rng, credit):
 # --------------------------------------------------------------------------
 
 def _ratio(call_small, call_big, check):
-    """Time ratio big/small; both answers must be right, or speed earns nothing."""
+    """Time ratio big/small; both answers must be right, or speed earns nothing.
+
+    The fastest of five runs of each is the least disturbed by whatever else
+    the machine is doing; the thresholds below leave a factor of 4 or more
+    between the honest ratio and the one a wrong algorithm produces."""
     check(call_small(), "small")                   # also warms the worker's imports
     check(call_big(), "big")
-    return fastest_of(call_big) / max(fastest_of(call_small), 1e-6)
+    return fastest_of(call_big, 5) / max(fastest_of(call_small, 5), 1e-6)
 
 
 def _rolling_check(ref, S, cases):
@@ -197,7 +201,7 @@ def test_rolling_independent_of_N(student, ref, rng):
     r = _ratio(lambda: student.rolling_nis(Y, S, N=10), lambda: student.rolling_nis(Y, S, N=5_000),
                check)
     # prefix sums predict ~1; summing each window predicts hundreds
-    assert r < 4, "rolling_nis() cost grows with N"
+    assert r < 8, "rolling_nis() cost grows with N"
 
 
 @spec(points=2, timeout=60, fail="gate_batch(): cost grows faster than linearly in the batch size")
