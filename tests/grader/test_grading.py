@@ -233,7 +233,7 @@ def test_complexity_tests_catch_window_sums_and_k_by_k_gates(sandbox, tmp_path):
                      "    return d2, d2 < chi2.ppf(p, Y.shape[1])\n")
     res = _grade("nis_lab", write_submission(tmp_path / "s", slow), tmp_path / "o",
                  limits=FAST.__class__(call_seconds=20, budget_seconds=120))
-    assert _hidden(res, "a 500x longer window")["status"] == "failed"
+    assert _hidden(res, "a 2000x longer window")["status"] == "failed"
     assert _hidden(res, "gate_batch() scales linearly")["status"] == "failed"
     assert _hidden(res, "16x the updates")["status"] == "passed"
 

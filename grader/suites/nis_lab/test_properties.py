@@ -194,14 +194,15 @@ def test_rolling_linear_in_K(student, ref, rng):
 
 @spec(points=2, timeout=60, fail="rolling_nis(): cost grows with the window length (prefix sums make it independent of N)")
 def test_rolling_independent_of_N(student, ref, rng):
-    """rolling_nis() with prefix sums: a 500x longer window costs about the same"""
+    """rolling_nis() with prefix sums: a 2000x longer window costs about the same"""
     S = spd(rng, 2)
-    Y = rng.standard_normal((20_000, 2))
-    check = _rolling_check(ref, S, {"small": (Y, 10), "big": (Y, 5_000)})
-    r = _ratio(lambda: student.rolling_nis(Y, S, N=10), lambda: student.rolling_nis(Y, S, N=5_000),
+    Y = rng.standard_normal((40_000, 2))
+    check = _rolling_check(ref, S, {"small": (Y, 10), "big": (Y, 20_000)})
+    r = _ratio(lambda: student.rolling_nis(Y, S, N=10), lambda: student.rolling_nis(Y, S, N=20_000),
                check)
-    # prefix sums predict ~1; summing each window predicts hundreds
-    assert r < 8, "rolling_nis() cost grows with N"
+    # prefix sums predict ~1 (the big window even has fewer means to return);
+    # summing each window costs (K - N + 1) N additions: tens of times more
+    assert r < 4, "rolling_nis() cost grows with N"
 
 
 @spec(points=2, timeout=60, fail="gate_batch(): cost grows faster than linearly in the batch size")
