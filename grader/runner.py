@@ -246,6 +246,9 @@ def _write_log(out_dir, session, plugin, rep, grader_errors):
     lines += [f"grader error: {e}" for e in grader_errors]
     lines.append(f"calls: {session.calls}, restarts: {session.restarts}, "
                  f"budget used: {session.used:.2f} s, inverse-spy count: {session.inv_calls}")
+    hidden_out = session.output(("hidden",), 4_000) if session.capture.exists() else ""
+    if hidden_out.strip():              # withheld from the student, kept for the instructor
+        lines += ["", "student output during hidden tests (truncated):", hidden_out.rstrip()]
     (out_dir / "grader.log").write_text("\n".join(lines) + "\n")
 
 
