@@ -6,4 +6,4 @@ HIDDEN_VISIBILITY = "after_due_date"
 # Imported in the worker before the student's package (trusted code, in the
 # sandbox): most submissions need these, and importing them while this side
 # loads pytest overlaps the two start-ups instead of running them in turn.
-WORKER_PREIMPORT = ("scipy.stats",)
+WORKER_PREIMPORT = ("scipy.special",)

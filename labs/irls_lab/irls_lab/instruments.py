@@ -14,7 +14,6 @@ import numbers
 
 import numpy as np
 from scipy.linalg import solve_triangular
-from scipy.optimize import fsolve
 
 from ._checks import as_design, as_theta, as_tune
 from .fit import _weighted_solve, irls, robust_cost

@@ -11,7 +11,6 @@ import numbers
 
 import numpy as np
 from scipy.linalg import solve_triangular
-from scipy.optimize import fsolve
 
 from ._checks import as_design, as_theta, as_tune
 from .fit import _weighted_solve, irls, robust_cost
@@ -346,6 +345,8 @@ def basin_fold(H, z, theta0, c0, iters=100_000, tol=1e-12):
     (0.52832, array([-37.74,   7.63]))
     """
     ### BEGIN SOLUTION
+    from scipy.optimize import fsolve           # only this instrument needs it
+
     H, z = as_design(H, z)
     p = H.shape[1]
     c0 = as_tune(c0, "c0")

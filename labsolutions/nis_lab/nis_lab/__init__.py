@@ -293,14 +293,16 @@ def nis_band(N, m, alpha=0.05):
     [0.6471, 1.4284]
     """
     ### BEGIN SOLUTION
-    from scipy.stats import chi2
+    # chdtri(d, q) is the chi-square quantile with upper tail q; scipy.special
+    # loads in a third of the time scipy.stats takes, and gives the same values.
+    from scipy.special import chdtri
 
     N, m = _check_window(N, m)
     if not 0.0 < alpha < 1.0:
         raise ValueError(f"alpha must lie in (0, 1); got {alpha!r}")
     dof = N * m
-    return (float(chi2.ppf(alpha / 2, dof) / N),
-            float(chi2.ppf(1 - alpha / 2, dof) / N))
+    return (float(chdtri(dof, 1 - alpha / 2) / N),
+            float(chdtri(dof, alpha / 2) / N))
     ### END SOLUTION
 
 
@@ -553,7 +555,7 @@ def gate_batch(Y, S, p=0.95):
     (array([ 2.778, 32.111]), array([ True, False]))
     """
     ### BEGIN SOLUTION
-    from scipy.stats import chi2
+    from scipy.special import chdtri
 
     Yk = np.asarray(Y, dtype=float)
     if Yk.ndim != 2:
@@ -564,5 +566,5 @@ def gate_batch(Y, S, p=0.95):
     L = _cholesky(_as_covariance(S, K, m))                # once for a shared S
     U = _forward_substitute(L, Yk)
     d2 = np.einsum("km,km->k", U, U)
-    return d2, d2 < chi2.ppf(p, m)
+    return d2, d2 < chdtri(m, 1 - p)              # the p-quantile of chi2(m)
     ### END SOLUTION
