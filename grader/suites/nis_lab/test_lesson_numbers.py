@@ -91,13 +91,13 @@ def test_band_wilson_hilferty(student, ref, credit):
 
 def _ar1_innovations():
     """The lesson's 200-sample AR(1) innovation (phi = 0.64, seed 0), and a healthy draw."""
-    rng = np.random.default_rng(0)
-    phi, N = 0.64, 200
-    v = np.zeros(N)
-    e = rng.standard_normal(N) * np.sqrt(1 - phi ** 2)
-    for k in range(1, N):
-        v[k] = phi * v[k - 1] + e[k]
-    return 0.30 * v, rng.standard_normal(200)
+    from scipy.signal import lfilter
+
+    draws = np.random.default_rng(0)
+    shocks = draws.standard_normal(200) * np.sqrt(1 - 0.64 ** 2)
+    shocks[0] = 0.0                                   # the sequence starts at zero
+    stale = lfilter([1.0], [1.0, -0.64], shocks)      # one pole at phi = 0.64
+    return 0.30 * stale, draws.standard_normal(200)
 
 
 @spec(points=2, timeout=10, fail="whiteness() on the 200-sample AR(1) log: verdict or numbers wrong")
