@@ -267,13 +267,6 @@ class Ledger:
     def __getitem__(self, key: str) -> float:
         return self.entries[key].computed
 
-    def __contains__(self, key: str) -> bool:
-        return key in self.entries
-
-    def fmt(self, key: str, spec: str) -> str:
-        """The recorded value of ``key`` formatted with ``spec`` (for Markdown)."""
-        return format(self.entries[key].computed, spec).replace("-", _MINUS)
-
     # -- output ----------------------------------------------------------
     def problems(self) -> list[str]:
         return [f"{e.key}: {e.note or 'computed ' + repr(e.computed) + ' vs printed ' + repr(e.printed)}"
@@ -288,9 +281,3 @@ class Ledger:
         """Glue the whole ledger (key ``__ledger__``) for the Sphinx extension."""
         from myst_nb import glue
         glue("__ledger__", self.to_json(), display=False)
-
-    def summary(self) -> dict[str, int]:
-        counts = {s: 0 for s in STATUSES}
-        for e in self.entries.values():
-            counts[e.status] += 1
-        return counts

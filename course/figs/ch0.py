@@ -10,6 +10,7 @@ from scipy.stats import norm
 from course import plots
 from course.figures import register
 from course.sims import overconfidence as meter
+from course.sims.innovations import ar1
 from nis_lab import nis_band, nis_band_wh, whiten
 
 # The settings the lesson's "what to notice" list walks through.
@@ -108,15 +109,6 @@ def bands():
     axes[0].set_ylabel("band on mean NIS / m")
     axes[0].legend(loc="upper right")
     return fig
-
-
-def ar1(phi, N, rng, scale=1.0):
-    """Zero-start AR(1) with unit innovation-scaled variance (see Chapter 0)."""
-    from scipy.signal import lfilter
-
-    e = rng.standard_normal(N) * math.sqrt(1 - phi * phi)
-    e[0] = 0.0
-    return scale * lfilter([1.0], [1.0, -phi], e)
 
 
 @register("ch0-whiteness")
