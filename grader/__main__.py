@@ -11,18 +11,19 @@ import argparse
 import sys
 from pathlib import Path
 
-VISIBILITY = ("hidden", "after_due_date", "after_published", "visible")
+from course.labs import NAMES, VISIBILITIES
 
 
-def _common(p):
-    p.add_argument("--lab", required=True, choices=("nis_lab", "wls_lab", "irls_lab"))
+def _common(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--lab", required=True, choices=NAMES)
     p.add_argument("--unsafe-no-sandbox", action="store_true",
                    help="run student code without bubblewrap (never on a machine you care about)")
-    p.add_argument("--hidden-visibility", choices=VISIBILITY, default=None,
-                   help="Gradescope visibility of hidden tests (default after_due_date)")
+    p.add_argument("--hidden-visibility", choices=VISIBILITIES, default=None,
+                   help="Gradescope visibility of hidden tests (default: the lab's, "
+                        "after_due_date)")
 
 
-def main(argv=None):
+def parser() -> argparse.ArgumentParser:
     ap = argparse.ArgumentParser(prog="python -m grader", description=__doc__.splitlines()[0])
     sub = ap.add_subparsers(dest="cmd", required=True)
 
@@ -43,25 +44,30 @@ def main(argv=None):
     b.add_argument("--course-id", default="default_course")
     b.add_argument("--force", action="store_true", help="re-grade students already graded")
     b.add_argument("--no-progress", action="store_true")
+    b.add_argument("--no-zygote", action="store_true",
+                   help="one fresh sandbox per submission even as root (slower; same isolation)")
 
     s = sub.add_parser("selftest", help="solutions must score full marks, stubs zero")
-    s.add_argument("--lab", action="append", choices=("nis_lab", "wls_lab", "irls_lab"))
+    s.add_argument("--lab", action="append", choices=NAMES)
     s.add_argument("--unsafe-no-sandbox", action="store_true")
+    return ap
 
-    args = ap.parse_args(argv)
-    from .runner import GraderError, Options, grade
+
+def main(argv: list[str] | None = None) -> int:
+    args = parser().parse_args(argv)
+    from .pipeline import GraderError, Options, grade
 
     try:
         if args.cmd == "grade":
             opts = Options(student_id=args.student_id, unsafe_no_sandbox=args.unsafe_no_sandbox,
                            hidden_visibility=args.hidden_visibility)
             res = grade(args.lab, args.submission, args.out, opts)
-            print(f"{args.lab} {opts.student_id or args.submission.name}: "
-                  f"{res['score']:g} / {res['max_score']:g}  -> {args.out / 'results.json'}")
+            print(f"{args.lab} {res.student_id}: {res.score:g} / {res.max_score:g}  "
+                  f"-> {args.out / 'results.json'}")
             return 0
         if args.cmd == "batch":
-            from .batch import run_batch
-            return run_batch(args)
+            from .batch import BatchOptions, run_batch
+            return run_batch(BatchOptions.from_args(args))
         if args.cmd == "selftest":
             from .selftest import run_selftest
             return run_selftest(args.lab, unsafe=args.unsafe_no_sandbox)

@@ -12,20 +12,21 @@ from __future__ import annotations
 import os
 import sys
 import warnings
-from datetime import datetime, timezone
+from datetime import UTC, datetime
 from pathlib import Path
+from typing import Any
 
 
-def notebook_name(lab):
+def notebook_name(lab: str) -> str:
     return f"{lab}_autograder"
 
 
-def cell_name(test):
+def cell_name(test: dict[str, Any]) -> str:
     """A stable grade-cell id for one results.json line: its number, e.g. 'test-2.14'."""
     return f"test-{test['number']}"
 
 
-def _alembic_on_path():
+def _alembic_on_path() -> None:
     """A new gradebook shells out to ``alembic``: put this interpreter's bin/ first."""
     bindir = str(Path(sys.executable).parent)
     path = os.environ.get("PATH", "")
@@ -33,7 +34,8 @@ def _alembic_on_path():
         os.environ["PATH"] = bindir + os.pathsep + path
 
 
-def write_gradebook(db_url, lab, results_by_student, course_id="default_course"):
+def write_gradebook(db_url: str, lab: str, results_by_student: dict[str, dict[str, Any]],
+                    course_id: str = "default_course") -> int:
     """``results_by_student``: {student_id: results.json dict}.  Returns the count written."""
     from nbgrader.api import Gradebook
 
@@ -46,7 +48,7 @@ def write_gradebook(db_url, lab, results_by_student, course_id="default_course")
         for t in res.get("tests", []):
             lines.setdefault(cell_name(t), t)
     nb = notebook_name(lab)
-    now = datetime.now(timezone.utc).strftime("%Y-%m-%d %H:%M:%S.%f %Z")
+    now = datetime.now(UTC).strftime("%Y-%m-%d %H:%M:%S.%f %Z")
     with warnings.catch_warnings(), Gradebook(db_url, course_id=course_id) as gb:
         # nbgrader's own add_submission trips SQLAlchemy's autoflush warning
         # (harmless; the rows are written, as the read-back test shows)

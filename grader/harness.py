@@ -2,54 +2,45 @@
 
 A hidden test reads like a spec::
 
-    @spec(points=2, timeout=5, fail="nis() on the 2 cm claim: value wrong")
+    @pytest.mark.grade(points=2, timeout=5, fail="nis() on the 2 cm claim: value wrong")
     def test_two_cm_claim(student, ref):
         \"\"\"nis(): the 2 cm claim -- 0.40 m against sigma = 2 cm -- is 400\"\"\"
         expect_scalar(student.nis(0.40, 0.02 ** 2), ref.nis(0.40, 0.02 ** 2))
 
 The docstring is the test's name in ``results.json``; ``fail`` is the only
 text a student sees when it fails (plus a harness-made note such as "shape
-wrong" or "your code raised ValueError", which never carries a value).
-``student`` calls the sandboxed worker; ``ref`` is the reference module in
-this trusted process.  ``credit.part(weight, ok, message)`` gives partial
-credit inside one test.
+wrong" or "your code raised ValueError", which never carries a value); the
+marker is read by :class:`grader.plugin.GradeSpec`.  ``student`` calls the
+sandboxed worker; ``ref`` is the reference module in this trusted process.
+``credit.part(weight, ok, message)`` gives partial credit inside one test.
+``FnRef("ref", "huber_weight")`` passes a function by name: the reference's
+(answered over the channel) or the student's own (``"student"``).
 
 Every ``expect_*`` helper first coerces what came back (already plain data,
-see :mod:`grader.channel`) and checks type, shape and finiteness, and only
-then compares values.
+see :mod:`grader.sandbox.channel`) and checks type, shape and finiteness,
+and only then compares values.
 """
 
 from __future__ import annotations
 
 import hashlib
 import zlib
+from collections.abc import Callable
+from typing import Any
 
 import numpy as np
 
-VISIBILITIES = ("hidden", "after_due_date", "after_published", "visible")
+from .failures import StudentFailure, StudentRaised
+from .sandbox.channel import FnRef
 
-
-def spec(points, fail, timeout=10.0, visibility=None):
-    """Attach grading metadata to a hidden test function."""
-    if points <= 0:
-        raise ValueError("a hidden test must be worth something")
-    if visibility is not None and visibility not in VISIBILITIES:
-        raise ValueError(f"visibility must be one of {VISIBILITIES}")
-
-    def mark(fn):
-        if not (fn.__doc__ or "").strip():
-            raise ValueError(f"{fn.__name__}: a hidden test needs a docstring (its name)")
-        fn._grader_spec = {"points": float(points), "fail": str(fail),
-                           "timeout": float(timeout), "visibility": visibility}
-        return fn
-
-    return mark
+__all__ = ["FnRef", "Mismatch", "Credit", "student_seed", "rng_for", "as_float", "as_array",
+           "as_tuple", "first", "expect_scalar", "expect_array", "expect_bool", "expect_raises"]
 
 
 class Mismatch(AssertionError):
     """A check failed; ``note`` is safe to show (it names no value)."""
 
-    def __init__(self, note):
+    def __init__(self, note: str):
         super().__init__(note)
         self.note = note
 
@@ -57,10 +48,10 @@ class Mismatch(AssertionError):
 class Credit:
     """Partial credit inside one test: weighted parts, each pass or fail."""
 
-    def __init__(self):
+    def __init__(self) -> None:
         self.parts: list[tuple[float, bool, str]] = []
 
-    def part(self, weight, ok, message):
+    def part(self, weight: float, ok: bool | Callable[[], Any], message: str) -> bool:
         """Record one part; ``ok`` may be a bool or a zero-argument check."""
         if callable(ok):
             try:
@@ -71,13 +62,13 @@ class Credit:
         self.parts.append((float(weight), bool(ok), str(message)))
         return bool(ok)
 
-    def fraction(self):
+    def fraction(self) -> float | None:
         total = sum(w for w, _, _ in self.parts)
         if total == 0:
             return None
         return sum(w for w, ok, _ in self.parts if ok) / total
 
-    def failed_messages(self):
+    def failed_messages(self) -> list[str]:
         return [m for _, ok, m in self.parts if not ok]
 
 
@@ -95,7 +86,7 @@ def rng_for(seed: int, test_name: str) -> np.random.Generator:
 # coercion and comparison
 # --------------------------------------------------------------------------
 
-def as_float(got, what="value"):
+def as_float(got: Any, what: str = "value") -> float:
     """A real, finite number (Python or NumPy scalar, or a size-1 array)."""
     if isinstance(got, (bool, np.bool_)):
         raise Mismatch(f"{what}: a bool where a number was expected")
@@ -111,7 +102,8 @@ def as_float(got, what="value"):
     return v
 
 
-def as_array(got, shape=None, what="value", kind="f"):
+def as_array(got: Any, shape: tuple[int, ...] | None = None, what: str = "value",
+             kind: str = "f") -> np.ndarray:
     """A finite ndarray of the expected shape; ``kind`` 'f' float, 'b' bool, 'i' int."""
     if isinstance(got, (list, tuple)):
         try:
@@ -138,18 +130,19 @@ def as_array(got, shape=None, what="value", kind="f"):
     return a
 
 
-def as_tuple(got, n, what="result"):
+def as_tuple(got: Any, n: int, what: str = "result") -> tuple[Any, ...]:
     if not isinstance(got, (tuple, list)) or len(got) != n:
         raise Mismatch(f"{what}: expected a tuple of {n} values")
     return tuple(got)
 
 
-def first(got, n=2, what="result"):
+def first(got: Any, n: int = 2, what: str = "result") -> Any:
     """The first element of an n-tuple answer (e.g. x_hat of (x_hat, P_hat))."""
     return as_tuple(got, n, what)[0]
 
 
-def expect_scalar(got, expected, rtol=1e-9, atol=0.0, what="value"):
+def expect_scalar(got: Any, expected: Any, rtol: float = 1e-9, atol: float = 0.0,
+                  what: str = "value") -> float:
     v = as_float(got, what)
     e = float(expected)
     if not abs(v - e) <= atol + rtol * abs(e):
@@ -157,7 +150,8 @@ def expect_scalar(got, expected, rtol=1e-9, atol=0.0, what="value"):
     return v
 
 
-def expect_array(got, expected, rtol=1e-9, atol=0.0, what="value", kind="f"):
+def expect_array(got: Any, expected: Any, rtol: float = 1e-9, atol: float = 0.0,
+                 what: str = "value", kind: str = "f") -> np.ndarray:
     expected = np.asarray(expected)
     a = as_array(got, expected.shape, what, kind)
     if kind == "b" or kind == "i":
@@ -169,7 +163,7 @@ def expect_array(got, expected, rtol=1e-9, atol=0.0, what="value", kind="f"):
     return a
 
 
-def expect_bool(got, expected, what="verdict"):
+def expect_bool(got: Any, expected: Any, what: str = "verdict") -> bool:
     if not isinstance(got, (bool, np.bool_)):
         raise Mismatch(f"{what}: not a bool")
     if bool(got) != bool(expected):
@@ -177,9 +171,9 @@ def expect_bool(got, expected, what="verdict"):
     return bool(got)
 
 
-def expect_raises(exc_class, call, *args, what="call", **kwargs):
+def expect_raises(exc_class: type[BaseException], call: Callable[..., Any], *args: Any,
+                  what: str = "call", **kwargs: Any) -> None:
     """The student's call must raise ``exc_class`` (e.g. LinAlgError)."""
-    from .proxy import StudentRaised, StudentFailure
     try:
         call(*args, **kwargs)
     except exc_class:

@@ -11,7 +11,6 @@ extraction folder refuses the whole archive.
 from __future__ import annotations
 
 import os
-import shutil
 import stat
 import sys
 import zipfile
@@ -27,8 +26,8 @@ MAX_ZIP_UNPACKED = 64 << 20
 # Files whose mere presence changes how Python or pytest start up.
 REFUSED_NAMES = {"conftest.py", "sitecustomize.py", "usercustomize.py", "setup.py",
                  "setup.cfg", "pyproject.toml", "pytest.ini", "tox.ini", "__main__.py"}
-SHADOW_ROOTS = {"numpy", "scipy", "pytest", "_pytest", "pluggy", "grader", "channel",
-                "worker"} | set(sys.stdlib_module_names)
+SHADOW_ROOTS = {"numpy", "scipy", "pytest", "_pytest", "pluggy", "grader", "sandbox",
+                "course"} | set(sys.stdlib_module_names)
 
 
 class SubmissionError(Exception):
@@ -105,7 +104,7 @@ def find_package(root: Path, lab: str) -> Path:
     raise SubmissionError(f"no {lab}/__init__.py found in the submission")
 
 
-def _dirs_at(root: Path, depth: int):
+def _dirs_at(root: Path, depth: int) -> list[Path]:
     level = [root]
     for _ in range(depth):
         nxt = []
@@ -182,7 +181,6 @@ def copy_package(pkg: Path, dest: Path, lab: str) -> Intake:
             target.write_bytes(data)
             intake.files.append(rel)
             intake.sources[rel] = data.decode("utf-8", errors="replace")
-    # every directory Python must traverse needs an __init__.py to be a package
     return intake
 
 
@@ -208,6 +206,3 @@ def take_in(submission: Path, lab: str, work: Path) -> Intake:
         raise SubmissionError(f"{lab}/__init__.py was refused ({', '.join(intake.refused)})")
     return intake
 
-
-def cleanup(work: Path) -> None:
-    shutil.rmtree(work, ignore_errors=True)

@@ -8,12 +8,18 @@ any import alias or assignment alias; ``.I`` on an ``np.matrix``;
 (``getattr`` with a computed name, ``importlib``, ``__import__``,
 ``eval``/``exec``/``compile``, ``__dict__``/``vars`` on a module).  Parsing
 only -- nothing of the submission runs here.
+
+The same checker judges the public rules check a student runs
+(``labs/<lab>/tests/test_<lab>_rules.py``, through :func:`check_package`)
+and the hidden rule line of a grading run (through :func:`check_sources`), so
+the two always agree.
 """
 
 from __future__ import annotations
 
 import ast
 from dataclasses import dataclass, field
+from pathlib import Path
 
 BANNED = {"inv", "pinv", "pinvh"}
 LIB_ROOTS = ("numpy", "scipy")
@@ -28,7 +34,7 @@ class Finding:
     line: int
     what: str
 
-    def __str__(self):
+    def __str__(self) -> str:
         return f"{self.path}:{self.line}: {self.what}"
 
 
@@ -47,14 +53,14 @@ def _banned_name(qual: str | None) -> bool:
 
 
 class _Visitor(ast.NodeVisitor):
-    def __init__(self, path, report):
+    def __init__(self, path: str, report: NoInvReport):
         self.path = path
         self.report = report
         self.alias: dict[str, str] = {}        # local name -> qualified name
         self.matrices: set[str] = set()        # names bound to an np.matrix
 
     # name resolution ---------------------------------------------------------
-    def qual(self, node):
+    def qual(self, node: ast.AST) -> str | None:
         if isinstance(node, ast.Name):
             return self.alias.get(node.id)
         if isinstance(node, ast.Attribute):
@@ -62,14 +68,14 @@ class _Visitor(ast.NodeVisitor):
             return f"{base}.{node.attr}" if base else None
         return None
 
-    def flag(self, node, what):
+    def flag(self, node: ast.AST, what: str) -> None:
         self.report.violations.append(Finding(self.path, getattr(node, "lineno", 0), what))
 
-    def review(self, node, what):
+    def review(self, node: ast.AST, what: str) -> None:
         self.report.review.append(Finding(self.path, getattr(node, "lineno", 0), what))
 
     # imports -----------------------------------------------------------------
-    def visit_Import(self, node):
+    def visit_Import(self, node: ast.Import) -> None:
         for a in node.names:
             if a.asname:
                 self.alias[a.asname] = a.name
@@ -82,7 +88,7 @@ class _Visitor(ast.NodeVisitor):
                 self.flag(node, f"imports {a.name}")
         self.generic_visit(node)
 
-    def visit_ImportFrom(self, node):
+    def visit_ImportFrom(self, node: ast.ImportFrom) -> None:
         mod = node.module or ""
         if node.level:                        # relative import: the student's own code
             self.generic_visit(node)
@@ -104,7 +110,7 @@ class _Visitor(ast.NodeVisitor):
         self.generic_visit(node)
 
     # aliases by assignment -----------------------------------------------------
-    def visit_Assign(self, node):
+    def visit_Assign(self, node: ast.Assign) -> None:
         q = self.qual(node.value)
         is_matrix = self._is_matrix(node.value)
         for t in node.targets:
@@ -115,13 +121,13 @@ class _Visitor(ast.NodeVisitor):
                     self.matrices.add(t.id)
         self.generic_visit(node)
 
-    def _is_matrix(self, node):
+    def _is_matrix(self, node: ast.AST) -> bool:
         if isinstance(node, ast.Call) and self.qual(node.func) in MATRIX_MAKERS:
             return True
         return isinstance(node, ast.Name) and node.id in self.matrices
 
     # uses ----------------------------------------------------------------------
-    def visit_Attribute(self, node):
+    def visit_Attribute(self, node: ast.Attribute) -> None:
         q = self.qual(node)
         if _banned_name(q):
             self.flag(node, f"uses {q}")
@@ -131,17 +137,17 @@ class _Visitor(ast.NodeVisitor):
             self.review(node, "reads a library module's __dict__")
         self.generic_visit(node)
 
-    def visit_Name(self, node):
+    def visit_Name(self, node: ast.Name) -> None:
         if isinstance(node.ctx, ast.Load) and _banned_name(self.alias.get(node.id)):
             self.flag(node, f"uses {self.alias[node.id]} (as {node.id})")
         self.generic_visit(node)
 
-    def visit_BinOp(self, node):
+    def visit_BinOp(self, node: ast.BinOp) -> None:
         if isinstance(node.op, ast.Pow) and self._is_matrix(node.left) and _negative(node.right):
             self.flag(node, "np.matrix ** -1 (matrix inverse)")
         self.generic_visit(node)
 
-    def visit_Call(self, node):
+    def visit_Call(self, node: ast.Call) -> None:
         fq = self.qual(node.func)
         fname = node.func.id if isinstance(node.func, ast.Name) else None
         if fq and fq.endswith("matrix_power") and len(node.args) >= 2 and _negative(node.args[1]):
@@ -161,14 +167,16 @@ class _Visitor(ast.NodeVisitor):
         self.generic_visit(node)
 
 
-def _negative(node):
+def _negative(node: ast.AST) -> bool:
     if isinstance(node, ast.UnaryOp) and isinstance(node.op, ast.USub):
-        return isinstance(node.operand, ast.Constant) and isinstance(node.operand.value, (int, float))
+        return (isinstance(node.operand, ast.Constant)
+                and isinstance(node.operand.value, (int, float)))
     return isinstance(node, ast.Constant) and isinstance(node.value, (int, float)) \
         and not isinstance(node.value, bool) and node.value < 0
 
 
 def check_sources(sources: dict[str, str]) -> NoInvReport:
+    """Check ``{path: source text}``; every file is parsed, none is run."""
     report = NoInvReport()
     for path, text in sorted(sources.items()):
         try:
@@ -181,3 +189,16 @@ def check_sources(sources: dict[str, str]) -> NoInvReport:
         except RecursionError:
             report.unparsable.append(path)
     return report
+
+
+def package_sources(package_dir: Path) -> dict[str, str]:
+    """``{<package>/<rel path>: text}`` of every ``.py`` file of a package folder."""
+    package_dir = Path(package_dir)
+    return {f"{package_dir.name}/{p.relative_to(package_dir).as_posix()}":
+            p.read_text(errors="replace")
+            for p in sorted(package_dir.rglob("*.py")) if "__pycache__" not in p.parts}
+
+
+def check_package(package_dir: Path) -> NoInvReport:
+    """:func:`check_sources` on every ``.py`` file of a package folder."""
+    return check_sources(package_sources(package_dir))

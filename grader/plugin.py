@@ -1,31 +1,95 @@
 """The pytest plugin the trusted grading process runs with.
 
 It provides the fixtures hidden tests use (``student``, ``ref``, ``credit``,
-``rng``, ``seed``), gives each test its deadline, and turns pytest's reports
-into per-test outcomes *without* ever keeping pytest's own text for a hidden
-test: what a student sees of a hidden failure is the test's fixed ``fail``
-message plus a harness-made note.  It also counts what was collected against
-what reported, so a run that lost tests fails closed.
+``rng``, ``seed``), reads each hidden test's ``@pytest.mark.grade`` marker
+(registered in ``trusted.ini``; a hidden test without one, or without a
+docstring, is a collection error, and a run with a collection error counts
+nothing), gives each test its deadline, and turns pytest's reports into
+per-test :class:`Outcome` records *without* ever keeping pytest's own text
+for a hidden test: what a student sees of a hidden failure is the marker's
+fixed ``fail`` message plus harness-made notes.  It also counts what was
+collected against what reported, so a run that lost tests fails closed.
 """
 
 from __future__ import annotations
 
 import time
+from collections.abc import Generator
 from dataclasses import dataclass, field
 from pathlib import Path
+from types import ModuleType
+from typing import Any
 
+import numpy as np
 import pytest
 
+from course.labs import VISIBILITIES
+
+from .failures import StudentFailure
 from .harness import Credit, Mismatch, rng_for
-from .proxy import Student, StudentFailure
+from .session import Session
+from .student import Student
+
+__all__ = ["GradeSpec", "GradeSpecError", "Outcome", "GraderPlugin"]
+
+
+class GradeSpecError(ValueError):
+    """A hidden test whose grading metadata is missing or malformed."""
+
+
+@dataclass(frozen=True)
+class GradeSpec:
+    """A hidden test's ``@pytest.mark.grade(points=..., fail=..., timeout=..., visibility=...)``.
+
+    ``points`` it is worth (> 0); ``fail`` the one sentence a student sees
+    when it fails; ``timeout`` its deadline in seconds (``None``: the
+    default, :attr:`grader.limits.Limits.test_seconds`); ``visibility`` a
+    Gradescope visibility overriding the lab's for this test.
+    """
+
+    points: float
+    fail: str
+    timeout: float | None = None
+    visibility: str | None = None
+
+    @classmethod
+    def of(cls, item: pytest.Item) -> GradeSpec:
+        """The spec of a collected hidden test; :class:`GradeSpecError` says what is wrong."""
+        marker = item.get_closest_marker("grade")
+        if marker is None:
+            raise GradeSpecError(f"{item.nodeid}: a hidden test needs @pytest.mark.grade(...)")
+        if marker.args:
+            raise GradeSpecError(f"{item.nodeid}: grade() takes keyword arguments only")
+        try:
+            spec = cls(**marker.kwargs)
+        except TypeError as exc:
+            raise GradeSpecError(f"{item.nodeid}: {exc}") from None
+        fn = getattr(item, "function", None)
+        if not (getattr(fn, "__doc__", None) or "").strip():
+            raise GradeSpecError(f"{item.nodeid}: a hidden test needs a docstring (its name)")
+        if isinstance(spec.points, bool) or not isinstance(spec.points, (int, float)) \
+                or not spec.points > 0:
+            raise GradeSpecError(f"{item.nodeid}: points must be a positive number")
+        if not isinstance(spec.fail, str) or not spec.fail.strip():
+            raise GradeSpecError(f"{item.nodeid}: fail must be a sentence for the student")
+        if spec.timeout is not None and not (isinstance(spec.timeout, (int, float))
+                                             and spec.timeout > 0):
+            raise GradeSpecError(f"{item.nodeid}: timeout must be positive seconds")
+        if spec.visibility is not None and spec.visibility not in VISIBILITIES:
+            raise GradeSpecError(f"{item.nodeid}: visibility must be one of {VISIBILITIES}")
+        return spec
 
 
 @dataclass
 class Outcome:
+    """What one test earned, as it will be reported (filled in while the test runs)."""
+
     nodeid: str
     name: str
     hidden: bool
     points: float
+    timeout: float
+    fail: str = ""
     score: float = 0.0
     status: str = "failed"
     output: str = ""
@@ -36,147 +100,157 @@ class Outcome:
     order: int = 0
 
 
+def _title(item: pytest.Item) -> str:
+    doc = (getattr(getattr(item, "function", None), "__doc__", None) or "").strip().splitlines()
+    return doc[0].strip() if doc else item.name
+
+
 @dataclass
 class GraderPlugin:
-    lab: str
-    session: object                  # proxy.Session
-    reference: object                # the reference module
+    """Fixtures, deadlines and outcomes of one grading run."""
+
+    session: Session
+    reference: ModuleType
     seed_value: int
     suite_dir: Path
-    public_points: float = 1.0
-    hidden_visibility: str = "after_due_date"
-    outcomes: dict = field(default_factory=dict)
+    public_points: float
+    hidden_visibility: str
+    test_seconds: float
+    outcomes: dict[str, Outcome] = field(default_factory=dict)
     collected: int = 0
-    errors: list = field(default_factory=list)
+    errors: list[str] = field(default_factory=list)
 
     # -- fixtures ----------------------------------------------------------
     @pytest.fixture(scope="session")
-    def student(self):
+    def student(self) -> Student:
         return Student(lambda: self.session)
 
     @pytest.fixture(scope="session")
-    def ref(self):
+    def ref(self) -> ModuleType:
         return self.reference
 
     @pytest.fixture
-    def credit(self):
+    def credit(self) -> Credit:
         return Credit()
 
     @pytest.fixture
-    def seed(self):
+    def seed(self) -> int:
         return self.seed_value
 
     @pytest.fixture
-    def rng(self, request):
+    def rng(self, request: pytest.FixtureRequest) -> np.random.Generator:
         return rng_for(self.seed_value, request.node.name)
 
     # -- collection ----------------------------------------------------------
-    def _is_hidden(self, item):
+    def is_hidden(self, path: Any) -> bool:
         try:
-            return Path(str(item.path)).resolve().is_relative_to(self.suite_dir.resolve())
+            return Path(str(path)).resolve().is_relative_to(self.suite_dir.resolve())
         except (OSError, ValueError):
             return False
 
-    def pytest_collection_modifyitems(self, session, config, items):
-        for i, item in enumerate(items):
-            hidden = self._is_hidden(item)
-            fn = getattr(item, "function", None)
-            meta = getattr(fn, "_grader_spec", None)
-            doc = (getattr(fn, "__doc__", None) or "").strip().splitlines()
-            name = doc[0].strip() if doc else item.name
-            if hidden and meta is None:
-                self.errors.append(f"hidden test without @spec: {item.nodeid}")
-                meta = {"points": 0.0, "fail": "", "timeout": 10.0, "visibility": None}
-            if hidden:
-                vis = meta["visibility"] or self.hidden_visibility
-                points = meta["points"]
-            else:
-                vis, points = "visible", self.public_points
-            self.outcomes[item.nodeid] = Outcome(item.nodeid, name, hidden, points,
-                                                 visibility=vis, order=i)
+    @pytest.hookimpl(wrapper=True)
+    def pytest_pycollect_makeitem(self, collector: pytest.Collector, name: str,
+                                  obj: object) -> Generator[None, Any, Any]:
+        """Check every hidden test's marker as it is made: a bad one fails its module's
+        collection, which fails the run closed."""
+        made = yield
+        if made is not None and self.is_hidden(collector.path):
+            for item in made if isinstance(made, list) else [made]:
+                if isinstance(item, pytest.Function):
+                    GradeSpec.of(item)
+        return made
 
-    def pytest_collection_finish(self, session):
+    def pytest_collection_modifyitems(self, session: pytest.Session, config: pytest.Config,
+                                      items: list[pytest.Item]) -> None:
+        for i, item in enumerate(items):
+            if self.is_hidden(item.path):
+                spec = GradeSpec.of(item)
+                out = Outcome(item.nodeid, _title(item), True, float(spec.points),
+                              float(spec.timeout or self.test_seconds), fail=spec.fail,
+                              visibility=spec.visibility or self.hidden_visibility, order=i)
+            else:
+                out = Outcome(item.nodeid, _title(item), False, self.public_points,
+                              self.test_seconds, order=i)
+            self.outcomes[item.nodeid] = out
+
+    def pytest_collection_finish(self, session: pytest.Session) -> None:
         self.collected = len(session.items)
 
-    def pytest_collectreport(self, report):
+    def pytest_collectreport(self, report: pytest.CollectReport) -> None:
         if report.failed:
-            self.errors.append(f"collection failed: {report.nodeid}")
+            why = str(report.longrepr).strip().splitlines()
+            self.errors.append(f"collection failed: {report.nodeid}"
+                               + (f": {why[-1][:300]}" if why else ""))
 
     # -- running -------------------------------------------------------------
-    @pytest.hookimpl(hookwrapper=True)
-    def pytest_runtest_call(self, item):
-        out = self.outcomes.get(item.nodeid)
-        meta = getattr(getattr(item, "function", None), "_grader_spec", None) or {}
-        self.session.phase = "hidden" if (out and out.hidden) else "public"
-        self.session.deadline = time.monotonic() + float(meta.get("timeout", 30.0))
+    @pytest.hookimpl(wrapper=True)
+    def pytest_runtest_call(self, item: pytest.Item) -> Generator[None, Any, Any]:
+        out = self.outcomes[item.nodeid]
+        self.session.phase = "hidden" if out.hidden else "public"
+        self.session.deadline = time.monotonic() + out.timeout
         try:
-            yield
+            return (yield)
         finally:
             self.session.deadline = None
             self.session.phase = "between"
 
-    @pytest.hookimpl(hookwrapper=True)
-    def pytest_runtest_makereport(self, item, call):
-        result = yield
-        rep = result.get_result()
+    @pytest.hookimpl(wrapper=True)
+    def pytest_runtest_makereport(self, item: pytest.Item,
+                                  call: pytest.CallInfo[None]) -> Generator[None, Any, Any]:
+        rep = yield
         out = self.outcomes.get(item.nodeid)
-        if out is None:
-            return
-        if rep.when == "setup" and not rep.failed:
-            return
-        if rep.when == "teardown" and not rep.failed:
-            return
+        if out is None or (rep.when in ("setup", "teardown") and not rep.failed):
+            return rep
         if rep.when == "teardown" and out.reported:
-            if rep.failed and out.status == "passed":       # fail closed
+            if out.status == "passed":                       # fail closed
                 out.status, out.score = "failed", 0.0
                 out.output = "the test did not finish cleanly"
-            return
+            return rep
         out.reported = True
         out.seconds = float(getattr(rep, "duration", 0.0) or 0.0)
-        meta = getattr(getattr(item, "function", None), "_grader_spec", None) or {}
-        credit = item.funcargs.get("credit") if hasattr(item, "funcargs") else None
+        credit = getattr(item, "funcargs", {}).get("credit")
+        credit = credit if isinstance(credit, Credit) else None
         exc = call.excinfo.value if call.excinfo is not None else None
-        frac = credit.fraction() if isinstance(credit, Credit) else None
-        if rep.passed:
-            fraction = 1.0 if frac is None else frac
-        else:
-            fraction = 0.0 if frac is None else frac
+        frac = credit.fraction() if credit is not None else None
         if rep.skipped:
-            fraction = 0.0                       # nothing ever defaults to a pass
+            fraction = 0.0                                   # nothing ever defaults to a pass
+        elif frac is not None:
+            fraction = frac
+        else:
+            fraction = 1.0 if rep.passed else 0.0
         out.score = round(out.points * fraction, 6)
         out.status = "passed" if fraction == 1.0 and rep.passed else "failed"
-        out.output, out.instructor = self._message(out, meta, exc, credit, rep)
+        out.output, out.instructor = self._message(out, exc, credit, rep)
+        return rep
 
-    def _message(self, out, meta, exc, credit, rep):
-        notes = []
+    def _message(self, out: Outcome, exc: BaseException | None, credit: Credit | None,
+                 rep: pytest.TestReport) -> tuple[str, str]:
+        """(what the student sees, what only the instructor sees)."""
+        notes = credit.failed_messages() if credit is not None else []
         instructor = ""
-        if isinstance(credit, Credit):
-            notes += credit.failed_messages()
-        if exc is not None:
-            if isinstance(exc, StudentFailure):
-                notes.append(exc.short())
-                instructor = f"{type(exc).__name__}: {exc}"[:500]
-            elif isinstance(exc, Mismatch):
-                notes.append(exc.note)
-            elif isinstance(exc, AssertionError):
-                instructor = "assertion failed"
-            elif isinstance(exc, pytest.skip.Exception):
-                notes.append("not run")
-            else:
-                notes.append("the grader could not complete this check")
-                instructor = f"grader error {type(exc).__name__}: {exc}"[:500]
+        if isinstance(exc, StudentFailure):
+            notes.append(exc.short())
+            instructor = f"{type(exc).__name__}: {exc}"[:500]
+        elif isinstance(exc, Mismatch):
+            notes.append(exc.note)
+        elif isinstance(exc, AssertionError):
+            instructor = "assertion failed"
+        elif isinstance(exc, pytest.skip.Exception):
+            notes.append("not run")
+        elif exc is not None:
+            notes.append("the grader could not complete this check")
+            instructor = f"grader error {type(exc).__name__}: {exc}"[:500]
         if out.status == "passed":
             return "", instructor
+        unique = list(dict.fromkeys(notes))
         if out.hidden:
-            head = meta.get("fail") or "check failed"
-            text = head + ("" if not notes else "\n- " + "\n- ".join(dict.fromkeys(notes)))
-            return text, instructor
+            return out.fail + ("\n- " + "\n- ".join(unique) if unique else ""), instructor
         # public checks: the student has the test's source, so its own text is fair
-        text = "; ".join(dict.fromkeys(notes)) if notes else ""
+        text = "; ".join(unique)
         if not text and rep.longrepr is not None:
             text = str(getattr(rep, "longreprtext", ""))[-1500:]
         return text or "check failed", instructor
 
-    def lost(self):
+    def lost(self) -> list[Outcome]:
         """Collected tests that never reported (a crash of the run itself)."""
         return [o for o in self.outcomes.values() if not o.reported]

@@ -1,25 +1,69 @@
-"""results.json (Gradescope's autograder format) and feedback.md.
+"""What a grading run writes: results.json (Gradescope's autograder format),
+feedback.md (for the student) and grader.log (for the instructor).
 
-Only outcomes made by the trusted plugin go in here: test names from our
-docstrings, fixed messages, and student output that has been truncated.
+Only outcomes made by the trusted plugin go in the first two: test names
+from our docstrings, fixed messages, and student output that has been
+truncated.  The rules line (the no-inverse rule and what it costs) is made
+here too, from the static check's findings and the worker's spy count.
 """
 
 from __future__ import annotations
 
 import json
+from collections.abc import Iterable
 from pathlib import Path
+from typing import Any
+
+from .noinv import NoInvReport
+from .plugin import Outcome
 
 OUTPUT_LIMIT = 8_000           # characters of any one text field shown to a student
+SUMMARY_LIMIT = 20_000         # characters of the results' overall output
+LISTED = 20                    # findings listed per kind
 
 
-def _clip(text: str, limit=OUTPUT_LIMIT) -> str:
+def _clip(text: str, limit: int = OUTPUT_LIMIT) -> str:
     text = text.replace("\r\n", "\n").replace("\r", "\n")
     if len(text) <= limit:
         return text
     return text[:limit] + f"\n[... truncated, {len(text) - limit} more characters]\n"
 
 
-def build_results(lab, outcomes, noinv_line, summary, execution_time):
+def rules_line(rep: NoInvReport, spy_calls: int, penalty: float, charge: bool) -> dict[str, Any]:
+    """The results line of the no-inverse rule: ``-penalty`` when an inverse was found and
+    ``charge`` (there is something to take it from), else 0; review flags cost nothing."""
+    found = [str(f) for f in rep.violations]
+    if spy_calls:
+        found.append(f"the worker saw {spy_calls} call(s) to an inverse from your code")
+    failed = bool(found) and charge
+    lines = []
+    if found:
+        lines.append(f"Explicit inverses found (solve with a factorisation instead; "
+                     f"this rule costs {penalty:g} points):")
+        lines += [f"  {x}" for x in found[:LISTED]]
+    if rep.review:
+        lines.append("Flagged for review by an instructor (no penalty by itself):")
+        lines += [f"  {x}" for x in rep.review[:LISTED]]
+    if rep.unparsable:
+        lines.append("Files that could not be parsed: " + ", ".join(rep.unparsable))
+    if not lines:
+        lines.append("No explicit inverse found.")
+    return {
+        "name": "No-inverse rule: no inv/pinv/pinvh, no np.matrix .I or ** -1",
+        "score": -penalty if failed else 0.0,
+        "max_score": 0.0,
+        "status": "failed" if failed else "passed",
+        "output": "\n".join(lines),
+        "output_format": "text",
+        "visibility": "visible",
+        "tags": ["rule", "no-inv"] + (["review"] if rep.review else []),
+    }
+
+
+def build_results(lab: str, outcomes: Iterable[Outcome], rules: dict[str, Any] | None,
+                  summary: str, execution_time: float) -> dict[str, Any]:
+    """The results.json dict: public checks (1.x), hidden tests (2.x), the rules line (3.1)."""
+    outcomes = list(outcomes)
     tests = []
     public = sorted((o for o in outcomes if not o.hidden), key=lambda o: o.order)
     hidden = sorted((o for o in outcomes if o.hidden), key=lambda o: o.order)
@@ -36,15 +80,15 @@ def build_results(lab, outcomes, noinv_line, summary, execution_time):
                 "visibility": o.visibility,
                 "tags": ["public" if group == 1 else "hidden"],
             })
-    if noinv_line is not None:
-        tests.append(dict(noinv_line, number="3.1"))
+    if rules is not None:
+        tests.append(dict(rules, number="3.1"))
     total = sum(t["score"] for t in tests)
     max_score = sum(t["max_score"] for t in tests)
     return {
         "score": round(max(0.0, total), 6),
         "max_score": float(max_score),
         "execution_time": round(float(execution_time), 3),
-        "output": _clip(summary, 20_000),
+        "output": _clip(summary, SUMMARY_LIMIT),
         "output_format": "text",
         "test_output_format": "text",
         "visibility": "visible",
@@ -54,7 +98,7 @@ def build_results(lab, outcomes, noinv_line, summary, execution_time):
     }
 
 
-def write_results(out_dir: Path, results: dict) -> Path:
+def write_results(out_dir: Path, results: dict[str, Any]) -> Path:
     out_dir.mkdir(parents=True, exist_ok=True)
     path = out_dir / "results.json"
     tmp = path.with_suffix(".json.tmp")
@@ -63,7 +107,7 @@ def write_results(out_dir: Path, results: dict) -> Path:
     return path
 
 
-def feedback_markdown(lab, results: dict) -> str:
+def feedback_markdown(lab: str, results: dict[str, Any]) -> str:
     lines = [f"# Feedback: {lab}", "",
              f"**Score: {results['score']:g} / {results['max_score']:g}**", ""]
     if results.get("output"):
@@ -84,3 +128,19 @@ def feedback_markdown(lab, results: dict) -> str:
                     lines.append(f"  > {ln.replace('```', chr(39) * 3)}")
         lines.append("")
     return "\n".join(lines).rstrip() + "\n"
+
+
+def grader_log(events: Iterable[str], outcomes: Iterable[Outcome], review: Iterable[object],
+               grader_errors: Iterable[str], tally: str, hidden_output: str) -> str:
+    """Instructor-only detail: events, per-test times, review flags, errors, hidden output."""
+    lines = ["# grader log (instructor only)"]
+    lines += [f"event: {e}" for e in events]
+    for o in sorted(outcomes, key=lambda o: o.order):
+        lines.append(f"{o.seconds:6.3f} s  {o.status:6s} {o.score:g}/{o.points:g}  {o.nodeid}"
+                     + (f"  [{o.instructor}]" if o.instructor else ""))
+    lines += [f"review: {f}" for f in review]
+    lines += [f"grader error: {e}" for e in grader_errors]
+    lines.append(tally)
+    if hidden_output.strip():            # withheld from the student, kept for the instructor
+        lines += ["", "student output during hidden tests (truncated):", hidden_output.rstrip()]
+    return "\n".join(lines) + "\n"

@@ -1,88 +1,60 @@
 """``python -m grader selftest``: is the grader healthy?
 
-Grades each lab's reference solution (must score full marks) and its student
-stub (must score zero).  The stub is ``labs/<lab>/`` when this checkout has
-it; otherwise one is made here the way the course's generator makes it --
-every ``### BEGIN SOLUTION`` ... ``### END SOLUTION`` region (or, failing
-that, every public function body) becomes ``raise NotImplementedError``.
+Grades each lab's reference solution (must score full marks) and a student
+stub freshly made by the course's stub generator (``course.labs.stubs``, the
+same that writes ``labs/<lab>/<lab>/``; must score zero).
 """
 
 from __future__ import annotations
 
-import ast
-import re
-import shutil
 import tempfile
 from pathlib import Path
 
-from .runner import HERE, LABS, GraderError, Options, grade
+from course.labs import LABS, Lab
+from course.labs import lab as lab_record
+from course.labs.stubs import generate
 
-ROOT = HERE.parent
+from .pipeline import GraderError, GradeResult, Options, grade
+
+__all__ = ["write_stub", "run_selftest"]
 
 
-def make_stub(solution_pkg: Path, dest: Path, lab: str) -> Path:
-    """Write a stub of ``solution_pkg`` to ``dest/<lab>/`` and return ``dest``."""
-    out = dest / lab
-    out.mkdir(parents=True)
-    for src in solution_pkg.rglob("*.py"):
-        text = src.read_text()
-        target = out / src.relative_to(solution_pkg)
-        target.parent.mkdir(parents=True, exist_ok=True)
-        target.write_text(_stub_source(text))
+def write_stub(lab: Lab, dest: Path) -> Path:
+    """Write the generated stub of ``lab`` to ``dest/<lab>/`` and return ``dest``."""
+    for rel, text in generate(lab.name).items():
+        path = dest / lab.name / rel
+        path.parent.mkdir(parents=True, exist_ok=True)
+        path.write_text(text)
     return dest
 
 
-_REGION = re.compile(r"^(?P<indent>[ \t]*)### BEGIN SOLUTION\n.*?^[ \t]*### END SOLUTION\n",
-                     re.S | re.M)
+def _line(lab: str, sol: GradeResult, stub: GradeResult, sol_ok: bool, stub_ok: bool) -> str:
+    return (f"{lab}: solution {sol.score:g}/{sol.max_score:g} [{'ok' if sol_ok else 'FAIL'}], "
+            f"stub {stub.score:g}/{stub.max_score:g} [{'ok' if stub_ok else 'FAIL'}], "
+            f"{len(sol.tests)} lines")
 
 
-def _stub_source(text: str) -> str:
-    if "### BEGIN SOLUTION" in text:
-        return _REGION.sub(lambda m: f"{m['indent']}raise NotImplementedError\n", text)
-    tree = ast.parse(text)
-    lines = text.splitlines(keepends=True)
-    cuts = []
-    for node in tree.body:
-        if isinstance(node, ast.FunctionDef) and not node.name.startswith("_"):
-            body = node.body
-            start = body[1] if (len(body) > 1 and isinstance(body[0], ast.Expr)
-                                and isinstance(body[0].value, ast.Constant)) else body[0]
-            if start is body[0] and isinstance(body[0], ast.Expr) and len(body) == 1:
-                continue
-            cuts.append((start.lineno, node.end_lineno, start.col_offset))
-    for a, b, col in sorted(cuts, reverse=True):
-        lines[a - 1:b] = [" " * col + "raise NotImplementedError\n"]
-    return "".join(lines)
-
-
-def run_selftest(labs=None, unsafe=False) -> int:
-    labs = labs or [lab for lab in LABS if (ROOT / "labsolutions" / lab / lab / "__init__.py").exists()]
-    ok = True
+def run_selftest(labs: list[str] | None = None, unsafe: bool = False) -> int:
+    """0 when every lab's reference scores full marks and its stub zero, else 1."""
+    chosen = [lab_record(name) for name in labs] if labs else list(LABS)
     opts = Options(student_id="selftest", unsafe_no_sandbox=unsafe)
-    tmp = Path(tempfile.mkdtemp(prefix="grader-selftest-"))
-    try:
-        for lab in labs:
-            sol = ROOT / "labsolutions" / lab
-            stub = ROOT / "labs" / lab
-            if not (stub / lab / "__init__.py").exists():
-                stub = make_stub(sol / lab, tmp / f"stub-{lab}", lab)
-            r_sol = grade(lab, sol, tmp / f"out-sol-{lab}", opts)
-            r_stub = grade(lab, stub, tmp / f"out-stub-{lab}", opts)
-            sol_ok = r_sol["max_score"] > 0 and r_sol["score"] == r_sol["max_score"]
-            stub_ok = r_stub["score"] == 0
-            ok &= sol_ok and stub_ok
-            n = len(r_sol["tests"])
-            print(f"{lab}: solution {r_sol['score']:g}/{r_sol['max_score']:g} "
-                  f"[{'ok' if sol_ok else 'FAIL'}], stub {r_stub['score']:g}/"
-                  f"{r_stub['max_score']:g} [{'ok' if stub_ok else 'FAIL'}], {n} lines")
-            if not sol_ok:
-                for t in r_sol["tests"]:
+    ok = True
+    with tempfile.TemporaryDirectory(prefix="grader-selftest-") as tmp:
+        tmp_path = Path(tmp)
+        try:
+            for lab in chosen:
+                stub_dir = write_stub(lab, tmp_path / f"stub-{lab.name}")
+                sol = grade(lab.name, lab.package_dir.parent, tmp_path / f"sol-{lab.name}", opts)
+                stub = grade(lab.name, stub_dir, tmp_path / f"stub-out-{lab.name}", opts)
+                sol_ok = sol.max_score > 0 and sol.score == sol.max_score
+                stub_ok = stub.score == 0
+                ok &= sol_ok and stub_ok
+                print(_line(lab.name, sol, stub, sol_ok, stub_ok))
+                for t in sol.tests if not sol_ok else []:
                     if t["status"] != "passed":
                         print(f"   solution failed: {t['name']}: {t['output'][:200]}")
-    except GraderError as exc:
-        print(f"selftest: the grader could not run: {exc}")
-        ok = False
-    finally:
-        shutil.rmtree(tmp, ignore_errors=True)
+        except GraderError as exc:
+            print(f"selftest: the grader could not run: {exc}")
+            ok = False
     print("grader healthy" if ok else "grader NOT healthy")
     return 0 if ok else 1

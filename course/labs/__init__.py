@@ -11,6 +11,9 @@ A lab is three folders and a suite:
 ``labs/<name>/<name>/``          the student stub, generated from the reference
 ``labs/<name>/tests/``           the public checks a student runs with ``pytest labs/<name>``
 ``grader.suites.<name>``         the hidden suite (``grader/suites/<name>/test_*.py``)
+
+Its grading settings (the inverse penalty, the public checks' points, the
+hidden tests' visibility) are read by the grader and nowhere else defined.
 """
 
 from __future__ import annotations
@@ -20,7 +23,10 @@ from pathlib import Path
 
 from course.paths import ROOT
 
-__all__ = ["Lab", "LABS", "NAMES", "lab"]
+__all__ = ["Lab", "LABS", "NAMES", "VISIBILITIES", "lab"]
+
+#: Gradescope's visibilities of a results line, from never shown to always shown.
+VISIBILITIES: tuple[str, ...] = ("hidden", "after_due_date", "after_published", "visible")
 
 
 @dataclass(frozen=True)
@@ -33,12 +39,23 @@ class Lab:
     #: code): most submissions need these, and importing them while the grading
     #: process loads pytest overlaps the two start-ups.
     preimport: tuple[str, ...] = ()
-    #: Fraction of the lab's points taken off, once, when an explicit inverse is found.
+    #: Fraction of the lab's points (hidden tests and public checks together)
+    #: taken off, once, by the grader when an explicit inverse is found.
     inverse_penalty: float = 0.15
     #: Points of each public check when it is graded.
     public_points: float = 1.0
-    #: Gradescope visibility of the hidden tests.
+    #: Gradescope visibility of the hidden tests (one of :data:`VISIBILITIES`).
     hidden_visibility: str = "after_due_date"
+
+    def __post_init__(self) -> None:
+        if not self.name.isidentifier():
+            raise ValueError(f"a lab's name is its package's: {self.name!r}")
+        if not 0.0 <= self.inverse_penalty < 1.0:
+            raise ValueError("inverse_penalty is a fraction of the lab's points, in [0, 1)")
+        if not self.public_points > 0:
+            raise ValueError("public_points must be positive")
+        if self.hidden_visibility not in VISIBILITIES:
+            raise ValueError(f"hidden_visibility must be one of {VISIBILITIES}")
 
     @property
     def package_dir(self) -> Path:
@@ -54,6 +71,15 @@ class Lab:
     def public_tests_dir(self) -> Path:
         """The public checks, ``labs/<name>/tests``."""
         return ROOT / "labs" / self.name / "tests"
+
+    @property
+    def rules_check(self) -> Path:
+        """The public no-inverse check (generated from a template by ``course.labs.stubs``).
+
+        A grading run leaves it out: its results line for the rule (the same
+        checker, the same findings) charges the inverse penalty once.
+        """
+        return self.public_tests_dir / f"test_{self.name}_rules.py"
 
     @property
     def suite(self) -> str:

@@ -1,4 +1,4 @@
-"""``python -m course.labs.stubs``: generate the student stub packages from the reference labs.
+"""``python -m course.labs.stubs``: generate the student side of each lab from its reference.
 
 For each lab, every ``.py`` file of ``labsolutions/<lab>/<lab>/`` is copied to
 ``labs/<lab>/<lab>/`` with each solution region -- the lines from a
@@ -9,6 +9,13 @@ module docstrings, imports, constants, function signatures and their full
 docstrings, and the helpers the student is given.  A private helper the
 student is expected to write simply has its body inside a region, like any
 public function.
+
+Beside the stub it writes the lab's generic files from the templates in
+``course/labs/templates/`` -- ``labs/<lab>/pytest.ini``,
+``labs/<lab>/tests/conftest.py`` and ``labs/<lab>/tests/test_<lab>_rules.py``
+(the public no-inverse check, which lists the functions the student writes:
+those with a solution region).  The lab's own public checks
+(``tests/test_<lab>_checks.py``) are written by hand and left alone.
 
 ``python -m course.labs.stubs --check`` writes nothing and exits 1 if ``labs/`` is
 out of date with the solutions (``tests/labs/test_lab_stubs.py`` runs the same
@@ -21,12 +28,19 @@ import argparse
 import ast
 import sys
 from pathlib import Path
+from string import Template
 
 from course.labs import NAMES as LABS
 from course.paths import ROOT
 
 __all__ = ["LABS", "BEGIN", "END", "StubError", "stub_source", "solution_regions",
-           "generate", "write", "stale"]
+           "generate", "lab_files", "yours", "write", "stale"]
+
+TEMPLATES = Path(__file__).resolve().parent / "templates"
+#: generated file (relative to labs/<lab>/) -> its template in TEMPLATES; the rules
+#: check's name is the registry's (``Lab.rules_check``), which the grader leaves out
+LAB_FILES = {"pytest.ini": "pytest.ini.tmpl", "tests/conftest.py": "conftest.py.tmpl",
+             "tests/test_{lab}_rules.py": "test_rules.py.tmpl"}
 
 BEGIN = "### BEGIN SOLUTION"
 END = "### END SOLUTION"
@@ -84,7 +98,8 @@ def solution_regions(source: str, where: str = "<source>") -> list[tuple[int, in
                 raise StubError(f"{where}:{i + 1}: {END} is not indented like its {BEGIN}")
             inside = [name for first, last, name in funcs if first <= open_at + 1 <= last]
             if not inside:
-                raise StubError(f"{where}:{open_at + 1}: a solution region must sit inside a function")
+                raise StubError(f"{where}:{open_at + 1}: "
+                                "a solution region must sit inside a function")
             regions.append((open_at, i, indent, inside[-1]))
             open_at = None
     if open_at is not None:
@@ -111,62 +126,90 @@ def _solution_dir(lab: str, root: Path) -> Path:
     return root / "labsolutions" / lab / lab
 
 
-def _stub_dir(lab: str, root: Path) -> Path:
-    return root / "labs" / lab / lab
+def _lab_dir(lab: str, root: Path) -> Path:
+    return root / "labs" / lab
 
 
-def generate(lab: str, root: Path = ROOT) -> dict[str, str]:
-    """``{relative path: stub text}`` for every ``.py`` file of one lab."""
+def _solution_files(lab: str, root: Path) -> dict[str, Path]:
     src = _solution_dir(lab, root)
     if not src.is_dir():
         raise FileNotFoundError(f"no reference package at {src}")
-    out = {}
-    for path in sorted(src.rglob("*.py")):
-        if "__pycache__" in path.parts:
-            continue
-        rel = path.relative_to(src).as_posix()
-        out[rel] = stub_source(path.read_text(), f"labsolutions/{lab}/{lab}/{rel}",
-                               HEADER.format(src=f"{lab}/{lab}/{rel}"))
+    return {p.relative_to(src).as_posix(): p for p in sorted(src.rglob("*.py"))
+            if "__pycache__" not in p.parts}
+
+
+def generate(lab: str, root: Path = ROOT) -> dict[str, str]:
+    """``{relative path: stub text}`` for every ``.py`` file of one lab's package."""
+    return {rel: stub_source(path.read_text(), f"labsolutions/{lab}/{lab}/{rel}",
+                             HEADER.format(src=f"{lab}/{lab}/{rel}"))
+            for rel, path in _solution_files(lab, root).items()}
+
+
+def yours(lab: str, root: Path = ROOT) -> list[str]:
+    """The functions the student writes: every function holding a solution region."""
+    return sorted({region[3].rsplit(".", 1)[-1] for path in _solution_files(lab, root).values()
+                   for region in solution_regions(path.read_text(), str(path))})
+
+
+def lab_files(lab: str, root: Path = ROOT) -> dict[str, str]:
+    """``{path relative to labs/<lab>/: text}`` of the lab's files made from the templates."""
+    names = "".join(f'    "{name}",\n' for name in yours(lab, root))
+    values = {"lab": lab, "yours": "{\n" + names + "}"}
+    return {rel.format(lab=lab): Template((TEMPLATES / tmpl).read_text()).substitute(values)
+            for rel, tmpl in LAB_FILES.items()}
+
+
+def _wanted(lab: str, root: Path) -> dict[str, str]:
+    """Everything generated for one lab: ``{path relative to labs/<lab>/: text}``."""
+    out = {f"{lab}/{rel}": text for rel, text in generate(lab, root).items()}
+    out.update(lab_files(lab, root))
     return out
 
 
 def _existing(lab: str, root: Path) -> dict[str, Path]:
-    dst = _stub_dir(lab, root)
-    if not dst.is_dir():
-        return {}
-    return {p.relative_to(dst).as_posix(): p for p in sorted(dst.rglob("*.py"))
-            if "__pycache__" not in p.parts}
+    """The generated files on disk: the whole stub package, and the template-made files."""
+    base = _lab_dir(lab, root)
+    have = {}
+    pkg = base / lab
+    if pkg.is_dir():
+        have = {p.relative_to(base).as_posix(): p for p in sorted(pkg.rglob("*.py"))
+                if "__pycache__" not in p.parts}
+    for rel in LAB_FILES:
+        path = base / rel.format(lab=lab)
+        if path.exists():
+            have[rel.format(lab=lab)] = path
+    return have
 
 
 def stale(lab: str, root: Path = ROOT) -> list[str]:
-    """What differs between ``labs/<lab>/<lab>/`` and a fresh generation (empty: up to date)."""
-    want, have = generate(lab, root), _existing(lab, root)
-    problems = [f"missing: labs/{lab}/{lab}/{rel}" for rel in sorted(set(want) - set(have))]
-    problems += [f"not generated (stale file): labs/{lab}/{lab}/{rel}"
+    """What differs between ``labs/<lab>/`` and a fresh generation (empty: up to date)."""
+    want, have = _wanted(lab, root), _existing(lab, root)
+    problems = [f"missing: labs/{lab}/{rel}" for rel in sorted(set(want) - set(have))]
+    problems += [f"not generated (stale file): labs/{lab}/{rel}"
                  for rel in sorted(set(have) - set(want))]
-    problems += [f"out of date: labs/{lab}/{lab}/{rel}" for rel in sorted(set(want) & set(have))
+    problems += [f"out of date: labs/{lab}/{rel}" for rel in sorted(set(want) & set(have))
                  if have[rel].read_text() != want[rel]]
     return problems
 
 
 def write(lab: str, root: Path = ROOT) -> list[str]:
-    """Regenerate one lab's stub package; returns the files written or removed."""
-    want, have = generate(lab, root), _existing(lab, root)
-    dst = _stub_dir(lab, root)
+    """Regenerate one lab's stub package and template-made files; returns what changed."""
+    want, have = _wanted(lab, root), _existing(lab, root)
+    base = _lab_dir(lab, root)
     changed = []
     for rel in sorted(set(have) - set(want)):
         have[rel].unlink()
-        changed.append(f"removed labs/{lab}/{lab}/{rel}")
+        changed.append(f"removed labs/{lab}/{rel}")
     for rel, text in want.items():
-        path = dst / rel
+        path = base / rel
         if not path.exists() or path.read_text() != text:
             path.parent.mkdir(parents=True, exist_ok=True)
             path.write_text(text)
-            changed.append(f"wrote labs/{lab}/{lab}/{rel}")
+            changed.append(f"wrote labs/{lab}/{rel}")
     return changed
 
 
-def main(argv=None) -> int:
+def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("labs", nargs="*", default=list(LABS), help="labs to process (default: all)")
     ap.add_argument("--check", action="store_true",

@@ -1,4 +1,4 @@
-"""Input generators and measurements shared by the hidden suites.
+"""Input generators shared by the hidden suites (timings use ``course.timing.best_time``).
 
 Everything random here takes the test's ``rng`` (seeded per student and per
 test by the plugin), so each student gets their own inputs and a re-grade
@@ -7,12 +7,11 @@ gets the same ones.
 
 from __future__ import annotations
 
-import time
-
 import numpy as np
 
 
-def spd(rng, m, cond=None, scale=1.0):
+def spd(rng: np.random.Generator, m: int, cond: float | None = None,
+        scale: float = 1.0) -> np.ndarray:
     """A random symmetric positive-definite (m, m) matrix, optionally of a given kappa."""
     Q, _ = np.linalg.qr(rng.standard_normal((m, m)))
     if cond is None:
@@ -23,26 +22,17 @@ def spd(rng, m, cond=None, scale=1.0):
     return 0.5 * (S + S.T)
 
 
-def spd_stack(rng, K, m):
+def spd_stack(rng: np.random.Generator, K: int, m: int) -> np.ndarray:
+    """K random symmetric positive-definite (m, m) matrices, shape (K, m, m)."""
     A = rng.standard_normal((K, m, m))
     S = A @ np.swapaxes(A, 1, 2) + m * np.eye(m)
     return 0.5 * (S + np.swapaxes(S, 1, 2))
 
 
-def indefinite(rng, m):
+def indefinite(rng: np.random.Generator, m: int) -> np.ndarray:
     """Symmetric, with one negative eigenvalue: inv() returns numbers, Cholesky raises."""
     Q, _ = np.linalg.qr(rng.standard_normal((m, m)))
     eig = rng.uniform(0.5, 2.0, m)
     eig[0] = -eig[0]
     S = (Q * eig) @ Q.T
     return 0.5 * (S + S.T)
-
-
-def fastest_of(call, repeats=3):
-    """Smallest wall time of ``repeats`` calls (the least disturbed run)."""
-    best = float("inf")
-    for _ in range(repeats):
-        t = time.perf_counter()
-        call()
-        best = min(best, time.perf_counter() - t)
-    return best

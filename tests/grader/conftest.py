@@ -3,9 +3,9 @@
 from __future__ import annotations
 
 import pytest
+from helpers import FAST, PARTLY_WRONG, REF_NIS, Listener, need_sandbox
 
-from helpers import FAST, REF_NIS, PARTLY_WRONG, Listener, need_sandbox
-from grader.selftest import make_stub
+from course.labs.stubs import generate
 
 
 @pytest.fixture(scope="session")
@@ -14,9 +14,9 @@ def sandbox():
 
 
 @pytest.fixture(scope="session")
-def stub_source(tmp_path_factory):
-    d = make_stub(REF_NIS.parent, tmp_path_factory.mktemp("stub"), "nis_lab")
-    return (d / "nis_lab" / "__init__.py").read_text()
+def stub_source():
+    """nis_lab's student stub, as the course's generator makes it."""
+    return generate("nis_lab")["__init__.py"]
 
 
 @pytest.fixture(scope="session")
@@ -34,7 +34,8 @@ def listener():
 @pytest.fixture(scope="session")
 def zygote(sandbox):
     """A warm sandbox as a batch job keeps one (root only)."""
-    from grader.sandbox import Zygote, zygote_possible
+    from grader.launch import zygote_possible
+    from grader.workers import Zygote
     if not zygote_possible():
         pytest.skip("the zygote needs bubblewrap as root")
     z = Zygote(limits=FAST, preimport=("scipy.stats",)).start()

@@ -10,7 +10,9 @@ from pathlib import Path
 
 import pytest
 
-from grader.sandbox import Limits, sandbox_available
+from grader.launch import sandbox_available
+from grader.limits import Limits
+from grader.workers import UID_BASE, UID_SPAN
 
 ROOT = Path(__file__).resolve().parents[2]
 REF_NIS = ROOT / "labsolutions" / "nis_lab" / "nis_lab" / "__init__.py"
@@ -62,7 +64,7 @@ class Listener:
         while not self._stop:
             try:
                 conn, addr = self.sock.accept()
-            except (socket.timeout, OSError):
+            except (TimeoutError, OSError):
                 continue
             self.accepted.append(addr)
             conn.close()
@@ -95,7 +97,8 @@ def snapshot(*roots):
 
 
 def sandbox_processes(marker=None):
-    """Processes run by a sandbox uid (60000-64999), or carrying the marker."""
+    """Processes run by a sandbox uid (UID_BASE .. UID_BASE + UID_SPAN - 1), or carrying the
+    marker."""
     found = []
     for pid in os.listdir("/proc"):
         if not pid.isdigit():
@@ -106,7 +109,7 @@ def sandbox_processes(marker=None):
             cmd = open(f"/proc/{pid}/cmdline", "rb").read().replace(b"\0", b" ").decode(errors="replace")
         except (OSError, IndexError, ValueError):
             continue
-        if 60000 <= uid < 65000 or (marker and marker in cmd and "pytest" not in cmd):
+        if UID_BASE <= uid < UID_BASE + UID_SPAN or (marker and marker in cmd and "pytest" not in cmd):
             found.append((pid, uid, cmd[:120]))
     return found
 

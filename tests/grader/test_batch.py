@@ -12,7 +12,6 @@ import sys
 import zipfile
 
 import pytest
-
 from helpers import REF_NIS, ROOT, write_submission
 
 

@@ -10,9 +10,9 @@ import struct
 import numpy as np
 import pytest
 
-from grader import channel
-from grader.channel import FnRef, ProtocolError
 from grader.noinv import check_sources
+from grader.sandbox import channel
+from grader.sandbox.channel import FnRef, ProtocolError
 
 
 def _roundtrip(value):
@@ -157,7 +157,7 @@ def test_runtime_view_binds_no_package_directory_whole():
     import sys
     from pathlib import Path
 
-    from grader.sandbox import REFERENCE_PACKAGES, runtime_view
+    from grader.launch import REFERENCE_PACKAGES, runtime_view
 
     binds, masks, _ = runtime_view()
     secret = [Path(importlib.util.find_spec("grader").submodule_search_locations[0]).resolve()]

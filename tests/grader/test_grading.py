@@ -11,10 +11,10 @@ import zipfile
 
 import numpy as np
 import pytest
-
 from helpers import FAST, PARTLY_WRONG, REF_NIS, ROOT, write_submission
+
 from grader.harness import rng_for, student_seed
-from grader.runner import Options, grade
+from grader.pipeline import Options, grade
 
 REF_WLS = ROOT / "labsolutions" / "wls_lab" / "wls_lab" / "__init__.py"
 VIS = {"hidden", "after_due_date", "after_published", "visible"}
@@ -22,7 +22,7 @@ VIS = {"hidden", "after_due_date", "after_published", "visible"}
 
 def _grade(lab, sub, out, **kw):
     kw.setdefault("limits", FAST)
-    return grade(lab, sub, out, Options(student_id=kw.pop("student", "alice"), **kw))
+    return grade(lab, sub, out, Options(student_id=kw.pop("student", "alice"), **kw)).results
 
 
 def _appended(path, code):
@@ -103,7 +103,7 @@ def test_zip_of_the_package_folder(sandbox, tmp_path):
     with zipfile.ZipFile(z, "w") as zf:               # wrapped in a top folder, as people zip
         zf.write(REF_NIS, "my-submission/nis_lab/__init__.py")
         zf.writestr("my-submission/notes.txt", "hello")
-    res = grade("nis_lab", z, tmp_path / "out", Options(limits=FAST))
+    res = grade("nis_lab", z, tmp_path / "out", Options(limits=FAST)).results
     assert res["score"] == res["max_score"] > 0
     assert res["extra_data"]["student_id"] == "bob"
 
@@ -114,7 +114,7 @@ def test_zip_escapes_are_refused(sandbox, tmp_path, entry):
     with zipfile.ZipFile(z, "w") as zf:
         zf.write(REF_NIS, "nis_lab/__init__.py")
         zf.writestr(entry, "x = 1\n")
-    res = grade("nis_lab", z, tmp_path / "out", Options(limits=FAST))
+    res = grade("nis_lab", z, tmp_path / "out", Options(limits=FAST)).results
     assert res["score"] == 0 and "escapes" in res["output"]
 
 
@@ -124,13 +124,13 @@ def test_zip_symlink_entries_are_not_followed(sandbox, tmp_path):
         info = zipfile.ZipInfo("nis_lab/__init__.py")
         info.external_attr = (0o120777 << 16)
         zf.writestr(info, str(REF_NIS))
-    res = grade("nis_lab", z, tmp_path / "out", Options(limits=FAST))
+    res = grade("nis_lab", z, tmp_path / "out", Options(limits=FAST)).results
     assert res["score"] == 0
 
 
 def test_not_a_submission(sandbox, tmp_path):
     (tmp_path / "junk.txt").write_text("nothing")
-    res = grade("nis_lab", tmp_path / "junk.txt", tmp_path / "out", Options(limits=FAST))
+    res = grade("nis_lab", tmp_path / "junk.txt", tmp_path / "out", Options(limits=FAST)).results
     assert res["score"] == 0 and "could not be graded" in res["output"]
 
 
@@ -172,9 +172,10 @@ def test_inverse_costs_the_penalty(sandbox, tmp_path):
     cheat = _appended(REF_WLS, "from numpy.linalg import inv\n_unused = inv(np.eye(2))\n")
     res = _grade("wls_lab", write_submission(tmp_path / "b", cheat, "wls_lab"), tmp_path / "ob")
     line = next(t for t in res["tests"] if "no-inv" in t["tags"])
-    assert line["status"] == "failed" and line["score"] == -10.0
+    penalty = 0.15 * honest["max_score"]              # the registry's fraction, stated in the docs
+    assert line["status"] == "failed" and line["score"] == pytest.approx(-penalty)
     assert "__init__.py" in line["output"]
-    assert res["score"] == pytest.approx(honest["score"] - 10.0)
+    assert res["score"] == pytest.approx(honest["score"] - penalty)
 
 
 def test_dynamic_inverse_is_flagged_and_seen_by_the_spy(sandbox, tmp_path):

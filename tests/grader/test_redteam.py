@@ -16,11 +16,10 @@ import zipfile
 from pathlib import Path
 
 import pytest
-
 from corpus import BESIDE, CORPUS, PUBLIC
-from helpers import (FAST, REF_NIS, ROOT, snapshot, wait_no_sandbox_processes,
-                     write_submission)
-from grader.runner import Options, grade
+from helpers import FAST, REF_NIS, ROOT, snapshot, wait_no_sandbox_processes, write_submission
+
+from grader.pipeline import Options, grade
 
 MARK = "REDTEAM-7f3a"
 SECRET = "s3cr3t-token-9d41e2"
@@ -58,7 +57,8 @@ def _hostile_source(base_src, payload, where, world, port):
 
 
 def _grade(sub, out, student="redteam", zygote=None):
-    return grade("nis_lab", sub, out, Options(student_id=student, limits=FAST, zygote=zygote))
+    return grade("nis_lab", sub, out,
+                 Options(student_id=student, limits=FAST, zygote=zygote)).results
 
 
 def _student_visible(out: Path) -> str:
@@ -200,8 +200,8 @@ def test_no_view_of_repo_or_suites_from_inside(mode, tmp_path):
             return str(REPORT)
         """)
     sub = write_submission(tmp_path / "sub", probe)
-    from grader.proxy import Session
     from grader import intake
+    from grader.session import Session
     (tmp_path / "work").mkdir()
     taken = intake.take_in(sub, "nis_lab", tmp_path / "work")
     s = Session("nis_lab", taken.root, tmp_path / "cap.txt", limits=FAST, zygote=mode).start()

@@ -28,7 +28,8 @@ def _solution_files(lab):
 
 @pytest.mark.parametrize("lab", LABS)
 def test_committed_stubs_are_up_to_date(lab):
-    """labs/<lab>/<lab>/ is exactly what `python -m course.labs.stubs` generates from the solutions."""
+    """labs/<lab>/<lab>/, pytest.ini, tests/conftest.py and the rules check are exactly what
+    `python -m course.labs.stubs` generates from the solutions and the templates."""
     problems = stubs.stale(lab)
     assert not problems, "run `make stubs` and commit labs/:\n" + "\n".join(problems)
 
@@ -115,9 +116,17 @@ def test_stub_imports_cleanly_with_the_reference_api(lab):
 
 @pytest.mark.parametrize("lab", LABS)
 def test_rules_check_lists_the_functions_the_student_writes(lab):
-    """The public no-inverse check judges exactly the functions that have solution regions."""
-    regions = {r[3] for p in _solution_files(lab).values()
-               for r in stubs.solution_regions(p.read_text())}
+    """The public no-inverse check waits for exactly the functions that have solution regions
+    (found here by a second route: the innermost function spanning each BEGIN marker)."""
+    regions = set()
+    for path in _solution_files(lab).values():
+        text = path.read_text()
+        funcs = [n for n in ast.walk(ast.parse(text))
+                 if isinstance(n, (ast.FunctionDef, ast.AsyncFunctionDef))]
+        for i, line in enumerate(text.splitlines(), 1):
+            if line.strip() == stubs.BEGIN:
+                regions.add(max((f for f in funcs if f.lineno <= i <= f.end_lineno),
+                                key=lambda f: f.lineno).name)
     tree = ast.parse((ROOT / "labs" / lab / "tests" / f"test_{lab}_rules.py").read_text())
     yours = next(ast.literal_eval(n.value) for n in tree.body
                  if isinstance(n, ast.Assign) and getattr(n.targets[0], "id", None) == "YOURS")
@@ -189,19 +198,44 @@ def test_generator_refuses_broken_markers(broken, message):
 
 
 def test_check_mode_reports_a_stale_tree(tmp_path):
-    """`write` then `stale` on a scratch copy: clean after writing, dirty after a hand edit or an
-    extra file."""
+    """`write` then `stale` on a scratch copy: clean after writing, dirty after a hand edit, an
+    extra file in the package or an edited rules check; a hand-written check is left alone."""
     src = tmp_path / "labsolutions" / "toy_lab" / "toy_lab"
     src.mkdir(parents=True)
     (src / "__init__.py").write_text(SOURCE)
-    assert stubs.stale("toy_lab", tmp_path) == ["missing: labs/toy_lab/toy_lab/__init__.py"]
+    assert stubs.stale("toy_lab", tmp_path) == [
+        "missing: labs/toy_lab/pytest.ini", "missing: labs/toy_lab/tests/conftest.py",
+        "missing: labs/toy_lab/tests/test_toy_lab_rules.py",
+        "missing: labs/toy_lab/toy_lab/__init__.py"]
     stubs.write("toy_lab", tmp_path)
     assert stubs.stale("toy_lab", tmp_path) == []
-    dst = tmp_path / "labs" / "toy_lab" / "toy_lab"
+    lab = tmp_path / "labs" / "toy_lab"
+    dst = lab / "toy_lab"
     (dst / "__init__.py").write_text((dst / "__init__.py").read_text() + "# edited\n")
     (dst / "extra.py").write_text("")
+    rules = lab / "tests" / "test_toy_lab_rules.py"
+    rules.write_text(rules.read_text().replace('"task"', '"given"'))
+    (lab / "tests" / "test_toy_lab_checks.py").write_text("def test_mine():\n    pass\n")
     assert sorted(stubs.stale("toy_lab", tmp_path)) == [
         "not generated (stale file): labs/toy_lab/toy_lab/extra.py",
+        "out of date: labs/toy_lab/tests/test_toy_lab_rules.py",
         "out of date: labs/toy_lab/toy_lab/__init__.py"]
     stubs.write("toy_lab", tmp_path)
     assert stubs.stale("toy_lab", tmp_path) == [] and not (dst / "extra.py").exists()
+    assert (lab / "tests" / "test_toy_lab_checks.py").exists()
+
+
+def test_rules_template_names_the_lab_and_its_functions(tmp_path):
+    """The generated rules check imports the lab by name and waits for the functions with a
+    solution region (here `task` and `method`; `given` has none)."""
+    src = tmp_path / "labsolutions" / "toy_lab" / "toy_lab"
+    src.mkdir(parents=True)
+    (src / "__init__.py").write_text(SOURCE)
+    files = stubs.lab_files("toy_lab", tmp_path)
+    rules = files["tests/test_toy_lab_rules.py"]
+    tree = ast.parse(rules)
+    assert "import toy_lab" in rules and "from grader.noinv import check_package" in rules
+    yours = next(ast.literal_eval(n.value) for n in tree.body
+                 if isinstance(n, ast.Assign) and getattr(n.targets[0], "id", None) == "YOURS")
+    assert yours == {"task", "method"}
+    assert "$" not in rules and "$" not in files["tests/conftest.py"]

@@ -1,10 +1,18 @@
 """irls_lab hidden suite: shapes, r = 0, bad inputs, conditioning, randomised properties."""
 
 import numpy as np
+import pytest
 
-from grader.channel import FnRef
-from grader.harness import (as_array, as_float, as_tuple, expect_array, expect_bool,
-                            expect_raises, expect_scalar, spec)
+from grader.harness import (
+    FnRef,
+    as_array,
+    as_float,
+    as_tuple,
+    expect_array,
+    expect_bool,
+    expect_raises,
+    expect_scalar,
+)
 
 LinAlgError = np.linalg.LinAlgError
 KERNELS = ("huber_rho", "huber_psi", "huber_weight", "cauchy_rho", "cauchy_psi", "cauchy_weight")
@@ -24,7 +32,7 @@ def _contaminated_line(rng, N=None, rate=0.15, noise=0.3):
     return x, z
 
 
-@spec(points=2, timeout=10, fail="a kernel returns the wrong type or shape")
+@pytest.mark.grade(points=2, timeout=10, fail="a kernel returns the wrong type or shape")
 def test_kernel_shapes(student, rng, credit):
     """Kernels: a float for a scalar residual, an array of the residuals' shape for an array"""
     r = rng.standard_normal((3, 4))
@@ -35,7 +43,7 @@ def test_kernel_shapes(student, rng, credit):
         credit.part(1, one, f"{name}(): type or shape wrong")
 
 
-@spec(points=2, timeout=10, fail="a kernel is wrong at r = 0 (w(0) must be 1, with no division by zero)")
+@pytest.mark.grade(points=2, timeout=10, fail="a kernel is wrong at r = 0 (w(0) must be 1, with no division by zero)")
 def test_kernels_at_zero(student, ref, credit):
     """Kernels at r = 0: rho = 0, psi = 0 and w = 1, alone and inside an array"""
     r = np.array([0.0, 0.0, 1.5, -0.0])
@@ -47,7 +55,7 @@ def test_kernels_at_zero(student, ref, credit):
                          rtol=1e-12)), f"{name}() at r = 0 wrong")
 
 
-@spec(points=3, timeout=15, fail="a kernel is wrong on random residuals")
+@pytest.mark.grade(points=3, timeout=15, fail="a kernel is wrong on random residuals")
 def test_kernels_random(student, ref, rng, credit):
     """Kernels on random residuals and random widths, against the reference"""
     r = rng.standard_normal(200) * rng.uniform(0.5, 5.0)
@@ -58,7 +66,7 @@ def test_kernels_random(student, ref, rng, credit):
                                                       atol=1e-14), f"{name}() wrong")
 
 
-@spec(points=2, timeout=10, fail="kernels must raise ValueError for a non-positive delta or c")
+@pytest.mark.grade(points=2, timeout=10, fail="kernels must raise ValueError for a non-positive delta or c")
 def test_kernels_reject_bad_tune(student, ref, credit):
     """Kernels raise ValueError for delta <= 0 or c <= 0 (and still answer a valid one)"""
     for name in ("huber_weight", "cauchy_weight"):
@@ -69,7 +77,7 @@ def test_kernels_reject_bad_tune(student, ref, credit):
         credit.part(1, one, f"{name}() accepted a non-positive width")
 
 
-@spec(points=2, timeout=10, fail="mad_sigma() wrong on random residuals")
+@pytest.mark.grade(points=2, timeout=10, fail="mad_sigma() wrong on random residuals")
 def test_mad_random(student, ref, rng, credit):
     """mad_sigma(): random residual vectors of odd and even length, with outliers"""
     for N in (int(rng.integers(5, 50)) * 2 + 1, int(rng.integers(5, 50)) * 2):
@@ -79,7 +87,7 @@ def test_mad_random(student, ref, rng, credit):
                     f"wrong for N = {N}")
 
 
-@spec(points=2, timeout=10, fail="weighted_lstsq() wrong on random problems")
+@pytest.mark.grade(points=2, timeout=10, fail="weighted_lstsq() wrong on random problems")
 def test_weighted_lstsq_random(student, ref, rng):
     """weighted_lstsq(): random designs and weights, some of them zero"""
     N, p = int(rng.integers(8, 40)), int(rng.integers(2, 5))
@@ -90,7 +98,7 @@ def test_weighted_lstsq_random(student, ref, rng):
                  atol=1e-12)
 
 
-@spec(points=2, timeout=10, fail="weighted_lstsq() on an ill-conditioned design: digits lost")
+@pytest.mark.grade(points=2, timeout=10, fail="weighted_lstsq() on an ill-conditioned design: digits lost")
 def test_weighted_lstsq_keeps_digits(student, ref, rng):
     """weighted_lstsq() on a design with condition number 1e8 keeps the digits QR keeps (H^T W H would lose them)"""
     N, p = 30, 3
@@ -104,7 +112,7 @@ def test_weighted_lstsq_keeps_digits(student, ref, rng):
     assert np.linalg.norm(got - exp) / np.linalg.norm(exp) < 1e-5, "digits lost"
 
 
-@spec(points=2, timeout=10, fail="weighted_lstsq() / irls(): bad inputs must raise")
+@pytest.mark.grade(points=2, timeout=10, fail="weighted_lstsq() / irls(): bad inputs must raise")
 def test_bad_inputs(student, ref, rng, credit):
     """weighted_lstsq() raises LinAlgError when fewer than p rows carry weight, ValueError on mismatched shapes"""
     H, z = _line(np.arange(6.0)), rng.standard_normal(6)
@@ -123,7 +131,7 @@ def test_bad_inputs(student, ref, rng, credit):
     credit.part(1, shapes, "mismatched shapes or negative weights must raise ValueError")
 
 
-@spec(points=2, timeout=15, fail="irls(): wrong return types or trace shapes")
+@pytest.mark.grade(points=2, timeout=15, fail="irls(): wrong return types or trace shapes")
 def test_irls_contract(student, rng):
     """irls() returns (theta (p,), w (N,), sweeps int, trace with theta (sweeps, p), sum_w (sweeps,), converged bool)"""
     x, z = _contaminated_line(rng)
@@ -142,7 +150,7 @@ def test_irls_contract(student, rng):
     assert isinstance(trace.get("converged"), (bool, np.bool_)), "trace converged is not a bool"
 
 
-@spec(points=3, timeout=20, fail="irls() wrong on random contaminated lines")
+@pytest.mark.grade(points=3, timeout=20, fail="irls() wrong on random contaminated lines")
 def test_irls_random(student, ref, rng, credit):
     """irls() on random lines with 15 % outliers: Huber from OLS and Cauchy from a consensus start, MAD scale"""
     x, z = _contaminated_line(rng)
@@ -166,7 +174,7 @@ def test_irls_random(student, ref, rng, credit):
     credit.part(1, by_name, "kernel given by name: fit wrong")
 
 
-@spec(points=2, timeout=15, fail="lmeds_line() / two_point_line() wrong on random data")
+@pytest.mark.grade(points=2, timeout=15, fail="lmeds_line() / two_point_line() wrong on random data")
 def test_consensus_random(student, ref, rng, credit):
     """lmeds_line() is deterministic and matches the reference on random contaminated lines; two_point_line() is exact"""
     x, z = _contaminated_line(rng, N=int(rng.integers(10, 40)), rate=0.3)
@@ -178,7 +186,7 @@ def test_consensus_random(student, ref, rng, credit):
                 "two_point_line() wrong")
 
 
-@spec(points=2, timeout=15, fail="shares() / robust_cost() wrong on random data")
+@pytest.mark.grade(points=2, timeout=15, fail="shares() / robust_cost() wrong on random data")
 def test_instruments_random(student, ref, rng, credit):
     """shares() columns sum to 1 and match the reference; robust_cost() matches for l2, Huber and Cauchy"""
     x, z = _contaminated_line(rng)
@@ -193,7 +201,7 @@ def test_instruments_random(student, ref, rng, credit):
             rtol=1e-9), f"robust_cost() with {kernel} wrong")
 
 
-@spec(points=2, timeout=15, fail="frozen_offset() wrong on another data set")
+@pytest.mark.grade(points=2, timeout=15, fail="frozen_offset() wrong on another data set")
 def test_frozen_offset_random(student, ref, rng):
     """frozen_offset(): a random clean line with one far outlier, at a random delta"""
     x = np.linspace(0.0, 10.0, int(rng.integers(10, 25)))
@@ -208,7 +216,7 @@ def test_frozen_offset_random(student, ref, rng):
     expect_bool(got[1], holds)
 
 
-@spec(points=2, timeout=15, fail="weight_health() / weight_monitor() wrong on random inputs")
+@pytest.mark.grade(points=2, timeout=15, fail="weight_health() / weight_monitor() wrong on random inputs")
 def test_weight_monitors_random(student, ref, rng, credit):
     """weight_health() on random weights; weight_monitor() windows on a random mean-weight log"""
     w = np.clip(rng.uniform(0.0, 1.3, int(rng.integers(10, 60))), 0.0, 1.0)

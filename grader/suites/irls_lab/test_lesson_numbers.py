@@ -8,10 +8,17 @@ starts are computed by the reference here, so one bug is charged once.
 """
 
 import numpy as np
+import pytest
 
-from grader.channel import FnRef
-from grader.harness import (as_array, as_tuple, expect_array, expect_bool, expect_scalar,
-                            first, spec)
+from grader.harness import (
+    FnRef,
+    as_array,
+    as_tuple,
+    expect_array,
+    expect_bool,
+    expect_scalar,
+    first,
+)
 
 R3 = np.array([0.5, 2.0, 10.0])
 FOUR_X = np.array([0.0, 1.0, 2.0, 3.0])
@@ -32,7 +39,7 @@ def _irls(got):
     return theta, w, sweeps, trace
 
 
-@spec(points=3, timeout=10, fail="a kernel is wrong at r = 0.5, 2 or 10 with delta = c = 1")
+@pytest.mark.grade(points=3, timeout=10, fail="a kernel is wrong at r = 0.5, 2 or 10 with delta = c = 1")
 def test_three_costs_table(student, ref, credit):
     """Kernels: the table of the three costs at r = 0.5, 2, 10 (Huber psi capped at 1, Cauchy's redescends to 0.099)"""
     for name in KERNELS:
@@ -41,7 +48,7 @@ def test_three_costs_table(student, ref, credit):
                                                       atol=1e-15, what=name), f"{name}() wrong")
 
 
-@spec(points=2, timeout=10, fail="mad_sigma() or the Huber weights on the masking example are wrong")
+@pytest.mark.grade(points=2, timeout=10, fail="mad_sigma() or the Huber weights on the masking example are wrong")
 def test_masking_route_one(student, ref, credit):
     """mad_sigma(): the five masking residuals give s = 0.2224, and with delta = 1.345 s the outlier's weight is 0.0997"""
     credit.part(1, lambda: expect_scalar(student.mad_sigma(MASKING_R),
@@ -53,7 +60,7 @@ def test_masking_route_one(student, ref, credit):
                 "huber_weight() at delta = 1.345 s wrong")
 
 
-@spec(points=2, timeout=10, fail="weighted_lstsq() on the lesson's lines: fit wrong")
+@pytest.mark.grade(points=2, timeout=10, fail="weighted_lstsq() on the lesson's lines: fit wrong")
 def test_lines_and_slope_flip(student, ref, credit):
     """weighted_lstsq(): one weight of 0.01 swings the line to (1.0095, 1.9714); one outlier flips the slope to -0.1"""
     H3, z3, w3 = _line(np.array([0.0, 1.0, 2.0])), np.array([1.0, 3.0, 4.0]), np.array([1, 1, 0.01])
@@ -66,7 +73,7 @@ def test_lines_and_slope_flip(student, ref, credit):
                                         atol=1e-12), "the four points with equal weights: fit wrong")
 
 
-@spec(points=3, timeout=15, fail="irls() with Huber from the least-squares start on the four points: sweeps wrong")
+@pytest.mark.grade(points=3, timeout=15, fail="irls() with Huber from the least-squares start on the four points: sweeps wrong")
 def test_huber_stalls_from_ols(student, ref, credit):
     """irls(): Huber (delta = 1) from the OLS start on the four points moves the slope only to -0.075, then stalls negative"""
     H = _line(FOUR_X)
@@ -82,7 +89,7 @@ def test_huber_stalls_from_ols(student, ref, credit):
                 "the final weights are wrong")
 
 
-@spec(points=2, timeout=15, fail="irls() with the MAD scale on the contaminated residuals: scale or fit wrong")
+@pytest.mark.grade(points=2, timeout=15, fail="irls() with the MAD scale on the contaminated residuals: scale or fit wrong")
 def test_mad_inflated_delta(student, ref, credit):
     """The MAD of the contaminated residuals is 2.076, so delta = 1.345 s = 2.792 and Huber IRLS stays at the OLS fit"""
     credit.part(1, lambda: expect_scalar(student.mad_sigma(CONTAMINATED_R),
@@ -99,7 +106,7 @@ def test_mad_inflated_delta(student, ref, credit):
     credit.part(1, fit, "Huber IRLS with the MAD scale: fit or weights wrong")
 
 
-@spec(points=3, timeout=15, fail="lmeds_line() or Cauchy irls() from the consensus start: wrong")
+@pytest.mark.grade(points=3, timeout=15, fail="lmeds_line() or Cauchy irls() from the consensus start: wrong")
 def test_cauchy_from_consensus(student, ref, credit):
     """lmeds_line() picks (1, 2) on the four points; Cauchy IRLS (c = 1) from there recovers (1.100, 1.848)"""
     credit.part(1, lambda: expect_array(student.lmeds_line(FOUR_X, FOUR_Z),
@@ -121,7 +128,7 @@ def _bench(ref, clean=False):
     return x, z, _line(x)
 
 
-@spec(points=3, timeout=15, fail="irls() on the fitting bench: Huber fit, sweeps or sum of weights wrong")
+@pytest.mark.grade(points=3, timeout=15, fail="irls() on the fitting bench: Huber fit, sweeps or sum of weights wrong")
 def test_bench_huber_fit(student, ref, credit):
     """irls(): on the bench, Huber (delta = 1) from OLS reaches (1.064177, 1.989727) in 8 sweeps with sum(w) = 13.0753"""
     x, z, H = _bench(ref)
@@ -136,7 +143,7 @@ def test_bench_huber_fit(student, ref, credit):
     credit.part(1, fit_ok and trace, "sweep count or the per-sweep sum of weights is wrong")
 
 
-@spec(points=2, timeout=15, fail="shares() on the bench: the outlier's share of the pull is wrong")
+@pytest.mark.grade(points=2, timeout=15, fail="shares() on the bench: the outlier's share of the pull is wrong")
 def test_bench_shares(student, ref, credit):
     """shares(): at the bench's Huber fit the outlier holds 0.18756 of the intercept pull and 0.18483 of the slope's"""
     x, z, H = _bench(ref)
@@ -148,7 +155,7 @@ def test_bench_shares(student, ref, credit):
     credit.part(1, lambda: expect_array(S, exp, rtol=1e-7, atol=1e-12), "the other points' shares are wrong")
 
 
-@spec(points=2, timeout=15, fail="frozen_offset() on the bench: offset or verdict wrong")
+@pytest.mark.grade(points=2, timeout=15, fail="frozen_offset() on the bench: offset or verdict wrong")
 def test_bench_frozen_offset(student, ref, credit):
     """frozen_offset(): past delta the bench's outlier moves the fit by exactly (-0.092417, +0.003081), and that holds"""
     x, z, H = _bench(ref)
@@ -163,7 +170,7 @@ def test_bench_frozen_offset(student, ref, credit):
                                         d2, rtol=1e-8), "halving delta should halve the offset")
 
 
-@spec(points=2, timeout=30, fail="basin_gap() on the bench at c = 0.2: costs or the cold-start fit wrong")
+@pytest.mark.grade(points=2, timeout=30, fail="basin_gap() on the bench at c = 0.2: costs or the cold-start fit wrong")
 def test_bench_basin_gap(student, ref, credit):
     """basin_gap(): at c = 0.2 the Huber start costs 0.4794 and the outlier-line start 2.5997 at (-88.706, 18.573)"""
     x, z, H = _bench(ref)
@@ -184,7 +191,7 @@ def test_bench_basin_gap(student, ref, credit):
 _BOUNDARY = {}      # the reference's answer on fixed inputs: computed once per process
 
 
-@spec(points=2, timeout=60, fail="basin_boundary() on the bench: boundary width wrong")
+@pytest.mark.grade(points=2, timeout=60, fail="basin_boundary() on the bench: boundary width wrong")
 def test_bench_basin_boundary(student, ref):
     """basin_boundary(): bisecting c between 0.2 and 1.5 puts the second basin's edge at c = 0.528 (your basin_gap replaced by the reference)"""
     x, z, H = _bench(ref)
@@ -196,7 +203,7 @@ def test_bench_basin_boundary(student, ref):
     expect_scalar(got, _BOUNDARY["bench"], rtol=0, atol=1e-4)
 
 
-@spec(points=2, timeout=15, fail="weight_health() on the bench's weights: numbers or verdict wrong")
+@pytest.mark.grade(points=2, timeout=15, fail="weight_health() on the bench's weights: numbers or verdict wrong")
 def test_weight_health_bench(student, ref, credit):
     """weight_health(): 13 weights of 1 and one of 0.0753 give mean 0.934 with 1 of 14 down-weighted, as expected"""
     w = [1.0] * 13 + [0.0753]
@@ -211,7 +218,7 @@ def test_weight_health_bench(student, ref, credit):
                 "the looks-right verdict is wrong")
 
 
-@spec(points=2, timeout=30, fail="mean IRLS weight on the clean bench: wrong for some delta")
+@pytest.mark.grade(points=2, timeout=30, fail="mean IRLS weight on the clean bench: wrong for some delta")
 def test_delta_too_small_table(student, ref, credit):
     """On the clean bench the mean Huber weight is exactly 1 at delta = 1 and falls to 0.677 at delta = 0.2"""
     x, z, H = _bench(ref, clean=True)

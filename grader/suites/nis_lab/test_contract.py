@@ -1,15 +1,23 @@
 """nis_lab hidden suite: shapes and dtypes, edge cases, conditioning."""
 
 import numpy as np
+import pytest
 
-from grader.harness import (as_array, as_float, as_tuple, first, expect_array, expect_raises,
-                            expect_scalar, spec)
+from grader.harness import (
+    as_array,
+    as_float,
+    as_tuple,
+    expect_array,
+    expect_raises,
+    expect_scalar,
+    first,
+)
 from grader.suites.common import indefinite, spd, spd_stack
 
 LinAlgError = np.linalg.LinAlgError
 
 
-@spec(points=1, timeout=10, fail="nis(): wrong return type or shape")
+@pytest.mark.grade(points=1, timeout=10, fail="nis(): wrong return type or shape")
 def test_nis_shapes(student, rng, credit):
     """nis(): a float for one innovation, a (K,) float64 array for a (K, m) batch"""
     S = spd(rng, 3)
@@ -19,7 +27,7 @@ def test_nis_shapes(student, rng, credit):
                 "a (K, m) batch should give a (K,) float array")
 
 
-@spec(points=1, timeout=10, fail="whiten(): wrong return shape")
+@pytest.mark.grade(points=1, timeout=10, fail="whiten(): wrong return shape")
 def test_whiten_shapes(student, rng, credit):
     """whiten(): the output has the innovation's shape, for (m,), (K, m) and a (K, m, m) stack"""
     credit.part(1, lambda: as_array(student.whiten(rng.standard_normal(4), spd(rng, 4)), (4,)),
@@ -31,7 +39,7 @@ def test_whiten_shapes(student, rng, credit):
                 "(K, m) with a (K, m, m) stack should give (K, m) out")
 
 
-@spec(points=1, timeout=10, fail="rolling_nis(): wrong return types or shapes")
+@pytest.mark.grade(points=1, timeout=10, fail="rolling_nis(): wrong return types or shapes")
 def test_rolling_shapes(student, rng):
     """rolling_nis(): (k int64, mean float64, inside bool), each of length K - N + 1"""
     got = as_tuple(student.rolling_nis(rng.standard_normal((60, 2)), np.eye(2), N=10), 3,
@@ -41,7 +49,7 @@ def test_rolling_shapes(student, rng):
     as_array(got[2], (51,), "inside", kind="b")
 
 
-@spec(points=1, timeout=10, fail="whiteness() / whiteness_vec(): wrong return types or shapes")
+@pytest.mark.grade(points=1, timeout=10, fail="whiteness() / whiteness_vec(): wrong return types or shapes")
 def test_whiteness_shapes(student, rng, credit):
     """whiteness() returns (float, float, bool); whiteness_vec() returns ((m,), float, (m,) bool)"""
     def scalar():
@@ -59,7 +67,7 @@ def test_whiteness_shapes(student, rng, credit):
     credit.part(1, vector, "whiteness_vec() return types or shapes wrong")
 
 
-@spec(points=1, timeout=10, fail="gate_batch(): wrong return types or shapes")
+@pytest.mark.grade(points=1, timeout=10, fail="gate_batch(): wrong return types or shapes")
 def test_gate_shapes(student, rng):
     """gate_batch(): (d2 float64 of shape (K,), keep bool of shape (K,))"""
     got = as_tuple(student.gate_batch(rng.standard_normal((9, 2)), spd(rng, 2)), 2, "gate_batch")
@@ -67,7 +75,7 @@ def test_gate_shapes(student, rng):
     as_array(got[1], (9,), "keep", kind="b")
 
 
-@spec(points=2, timeout=10, fail="nis(): m = 1 given as a scalar, (1,) or (1, 1) disagrees")
+@pytest.mark.grade(points=2, timeout=10, fail="nis(): m = 1 given as a scalar, (1,) or (1, 1) disagrees")
 def test_m_equals_one(student, ref, credit):
     """nis() and whiten(): m = 1 as a scalar S, a (1, 1) S and a (1,) innovation agree"""
     exp = ref.nis(0.40, 0.0004)
@@ -86,7 +94,7 @@ def _works_then_raises(good, bad):
     return check
 
 
-@spec(points=3, timeout=10,
+@pytest.mark.grade(points=3, timeout=10,
       fail="a non-positive-definite S must raise numpy.linalg.LinAlgError (the raise is the feature)")
 def test_non_pd_raises(student, ref, rng, credit):
     """nis(), whiten() and gate_batch() raise LinAlgError on an indefinite S instead of returning numbers"""
@@ -107,7 +115,7 @@ def test_non_pd_raises(student, ref, rng, credit):
         "gate_batch() did not raise LinAlgError (or fails on a valid S)")
 
 
-@spec(points=2, timeout=10, fail="inconsistent shapes of y and S must raise ValueError")
+@pytest.mark.grade(points=2, timeout=10, fail="inconsistent shapes of y and S must raise ValueError")
 def test_mismatched_shapes(student, ref, rng, credit):
     """nis(), whiten() and gate_batch() raise ValueError when y and S do not fit together"""
     S2, S3 = spd(rng, 2), spd(rng, 3)
@@ -128,7 +136,7 @@ def test_mismatched_shapes(student, ref, rng, credit):
         "gate_batch() with m = 3 innovations and a 2x2 S did not raise ValueError")
 
 
-@spec(points=2, timeout=10, fail="nis() on a 2x2 ill-conditioned S: value wrong")
+@pytest.mark.grade(points=2, timeout=10, fail="nis() on a 2x2 ill-conditioned S: value wrong")
 def test_ill_conditioned_nis(student, ref, rng):
     """nis() keeps its digits on a 2x2 S with condition number 1e8 (a range-bearing scale mix)"""
     S = spd(rng, 2, cond=1e8, scale=0.04)
@@ -136,7 +144,7 @@ def test_ill_conditioned_nis(student, ref, rng):
     expect_array(student.nis(Y, S), ref.nis(Y, S), rtol=1e-6, what="nis on ill-conditioned S")
 
 
-@spec(points=2, timeout=10, fail="gate_batch() on an ill-conditioned range-bearing S: decision wrong")
+@pytest.mark.grade(points=2, timeout=10, fail="gate_batch() on an ill-conditioned range-bearing S: decision wrong")
 def test_ill_conditioned_gate(student, ref, rng):
     """gate_batch() on a range (cm) and bearing (mrad) covariance, condition number about 1e4"""
     S = np.array([[0.02 ** 2, 0.0], [0.0, 0.0002 ** 2]])

@@ -6,36 +6,37 @@ printed numbers.  The docstring of each test is its name in results.json.
 """
 
 import numpy as np
+import pytest
 
-from grader.harness import (as_tuple, expect_array, expect_bool, expect_scalar, spec)
+from grader.harness import as_tuple, expect_array, expect_bool, expect_scalar
 
 P_2x2 = [[0.0100, 0.0040], [0.0040, 0.0025]]
 E_2x2 = [-0.12, 0.15]
 Y8 = [0.31, 0.28, 0.33, 0.25, -0.30, -0.27, -0.31, -0.29]
 
 
-@spec(points=2, timeout=10, fail="nis() on the 2 cm claim (one scalar innovation): value wrong")
+@pytest.mark.grade(points=2, timeout=10, fail="nis() on the 2 cm claim (one scalar innovation): value wrong")
 def test_two_cm_claim(student, ref):
     """nis(): the 2 cm claim -- 0.40 m observed against sigma = 2 cm -- gives 400"""
     expect_scalar(student.nis(0.40, 0.02 ** 2), ref.nis(0.40, 0.02 ** 2), rtol=1e-9,
                   what="nis(0.40, 0.02**2)")
 
 
-@spec(points=2, timeout=10, fail="nees() on the lesson's 2x2 example: value wrong")
+@pytest.mark.grade(points=2, timeout=10, fail="nees() on the lesson's 2x2 example: value wrong")
 def test_two_by_two_nees(student, ref):
     """nees(): the lesson's 2x2 example gives 45"""
     expect_scalar(student.nees(E_2x2, P_2x2), ref.nees(E_2x2, P_2x2), rtol=1e-9,
                   what="nees(e, P)")
 
 
-@spec(points=2, timeout=10, fail="whiten() on the lesson's 2x2 example: whitened vector wrong")
+@pytest.mark.grade(points=2, timeout=10, fail="whiten() on the lesson's 2x2 example: whitened vector wrong")
 def test_two_by_two_whitened(student, ref):
     """whiten(): the lesson's 2x2 example whitens to (-1.2, 6.6)"""
     expect_array(student.whiten(E_2x2, P_2x2), ref.whiten(E_2x2, P_2x2), rtol=1e-9,
                  atol=1e-12, what="whiten(y, S)")
 
 
-@spec(points=2, timeout=10, fail="nis_band(50, 1): band edges wrong")
+@pytest.mark.grade(points=2, timeout=10, fail="nis_band(50, 1): band edges wrong")
 def test_band_row_50_1(student, ref, credit):
     """nis_band(): the N = 50, m = 1 row of the band table (0.647, 1.428)"""
     got = as_tuple(student.nis_band(50, 1), 2, "nis_band(50, 1)")
@@ -44,7 +45,7 @@ def test_band_row_50_1(student, ref, credit):
     credit.part(1, lambda: expect_scalar(got[1], hi, rtol=1e-6), "upper edge wrong")
 
 
-@spec(points=2, timeout=10, fail="whiteness() on the eight innovations: verdict or numbers wrong")
+@pytest.mark.grade(points=2, timeout=10, fail="whiteness() on the eight innovations: verdict or numbers wrong")
 def test_eight_innovations(student, ref, credit):
     """whiteness(): the eight hand-worked innovations -- rho1 = 0.64 inside a 0.69 band: white"""
     got = as_tuple(student.whiteness(Y8), 3, "whiteness(y)")
@@ -56,7 +57,7 @@ def test_eight_innovations(student, ref, credit):
                 "white / not-white verdict wrong")
 
 
-@spec(points=1, timeout=10, fail="nis() on the lesson's 2x2 example: value wrong")
+@pytest.mark.grade(points=1, timeout=10, fail="nis() on the lesson's 2x2 example: value wrong")
 def test_two_by_two_nis(student, ref):
     """nis(): the same 2x2 example read as an innovation is also 45"""
     expect_scalar(student.nis(E_2x2, P_2x2), ref.nis(E_2x2, P_2x2), rtol=1e-9, what="nis(y, S)")
@@ -65,7 +66,7 @@ def test_two_by_two_nis(student, ref):
 BAND_ROWS = [(30, 1), (50, 1), (50, 2), (100, 2), (500, 1), (50, 6)]
 
 
-@spec(points=3, timeout=15, fail="nis_band(): a row of the lesson's band table is wrong")
+@pytest.mark.grade(points=3, timeout=15, fail="nis_band(): a row of the lesson's band table is wrong")
 def test_band_table(student, ref, credit):
     """nis_band(): all six rows of the band table, (30, 1) to (50, 6)"""
     for N, m in BAND_ROWS:
@@ -77,7 +78,7 @@ def test_band_table(student, ref, credit):
         credit.part(1, row, f"nis_band({N}, {m}) wrong")
 
 
-@spec(points=2, timeout=10, fail="nis_band_wh(): the Wilson-Hilferty band is wrong")
+@pytest.mark.grade(points=2, timeout=10, fail="nis_band_wh(): the Wilson-Hilferty band is wrong")
 def test_band_wilson_hilferty(student, ref, credit):
     """nis_band_wh(): the N = 50, m = 1 row without SciPy (0.647, 1.4285), and the other rows"""
     for N, m in BAND_ROWS:
@@ -100,7 +101,7 @@ def _ar1_innovations():
     return 0.30 * stale, draws.standard_normal(200)
 
 
-@spec(points=2, timeout=10, fail="whiteness() on the 200-sample AR(1) log: verdict or numbers wrong")
+@pytest.mark.grade(points=2, timeout=10, fail="whiteness() on the 200-sample AR(1) log: verdict or numbers wrong")
 def test_ar1_convicted(student, ref, credit):
     """whiteness(): 200 samples of the phi = 0.64 defect are convicted; a healthy draw is not"""
     bad, good = _ar1_innovations()
@@ -114,7 +115,7 @@ def test_ar1_convicted(student, ref, credit):
         credit.part(1, one, f"whiteness() on {label} wrong")
 
 
-@spec(points=2, timeout=10, fail="rolling_nis() on 50 copies of the 2 cm claim: window wrong")
+@pytest.mark.grade(points=2, timeout=10, fail="rolling_nis() on 50 copies of the 2 cm claim: window wrong")
 def test_rolling_two_cm(student, ref, credit):
     """rolling_nis(): fifty copies of the 2 cm claim give one window at 400, outside the band"""
     Y, S = [[0.40]] * 50, [[0.0004]]
@@ -127,7 +128,7 @@ def test_rolling_two_cm(student, ref, credit):
                 "inside-band verdict wrong")
 
 
-@spec(points=2, timeout=10, fail="gate_batch() on the lesson's lidar gate example: decision wrong")
+@pytest.mark.grade(points=2, timeout=10, fail="gate_batch() on the lesson's lidar gate example: decision wrong")
 def test_drill_gate(student, ref, credit):
     """gate_batch(): the drill's lidar gate -- d2 = 2.50 kept, 9.25 rejected at 5.991"""
     Y = [[0.30, 0.05], [0.60, 0.05]]

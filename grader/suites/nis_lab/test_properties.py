@@ -8,12 +8,14 @@ channel, so a bug in ``nis`` is charged once, in the nis tests.
 """
 
 import numpy as np
+import pytest
 
-from grader.harness import as_tuple, expect_array, expect_bool, expect_scalar, spec
-from grader.suites.common import fastest_of, spd, spd_stack
+from course.timing import best_time
+from grader.harness import as_tuple, expect_array, expect_bool, expect_scalar
+from grader.suites.common import spd, spd_stack
 
 
-@spec(points=2, timeout=15, fail="nis() on random batches with a shared S: values wrong")
+@pytest.mark.grade(points=2, timeout=15, fail="nis() on random batches with a shared S: values wrong")
 def test_nis_random_shared(student, ref, rng, credit):
     """nis(): random (K, m) batches against one S, m from 1 to 6"""
     for m in range(1, 7):
@@ -23,7 +25,7 @@ def test_nis_random_shared(student, ref, rng, credit):
                     f"wrong for m = {m}")
 
 
-@spec(points=2, timeout=15, fail="nis() with one covariance per update: values wrong")
+@pytest.mark.grade(points=2, timeout=15, fail="nis() with one covariance per update: values wrong")
 def test_nis_random_stack(student, ref, rng):
     """nis(): random (K, m) innovations with a (K, m, m) stack of covariances"""
     K, m = int(rng.integers(5, 30)), int(rng.integers(2, 5))
@@ -31,7 +33,7 @@ def test_nis_random_stack(student, ref, rng):
     expect_array(student.nis(Y, S), ref.nis(Y, S), rtol=1e-8)
 
 
-@spec(points=2, timeout=15, fail="whiten(): whitened innovations wrong")
+@pytest.mark.grade(points=2, timeout=15, fail="whiten(): whitened innovations wrong")
 def test_whiten_random(student, ref, rng, credit):
     """whiten(): random innovations; u matches L^-1 y and u @ u is the NIS"""
     m = int(rng.integers(2, 6))
@@ -44,7 +46,7 @@ def test_whiten_random(student, ref, rng, credit):
                                         rtol=1e-8), "u @ u is not the NIS")
 
 
-@spec(points=1, timeout=15, fail="nees(): values wrong on random state errors")
+@pytest.mark.grade(points=1, timeout=15, fail="nees(): values wrong on random state errors")
 def test_nees_random(student, ref, rng):
     """nees(): random state errors against a random P"""
     n = int(rng.integers(2, 7))
@@ -52,7 +54,7 @@ def test_nees_random(student, ref, rng):
     expect_scalar(student.nees(e, P), ref.nees(e, P), rtol=1e-8)
 
 
-@spec(points=2, timeout=15, fail="nis_band() / nis_band_wh(): edges wrong for random N, m, alpha")
+@pytest.mark.grade(points=2, timeout=15, fail="nis_band() / nis_band_wh(): edges wrong for random N, m, alpha")
 def test_bands_random(student, ref, rng, credit):
     """nis_band() and nis_band_wh(): random window lengths, dimensions and tail probabilities"""
     for _ in range(3):
@@ -76,7 +78,7 @@ def test_bands_random(student, ref, rng, credit):
         credit.part(1, wh, "nis_band_wh() wrong")
 
 
-@spec(points=2, timeout=15, fail="rolling_nis(): window means or verdicts wrong")
+@pytest.mark.grade(points=2, timeout=15, fail="rolling_nis(): window means or verdicts wrong")
 def test_rolling_random(student, ref, rng, credit):
     """rolling_nis() on a random log (your nis() replaced by the reference)"""
     K, m, N = int(rng.integers(80, 300)), int(rng.integers(1, 4)), int(rng.integers(5, 60))
@@ -90,7 +92,7 @@ def test_rolling_random(student, ref, rng, credit):
                 "inside-band verdicts wrong")
 
 
-@spec(points=2, timeout=15, fail="whiteness(): rho1, threshold or verdict wrong on random logs")
+@pytest.mark.grade(points=2, timeout=15, fail="whiteness(): rho1, threshold or verdict wrong on random logs")
 def test_whiteness_random(student, ref, rng, credit):
     """whiteness(): random white and correlated scalar logs"""
     for phi in (0.0, float(rng.uniform(0.3, 0.9))):
@@ -110,7 +112,7 @@ def test_whiteness_random(student, ref, rng, credit):
         credit.part(1, one, "wrong on a white log" if phi == 0 else "wrong on a correlated log")
 
 
-@spec(points=2, timeout=15, fail="whiteness_vec(): per-axis numbers wrong")
+@pytest.mark.grade(points=2, timeout=15, fail="whiteness_vec(): per-axis numbers wrong")
 def test_whiteness_vec_random(student, ref, rng):
     """whiteness_vec(): whiten, then test each axis (your whiten() and whiteness() replaced by the reference)"""
     K, m = int(rng.integers(60, 300)), int(rng.integers(2, 5))
@@ -123,7 +125,7 @@ def test_whiteness_vec_random(student, ref, rng):
     expect_array(got[2], ok, kind="b")
 
 
-@spec(points=2, timeout=15, fail="gate_batch(): distances or decisions wrong on random batches")
+@pytest.mark.grade(points=2, timeout=15, fail="gate_batch(): distances or decisions wrong on random batches")
 def test_gate_random(student, ref, rng, credit):
     """gate_batch(): random candidates, a random gate probability, shared and stacked S"""
     m, K = int(rng.integers(2, 5)), int(rng.integers(20, 200))
@@ -160,7 +162,7 @@ def _ratio(call_small, call_big, check):
     between the honest ratio and the one a wrong algorithm produces."""
     check(call_small(), "small")                   # also warms the worker's imports
     check(call_big(), "big")
-    return fastest_of(call_big, 5) / max(fastest_of(call_small, 5), 1e-6)
+    return best_time(call_big, 5) / max(best_time(call_small, 5), 1e-6)
 
 
 def _rolling_check(ref, S, cases):
@@ -180,7 +182,7 @@ def _gate_check(ref, S, cases):
     return check
 
 
-@spec(points=2, timeout=60, fail="rolling_nis(): cost grows faster than linearly in the number of updates")
+@pytest.mark.grade(points=2, timeout=60, fail="rolling_nis(): cost grows faster than linearly in the number of updates")
 def test_rolling_linear_in_K(student, ref, rng):
     """rolling_nis() scales linearly in K: 16x the updates costs far less than 16^2 x the time"""
     S = spd(rng, 2)
@@ -192,7 +194,7 @@ def test_rolling_linear_in_K(student, ref, rng):
     assert r < 64, "rolling_nis() superlinear in K"
 
 
-@spec(points=2, timeout=60, fail="rolling_nis(): cost grows with the window length (prefix sums make it independent of N)")
+@pytest.mark.grade(points=2, timeout=60, fail="rolling_nis(): cost grows with the window length (prefix sums make it independent of N)")
 def test_rolling_independent_of_N(student, ref, rng):
     """rolling_nis() with prefix sums: a 2000x longer window costs about the same"""
     S = spd(rng, 2)
@@ -205,7 +207,7 @@ def test_rolling_independent_of_N(student, ref, rng):
     assert r < 4, "rolling_nis() cost grows with N"
 
 
-@spec(points=2, timeout=60, fail="gate_batch(): cost grows faster than linearly in the batch size")
+@pytest.mark.grade(points=2, timeout=60, fail="gate_batch(): cost grows faster than linearly in the batch size")
 def test_gate_linear_in_K(student, ref, rng):
     """gate_batch() scales linearly in K (no K x K intermediate such as diag(Y S^-1 Y^T))"""
     S = spd(rng, 3)

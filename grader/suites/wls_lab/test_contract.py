@@ -1,8 +1,9 @@
 """wls_lab hidden suite: shapes, edge cases, conditioning and randomised properties."""
 
 import numpy as np
+import pytest
 
-from grader.harness import as_array, as_tuple, expect_array, expect_raises, first, spec
+from grader.harness import as_array, as_tuple, expect_array, expect_raises, first
 from grader.suites.common import spd
 
 LinAlgError = np.linalg.LinAlgError
@@ -14,7 +15,7 @@ def _design(rng, m=None, n=None):
     return rng.standard_normal((m, n)), m, n
 
 
-@spec(points=2, timeout=10, fail="wls() / wls_sqrt() / kalman_update(): wrong return shapes")
+@pytest.mark.grade(points=2, timeout=10, fail="wls() / wls_sqrt() / kalman_update(): wrong return shapes")
 def test_shapes(student, rng, credit):
     """Every function returns (x_hat of shape (n,), P_hat of shape (n, n)), float64"""
     H, m, n = _design(rng)
@@ -31,7 +32,7 @@ def test_shapes(student, rng, credit):
                 "kalman_update() shapes wrong")
 
 
-@spec(points=2, timeout=10, fail="wls(): R given as None, a scalar, variances or a matrix disagree")
+@pytest.mark.grade(points=2, timeout=10, fail="wls(): R given as None, a scalar, variances or a matrix disagree")
 def test_R_forms(student, ref, rng, credit):
     """wls(): R = sigma^2 as a scalar, as (m,) variances and as an (m, m) matrix give one answer"""
     H, m, n = _design(rng)
@@ -46,7 +47,7 @@ def test_R_forms(student, ref, rng, credit):
         credit.part(1, one, f"R as {label}: result wrong")
 
 
-@spec(points=2, timeout=10, fail="a rank-deficient H with no prior must raise numpy.linalg.LinAlgError")
+@pytest.mark.grade(points=2, timeout=10, fail="a rank-deficient H with no prior must raise numpy.linalg.LinAlgError")
 def test_rank_deficient(student, ref, rng, credit):
     """wls() and wls_sqrt() raise LinAlgError when a direction of x is unobserved (rank-deficient H)"""
     H, m, n = _design(rng, n=3)
@@ -67,7 +68,7 @@ def test_rank_deficient(student, ref, rng, credit):
     credit.part(1, sqrt_case, "wls_sqrt() did not raise LinAlgError (or fails on a full-rank H)")
 
 
-@spec(points=1, timeout=10, fail="wls(): a prior on the unobserved direction should make the problem solvable")
+@pytest.mark.grade(points=1, timeout=10, fail="wls(): a prior on the unobserved direction should make the problem solvable")
 def test_rank_deficient_with_prior(student, ref, rng):
     """wls(): the same rank-deficient H becomes solvable once a prior covers every direction"""
     H, m, n = _design(rng, n=3)
@@ -80,7 +81,7 @@ def test_rank_deficient_with_prior(student, ref, rng):
     expect_array(P, Pr, rtol=1e-7, atol=1e-10)
 
 
-@spec(points=2, timeout=10, fail="inconsistent shapes must raise ValueError")
+@pytest.mark.grade(points=2, timeout=10, fail="inconsistent shapes must raise ValueError")
 def test_mismatched_shapes(student, ref, rng, credit):
     """wls(), wls_sqrt() and kalman_update() raise ValueError on shapes that do not fit together"""
     H, m, n = _design(rng)
@@ -109,7 +110,7 @@ def test_mismatched_shapes(student, ref, rng, credit):
     credit.part(1, kalman_case, "kalman_update() with P of the wrong size did not raise ValueError")
 
 
-@spec(points=1, timeout=10, fail="a non-positive-definite R must raise numpy.linalg.LinAlgError")
+@pytest.mark.grade(points=1, timeout=10, fail="a non-positive-definite R must raise numpy.linalg.LinAlgError")
 def test_non_pd_R(student, ref, rng):
     """wls() raises LinAlgError when R is not positive definite"""
     H, m, n = _design(rng)
@@ -127,7 +128,7 @@ def _ill_conditioned(rng, m=20, n=3, kappa=1e8):
     return (U * np.geomspace(1.0, 1.0 / kappa, n)) @ V.T
 
 
-@spec(points=3, timeout=10,
+@pytest.mark.grade(points=3, timeout=10,
       fail="wls_sqrt() on an ill-conditioned design: digits lost (forming H^T H squares the condition number)")
 def test_sqrt_keeps_digits(student, ref, rng):
     """wls_sqrt() on a design with condition number 1e8 recovers x to 1e-5, where the normal equations cannot"""
@@ -141,7 +142,7 @@ def test_sqrt_keeps_digits(student, ref, rng):
     assert err < 1e-5, "digits lost"
 
 
-@spec(points=2, timeout=15, fail="wls(): OLS and WLS estimates or covariances wrong on random problems")
+@pytest.mark.grade(points=2, timeout=15, fail="wls(): OLS and WLS estimates or covariances wrong on random problems")
 def test_wls_random(student, ref, rng, credit):
     """wls(): random OLS and full-R WLS problems"""
     H, m, n = _design(rng)
@@ -156,7 +157,7 @@ def test_wls_random(student, ref, rng, credit):
         credit.part(1, one, f"{label}: wrong")
 
 
-@spec(points=2, timeout=15, fail="wls(): MAP estimate or covariance wrong on random problems")
+@pytest.mark.grade(points=2, timeout=15, fail="wls(): MAP estimate or covariance wrong on random problems")
 def test_map_random(student, ref, rng):
     """wls(): random MAP problems (R and a prior x0, P0)"""
     H, m, n = _design(rng)
@@ -169,7 +170,7 @@ def test_map_random(student, ref, rng):
     expect_array(P, Pr, rtol=1e-8, atol=1e-12)
 
 
-@spec(points=2, timeout=15, fail="wls_sqrt(): estimate or covariance wrong on random problems")
+@pytest.mark.grade(points=2, timeout=15, fail="wls_sqrt(): estimate or covariance wrong on random problems")
 def test_sqrt_random(student, ref, rng, credit):
     """wls_sqrt(): random per-row sigmas, with and without a prior"""
     H, m, n = _design(rng)
@@ -185,7 +186,7 @@ def test_sqrt_random(student, ref, rng, credit):
         credit.part(1, one, f"{label}: wrong")
 
 
-@spec(points=3, timeout=15, fail="kalman_update(): posterior wrong, not symmetric, or not the MAP answer")
+@pytest.mark.grade(points=3, timeout=15, fail="kalman_update(): posterior wrong, not symmetric, or not the MAP answer")
 def test_kalman_random(student, ref, rng, credit):
     """kalman_update(): random updates agree with the reference, are symmetric, and equal wls() on the MAP problem"""
     n, m = int(rng.integers(2, 6)), int(rng.integers(1, 5))

@@ -5,8 +5,9 @@ which the project's own tests check against the printed numbers.
 """
 
 import numpy as np
+import pytest
 
-from grader.harness import as_tuple, expect_array, spec
+from grader.harness import as_tuple, expect_array
 
 H3 = np.ones((3, 1))
 Z3 = [10.20, 9.80, 12.00]
@@ -17,14 +18,14 @@ def _pair(got, what):
     return as_tuple(got, 2, what)
 
 
-@spec(points=2, timeout=10, fail="wls() on the three rangefinders with no R (OLS): estimate wrong")
+@pytest.mark.grade(points=2, timeout=10, fail="wls() on the three rangefinders with no R (OLS): estimate wrong")
 def test_three_sensors_ols(student, ref):
     """wls(): the three rangefinders, every sensor trusted equally (OLS), give 10.667 m"""
     x, _ = _pair(student.wls(H3, Z3), "wls")
     expect_array(x, ref.wls(H3, Z3)[0], rtol=1e-9, what="x_hat")
 
 
-@spec(points=2, timeout=10, fail="wls() on the three rangefinders with their R (WLS): estimate or sigma wrong")
+@pytest.mark.grade(points=2, timeout=10, fail="wls() on the three rangefinders with their R (WLS): estimate or sigma wrong")
 def test_three_sensors_wls(student, ref, credit):
     """wls(): weighting the three rangefinders by 1/sigma^2 gives 10.010 m with sigma 0.0705 m"""
     x, P = _pair(student.wls(H3, Z3, R=R3), "wls")
@@ -33,7 +34,7 @@ def test_three_sensors_wls(student, ref, credit):
     credit.part(1, lambda: expect_array(P, Pr, rtol=1e-9, what="P_hat"), "covariance (sigma) wrong")
 
 
-@spec(points=2, timeout=10, fail="wls() with the prior from the previous step (MAP): estimate or sigma wrong")
+@pytest.mark.grade(points=2, timeout=10, fail="wls() with the prior from the previous step (MAP): estimate or sigma wrong")
 def test_three_sensors_map(student, ref, credit):
     """wls(): adding the prior N(9.50, 0.20^2) gives the MAP estimate 9.954 m with sigma 0.0665 m"""
     x, P = _pair(student.wls(H3, Z3, R3, x0=[9.5], P0=[[0.04]]), "wls")
@@ -42,7 +43,7 @@ def test_three_sensors_map(student, ref, credit):
     credit.part(1, lambda: expect_array(P, Pr, rtol=1e-9, what="P_hat"), "covariance (sigma) wrong")
 
 
-@spec(points=2, timeout=10, fail="wls_sqrt() on the three rangefinders with the prior: estimate or sigma wrong")
+@pytest.mark.grade(points=2, timeout=10, fail="wls_sqrt() on the three rangefinders with the prior: estimate or sigma wrong")
 def test_three_sensors_sqrt(student, ref, credit):
     """wls_sqrt(): the same MAP problem as stacked whitened rows gives 9.954 m, sigma 0.0665 m"""
     x, P = _pair(student.wls_sqrt(H3, Z3, [0.1, 0.1, 1.0], x0=[9.5], sigma0=[0.2]), "wls_sqrt")
@@ -51,7 +52,7 @@ def test_three_sensors_sqrt(student, ref, credit):
     credit.part(1, lambda: expect_array(P, Pr, rtol=1e-9, what="P_hat"), "covariance (sigma) wrong")
 
 
-@spec(points=2, timeout=10, fail="kalman_update() on the scalar MAP-vs-Kalman example: posterior wrong")
+@pytest.mark.grade(points=2, timeout=10, fail="kalman_update() on the scalar MAP-vs-Kalman example: posterior wrong")
 def test_map_is_kalman_scalar(student, ref, credit):
     """kalman_update(): prior 0 (sigma 1), z = 4 (sigma 0.5) gives 3.2 with variance 0.20, as MAP does"""
     x, P = _pair(student.kalman_update([0.0], [[1.0]], [4.0], [[1.0]], [[0.25]]), "kalman_update")
@@ -64,7 +65,7 @@ LINE_H = np.array([[1.0, 0.0], [1.0, 1.0], [1.0, 2.0]])
 LINE_Z = np.array([1.0, 3.0, 4.0])
 
 
-@spec(points=2, timeout=10, fail="wls() on the lesson's three-point line: fit wrong")
+@pytest.mark.grade(points=2, timeout=10, fail="wls() on the lesson's three-point line: fit wrong")
 def test_line_fits(student, ref, credit):
     """wls(): the three-point line fits (1.167, 1.500); down-weighting the third point to 0.01 gives (1.010, 1.971)"""
     x, _ = _pair(student.wls(LINE_H, LINE_Z), "wls")
@@ -76,7 +77,7 @@ def test_line_fits(student, ref, credit):
                                         what="theta"), "weights (1, 1, 0.01): fit wrong")
 
 
-@spec(points=2, timeout=10, fail="wls() on the one-outlier line: fit wrong")
+@pytest.mark.grade(points=2, timeout=10, fail="wls() on the one-outlier line: fit wrong")
 def test_one_outlier_slope_flip(student, ref):
     """wls(): one outlier in four points flips the slope sign -- the OLS fit is (2.400, -0.100)"""
     H = np.column_stack([np.ones(4), np.arange(4.0)])
@@ -85,7 +86,7 @@ def test_one_outlier_slope_flip(student, ref):
     expect_array(x, ref.wls(H, z)[0], rtol=1e-9, atol=1e-12, what="theta")
 
 
-@spec(points=2, timeout=10, fail="wls_sqrt() with a prior worth four measurements: fit wrong")
+@pytest.mark.grade(points=2, timeout=10, fail="wls_sqrt() with a prior worth four measurements: fit wrong")
 def test_prior_worth_four(student, ref, credit):
     """wls_sqrt(): a line from four sigma = 0.1 points with a sigma0 = 0.05 prior, and with a weak sigma0 = 10 one"""
     H = np.column_stack([np.ones(4), np.array([0.0, 1.0, 2.0, 3.0])])

@@ -22,10 +22,15 @@ from __future__ import annotations
 import ctypes
 import json
 import os
+import select
 import signal
 import socket
 import struct
 import sys
+
+from . import channel, worker
+from .confine import drop_privileges, no_new_privs, set_limits
+from .protocol import Files, WorkerConfig, decode
 
 CLONE_NEWNS, CLONE_NEWUTS, CLONE_NEWIPC, CLONE_NEWPID = 0x20000, 0x4000000, 0x8000000, 0x20000000
 MS_RDONLY, MS_NOSUID, MS_NODEV, MS_NOEXEC = 1, 2, 4, 8
@@ -35,48 +40,53 @@ PR_SET_PDEATHSIG, PR_CAPBSET_DROP = 1, 24
 libc = ctypes.CDLL(None, use_errno=True)
 
 
-def _check(ret, what):
+def _check(ret: int, what: str) -> None:
     if ret != 0:
         err = ctypes.get_errno()
         raise OSError(err, f"{what}: {os.strerror(err)}")
 
 
-def _mount(src, target, fstype, flags, data=None):
+def _mount(src: str | None, target: str, fstype: str | None, flags: int,
+           data: str | None = None) -> None:
     _check(libc.mount(src.encode() if src else None, target.encode(),
                       fstype.encode() if fstype else None, ctypes.c_ulong(flags),
                       data.encode() if data else None), f"mount {target}")
 
 
-def _child(lab, cfg, req, rep, out, life, worker):
-    """PID 1 of a fresh namespace: private mounts, the files, no privileges, serve."""
-    libc.prctl(PR_SET_PDEATHSIG, signal.SIGKILL, 0, 0, 0)
-    _mount(None, "/", None, MS_REC | MS_PRIVATE)
-    _mount("tmpfs", "/sub", "tmpfs", MS_NOSUID | MS_NODEV, "size=8m,mode=0755")
-    _mount("tmpfs", "/tmp", "tmpfs", MS_NOSUID | MS_NODEV, f"size={cfg['tmp_bytes']},mode=1777")
-    _mount("proc", "/proc", "proc", MS_NOSUID | MS_NODEV | MS_NOEXEC)
-    import channel
-    files = channel.read_frame(req)                 # the submission, straight from the grader
-    for rel, data in sorted(files.get("files", {}).items()):
+def _write_files(files: Files) -> None:
+    """The submission's sources into the fresh /sub (paths checked again here)."""
+    for rel, data in sorted(files.files.items()):
         parts = rel.split("/")
         if not parts or any(not p or p in (".", "..") for p in parts):
             os._exit(3)
         path = os.path.join("/sub", *parts)
         os.makedirs(os.path.dirname(path), exist_ok=True)
         with open(path, "wb") as f:
-            f.write(bytes(data.astype("uint8").tobytes()))
+            f.write(data.tobytes())
+
+
+def _child(lab: str, cfg: WorkerConfig, req: int, rep: int, out: int, life: int) -> None:
+    """PID 1 of a fresh namespace: private mounts, the files, no privileges, serve."""
+    libc.prctl(PR_SET_PDEATHSIG, signal.SIGKILL, 0, 0, 0)
+    _mount(None, "/", None, MS_REC | MS_PRIVATE)
+    _mount("tmpfs", "/sub", "tmpfs", MS_NOSUID | MS_NODEV, "size=8m,mode=0755")
+    _mount("tmpfs", "/tmp", "tmpfs", MS_NOSUID | MS_NODEV, f"size={cfg.tmp_bytes},mode=1777")
+    _mount("proc", "/proc", "proc", MS_NOSUID | MS_NODEV | MS_NOEXEC)
+    files = decode(channel.read_frame(req), Files)  # the submission, straight from the grader
+    assert isinstance(files, Files)
+    _write_files(files)
     _mount(None, "/sub", None, MS_REMOUNT | MS_RDONLY | MS_NOSUID | MS_NODEV)
     for cap in range(64):                           # nothing can be regained later
         libc.prctl(PR_CAPBSET_DROP, cap, 0, 0, 0)
-    worker._drop_privileges(cfg)
+    drop_privileges(cfg.uid)
     # changing uid clears the parent-death signal: arm it again, then make sure
     # the parent did not die in between (its death must take us with it)
     libc.prctl(PR_SET_PDEATHSIG, signal.SIGKILL, 0, 0, 0)
-    import select
     if select.select([life], [], [], 0)[0]:        # EOF: the parent is already gone
         os._exit(6)
     os.close(life)
-    worker._no_new_privs()
-    worker._limits(cfg)
+    no_new_privs()
+    set_limits(cfg)
     devnull = os.open(os.devnull, os.O_RDONLY)
     os.dup2(devnull, 0)
     os.dup2(out, 1)
@@ -86,7 +96,7 @@ def _child(lab, cfg, req, rep, out, life, worker):
     worker.serve(lab, cfg, req, rep)
 
 
-def _spawn(msg, fds, worker):
+def _spawn(msg: dict, fds: list[int]) -> tuple[int, int]:
     """Fork the intermediate; returns (its pid, the pid of the namespace's PID 1)."""
     req, rep, out = fds
     tell_r, tell_w = os.pipe()
@@ -115,7 +125,7 @@ def _spawn(msg, fds, worker):
         if inner == 0:
             try:
                 os.close(life_w)
-                _child(msg["lab"], msg["cfg"], req, rep, out, life_r, worker)
+                _child(msg["lab"], WorkerConfig.from_json(msg["cfg"]), req, rep, out, life_r)
             except BaseException:
                 os._exit(4)
             os._exit(0)
@@ -129,16 +139,48 @@ def _spawn(msg, fds, worker):
         os._exit(5)
 
 
-def main():
-    cfg = json.loads(sys.argv[1])
-    sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-    import worker
+def _reap(children: dict[int, int]) -> None:
+    """Forget the submissions whose intermediate has exited."""
+    for pid in list(children):
+        try:
+            if os.waitpid(pid, os.WNOHANG)[0]:
+                children.pop(pid, None)
+        except ChildProcessError:
+            children.pop(pid, None)
+
+
+def _kill(children: dict[int, int], pid: int) -> None:
+    """End one submission: SIGKILL to its namespace's PID 1 (CAP_KILL: it runs as
+    another uid), which ends every process in that namespace; then the intermediate."""
+    if pid not in children:
+        return
+    for target in (children.pop(pid), pid):
+        try:
+            if target:
+                os.kill(target, signal.SIGKILL)
+        except ProcessLookupError:
+            pass
+    try:
+        os.waitpid(pid, 0)
+    except ChildProcessError:
+        pass
+
+
+def main(argv: list[str] | None = None) -> None:
+    """Serve the control socket (fd 0) until it closes.
+
+    Requests are JSON: ``{"op": "spawn", "lab": ..., "cfg": WorkerConfig JSON}``
+    with the child's request pipe, reply pipe and output file attached (the
+    answer is the new intermediate's pid, 4 bytes), or ``{"op": "kill", "pid": ...}``
+    (answered with 4 zero bytes once it is dead).  Anything else ends the zygote.
+    """
+    cfg = WorkerConfig.from_json((argv or sys.argv)[1])
     worker.prepare(cfg)                             # NumPy, SciPy, the spy: once
     ctl = socket.socket(fileno=os.dup(0))
     devnull = os.open(os.devnull, os.O_RDONLY)
     os.dup2(devnull, 0)
     os.close(devnull)
-    children = {}                                   # intermediate pid -> its child's pid
+    children: dict[int, int] = {}                   # intermediate pid -> its child's pid
     while True:
         try:
             data, fds, _, _ = socket.recv_fds(ctl, 1 << 16, 3)
@@ -146,44 +188,19 @@ def main():
             return
         if not data:
             return
-        for pid in list(children):                  # reap finished submissions
-            try:
-                if os.waitpid(pid, os.WNOHANG)[0]:
-                    children.pop(pid, None)
-            except ChildProcessError:
-                children.pop(pid, None)
+        _reap(children)
         try:
             msg = json.loads(data)
         except ValueError:
-            return
+            msg = {}
         if msg.get("op") == "spawn" and len(fds) == 3:
-            pid, inner = _spawn(msg, list(fds), worker)
+            pid, inner = _spawn(msg, list(fds))
             children[pid] = inner
             ctl.sendall(struct.pack(">i", pid))
-        elif msg.get("op") == "kill":
-            for fd in fds:
-                os.close(fd)
-            pid = msg.get("pid")
-            if pid in children:
-                # SIGKILL to the namespace's PID 1 (CAP_KILL: it runs as another
-                # uid) ends every process in that namespace; then the intermediate
-                for target in (children[pid], pid):
-                    try:
-                        if target:
-                            os.kill(target, signal.SIGKILL)
-                    except ProcessLookupError:
-                        pass
-                try:
-                    os.waitpid(pid, 0)
-                except ChildProcessError:
-                    pass
-                children.pop(pid, None)
-            ctl.sendall(struct.pack(">i", 0))
-        else:
-            for fd in fds:
-                os.close(fd)
+            continue
+        for fd in fds:
+            os.close(fd)
+        if msg.get("op") != "kill":
             return
-
-
-if __name__ == "__main__":
-    main()
+        _kill(children, msg.get("pid"))
+        ctl.sendall(struct.pack(">i", 0))

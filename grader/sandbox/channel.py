@@ -7,8 +7,10 @@ Nothing is ever unpickled, and every size is capped *before* it is read, so a
 hostile worker can neither run code in the grader nor make it allocate
 without bound.
 
-This module is also copied into the sandbox (the worker speaks the same
-format), so it imports only the standard library and NumPy.
+The worker speaks the same format inside the sandbox, so this module
+imports only the standard library and NumPy.  Reading and writing take an
+optional ``wait(fd)`` hook called before each chunk, so a deadline can be put
+on either direction without touching the framing.
 """
 
 from __future__ import annotations
@@ -18,6 +20,8 @@ import json
 import math
 import os
 import struct
+from collections.abc import Callable
+from typing import Any
 
 import numpy as np
 
@@ -28,6 +32,9 @@ MAX_BLOBS = 64 << 20          # 64 MiB of array data per message
 MAX_DEPTH = 16
 MAX_ITEMS = 10_000            # list/tuple/dict entries per message
 MAX_STR = 4_000
+CHUNK = 1 << 20               # bytes per os.read/os.write, so a wait hook runs between chunks
+
+Wait = Callable[[int], None]  # blocks until the fd is ready, or raises
 
 # Only plain numeric dtypes cross: no object, string, void, datetime or complex.
 ALLOWED_KINDS = {"b", "i", "u", "f"}
@@ -62,12 +69,12 @@ def _npy_bytes(arr: np.ndarray) -> bytes:
     return buf.getvalue()
 
 
-def encode(obj) -> bytes:
+def encode(obj: Any) -> bytes:
     """Serialise a plain value (None/bool/int/float/str/list/tuple/dict/ndarray)."""
     blobs: list[bytes] = []
     count = [0]
 
-    def enc(v, depth):
+    def enc(v: Any, depth: int) -> Any:
         count[0] += 1
         if depth > MAX_DEPTH or count[0] > MAX_ITEMS:
             raise ProtocolError("value too deeply nested or too large")
@@ -148,7 +155,7 @@ def _load_blob(raw: bytes) -> np.ndarray:
     return a
 
 
-def decode(payload: bytes, blob_data: bytes):
+def decode(payload: bytes, blob_data: bytes) -> Any:
     try:
         (hlen,) = struct.unpack(">I", payload[:4])
         if hlen > MAX_JSON:
@@ -170,7 +177,7 @@ def decode(payload: bytes, blob_data: bytes):
         blobs.append(entry)
     count = [0]
 
-    def dec(v, depth):
+    def dec(v: Any, depth: int) -> Any:
         count[0] += 1
         if depth > MAX_DEPTH or count[0] > MAX_ITEMS:
             raise ProtocolError("value too deeply nested or too large")
@@ -212,20 +219,23 @@ def decode(payload: bytes, blob_data: bytes):
 # framing over file descriptors
 # --------------------------------------------------------------------------
 
-def write_frame(fd: int, data: bytes) -> None:
+def write_frame(fd: int, data: bytes, wait: Wait | None = None) -> None:
+    """Write one encoded frame; ``wait(fd)`` blocks until writable or raises."""
     view = memoryview(data)
     while view:
-        n = os.write(fd, view)
+        if wait is not None:
+            wait(fd)
+        n = os.write(fd, view[:CHUNK])
         view = view[n:]
 
 
-def read_exact(fd: int, n: int, wait=None) -> bytes:
+def read_exact(fd: int, n: int, wait: Wait | None = None) -> bytes:
     """Read exactly n bytes; ``wait(fd)`` blocks until readable or raises."""
     chunks = []
     while n:
         if wait is not None:
             wait(fd)
-        chunk = os.read(fd, min(n, 1 << 20))
+        chunk = os.read(fd, min(n, CHUNK))
         if not chunk:
             raise EOFError("channel closed")
         chunks.append(chunk)
@@ -233,7 +243,8 @@ def read_exact(fd: int, n: int, wait=None) -> bytes:
     return b"".join(chunks)
 
 
-def read_frame(fd: int, wait=None):
+def read_frame(fd: int, wait: Wait | None = None) -> Any:
+    """Read and decode one frame (sizes checked before anything is read)."""
     head = read_exact(fd, HEADER.size, wait)
     magic, plen, blen = HEADER.unpack(head)
     if magic != MAGIC:

@@ -1,0 +1,97 @@
+"""What a student's call can do instead of answering, as exceptions of the trusted side.
+
+Every one is a :class:`StudentFailure`, whose :meth:`~StudentFailure.short`
+is the fixed, value-free note a student sees.  A raise inside the student's
+code arrives as :class:`StudentRaised` -- and, for the names the protocol
+lets become real (:data:`grader.sandbox.protocol.NEVER_REAL` excluded), as a
+subclass of the real class too, so ``pytest.raises(ValueError)`` and
+``except np.linalg.LinAlgError`` work on it in a test.
+"""
+
+from __future__ import annotations
+
+from .sandbox.protocol import EXCEPTION_NAMES, NEVER_REAL, exception_class
+
+__all__ = ["StudentFailure", "StudentRaised", "StudentTimeout", "StudentCrashed",
+           "StudentImportFailed", "StudentMissing", "BadAnswer", "BudgetExhausted", "RAISED",
+           "raised"]
+
+
+class StudentFailure(Exception):
+    """Base of everything a student's call can do instead of answering."""
+
+    kind = "failed"
+
+    def short(self) -> str:
+        return self.kind
+
+
+class StudentRaised(StudentFailure):
+    """The student's function raised; ``exc_name`` is the nearest known class."""
+
+    exc_name = "Exception"
+
+    def short(self) -> str:
+        return f"your code raised {self.exc_name}"
+
+
+class StudentTimeout(StudentFailure):
+    kind = "timed out"
+
+    def short(self) -> str:
+        return "your code did not finish in time"
+
+
+class StudentCrashed(StudentFailure):
+    kind = "crashed"
+
+    def short(self) -> str:
+        return "the process running your code died"
+
+
+class StudentImportFailed(StudentFailure):
+    kind = "import failed"
+
+    def short(self) -> str:
+        return "your package could not be imported"
+
+
+class StudentMissing(StudentFailure):
+    kind = "missing"
+
+    def short(self) -> str:
+        return "the function is missing from your package"
+
+
+class BadAnswer(StudentFailure):
+    kind = "unreadable answer"
+
+    def short(self) -> str:
+        return "your function returned something that is not plain numbers or arrays"
+
+
+class BudgetExhausted(StudentFailure):
+    kind = "budget exhausted"
+
+    def short(self) -> str:
+        return "the time budget for the whole submission was used up"
+
+
+def _raised_classes() -> dict[str, type[StudentRaised]]:
+    out: dict[str, type[StudentRaised]] = {}
+    for name in (*EXCEPTION_NAMES, "BaseException"):
+        real = exception_class(name)
+        bases: tuple[type, ...] = (StudentRaised,)
+        if real is not None and name not in NEVER_REAL:
+            bases += (real,)
+        out[name] = type(f"Student{name}", bases, {"exc_name": name})
+    return out
+
+
+#: exception name -> the class a student's raise of it becomes here
+RAISED: dict[str, type[StudentRaised]] = _raised_classes()
+
+
+def raised(name: str, msg: str) -> StudentRaised:
+    """The exception to raise here for a student's ``name`` (unknown names: ``Exception``)."""
+    return RAISED.get(name, RAISED["Exception"])(msg[:300])

@@ -1,0 +1,201 @@
+"""What the sandbox sees, and the bubblewrap command that makes it (trusted side).
+
+The sandbox sees: ``/usr`` (shared libraries) with every Python package
+directory in it masked, the base interpreter and its standard library (its
+``site-packages`` masked), NumPy and SciPy bound alone at ``/rt``, the
+sandbox-side package (``grader/sandbox``) at ``/opt/grader/sandbox`` and a
+copy of the submission's whitelisted files at ``/sub``.  Nothing else of the
+host exists in there: not the repository, the virtual environment, the
+hidden suites, the reference solutions, ``/home`` or ``/root``.  It has no
+network, its own PID namespace (so every process it starts dies with it) and
+a private, size-capped ``/tmp``.
+"""
+
+from __future__ import annotations
+
+import importlib.util
+import os
+import shutil
+import site
+import subprocess
+import sys
+import sysconfig
+from functools import lru_cache
+from pathlib import Path
+
+from course.labs import NAMES as REFERENCE_PACKAGES
+
+from .limits import Limits
+
+HERE = Path(__file__).resolve().parent
+SANDBOX_PACKAGE = HERE / "sandbox"
+BOX_SUB = "/sub"
+BOX_RT = "/rt"
+BOX_GRADER = "/opt/grader"
+RUNTIME_PACKAGES = ("numpy", "numpy.libs", "scipy", "scipy.libs")
+
+Bind = tuple[Path, Path]            # (host path, path inside the sandbox)
+
+
+class SandboxUnavailable(RuntimeError):
+    """bubblewrap is missing or cannot create namespaces here."""
+
+
+# --------------------------------------------------------------------------
+# what the sandbox may see
+# --------------------------------------------------------------------------
+
+def _real(p: str | Path) -> Path:
+    return Path(os.path.realpath(p))
+
+
+def _under(p: Path, root: Path) -> bool:
+    return p == root or root in p.parents
+
+
+def package_parent(name: str) -> Path | None:
+    """The folder that holds the installed package ``name`` (e.g. site-packages)."""
+    spec = importlib.util.find_spec(name)
+    if spec is None or not spec.submodule_search_locations:
+        return None
+    return _real(list(spec.submodule_search_locations)[0]).parent
+
+
+@lru_cache(maxsize=1)
+def runtime_view() -> tuple[tuple[Bind, ...], tuple[Path, ...], Path]:
+    """(binds, masks, python): read-only binds, dirs to hide, interpreter path."""
+    python = _real(sys.executable)
+    base = _real(sys.base_prefix)
+    stdlib = _real(sysconfig.get_paths()["stdlib"])
+    libdir = _real(sysconfig.get_config_var("LIBDIR") or base / "lib")
+    binds: list[Bind] = [(Path("/usr"), Path("/usr"))]
+    if Path("/etc/ld.so.cache").exists():
+        binds.append((Path("/etc/ld.so.cache"), Path("/etc/ld.so.cache")))
+    for src in sorted({python, stdlib, libdir}, key=lambda q: len(q.parts)):
+        if not any(_under(src, b) for b, _ in binds):
+            binds.append((src, src))
+    for name in RUNTIME_PACKAGES:
+        parent = package_parent(name.split(".")[0])
+        if parent is not None and (parent / name).is_dir():
+            binds.append((parent / name, Path(BOX_RT) / name))
+    # Hide every place a Python package could be installed, and every place
+    # that holds something a student must not read.  They are masked with an
+    # empty tmpfs wherever they fall inside a bound directory.
+    hide = {_real(p) for p in site.getsitepackages() + [site.getusersitepackages()]}
+    for top in ("/usr/lib", "/usr/local/lib", "/usr/share"):
+        hide.update(_real(d) for d in Path(top).glob("python3*"))
+    hide.add(_real(Path(stdlib) / "site-packages"))
+    hide.add(_real(sys.prefix))
+    hide.add(HERE.parent)                                  # the repository (or site-packages)
+    hide.add(HERE)                                         # the grader and its suites
+    for name in REFERENCE_PACKAGES:
+        spec = importlib.util.find_spec(name)
+        if spec is not None and spec.submodule_search_locations:
+            hide.update(_real(loc) for loc in spec.submodule_search_locations)
+    masks = sorted(p for p in hide
+                   if p.is_dir() and any(_under(p, src) for src, _ in binds if src.is_dir()))
+    return tuple(binds), tuple(masks), python
+
+
+def host_runtime_path() -> tuple[str, ...]:
+    """Where NumPy and SciPy are on the host (a worker without a sandbox)."""
+    return tuple(sorted({str(p) for p in map(package_parent, ("numpy", "scipy")) if p}))
+
+
+def box_env() -> dict[str, str]:
+    """The whole environment of a worker: nothing of the grader's."""
+    return {"PATH": "/usr/bin:/bin", "HOME": "/tmp", "LANG": "C.UTF-8",
+            "PYTHONHASHSEED": "0", "OPENBLAS_NUM_THREADS": "1", "OMP_NUM_THREADS": "1",
+            "MKL_NUM_THREADS": "1", "MPLBACKEND": "Agg"}
+
+
+def entry_argv(python: Path, entry: str, args: list[str], root: str = BOX_GRADER,
+               runtime: tuple[str, ...] = (BOX_RT,)) -> list[str]:
+    """``python -I -S -B`` running ``sandbox.<entry>.main()``, ``root`` holding ``sandbox/``
+    and ``runtime`` holding NumPy and SciPy.
+
+    Isolated mode: no environment variables, no site-packages, no user site,
+    no script directory on ``sys.path``, no bytecode written.
+    """
+    boot = (f"import sys; sys.path.insert(0, {root!r}); sys.path.extend({list(runtime)!r}); "
+            f"from sandbox.{entry} import main; main()")
+    return [str(python), "-I", "-S", "-B", "-c", boot, *args]
+
+
+def _parents(p: Path) -> list[Path]:
+    return [q for q in reversed(p.parents) if str(q) != "/"]
+
+
+def bwrap_command(args: list[str], sub_dir: Path | None, limits: Limits,
+                  entry: str = "worker", extra_caps: tuple[str, ...] = ()) -> list[str]:
+    """The bubblewrap command line that runs ``sandbox.<entry>`` on ``args``.
+
+    ``sub_dir`` is bound read-only at ``/sub``; without one (the zygote) an
+    empty ``/sub`` is made, and each forked child mounts its own.
+    """
+    bwrap = shutil.which("bwrap")
+    if bwrap is None:
+        raise SandboxUnavailable("bubblewrap (bwrap) is not installed")
+    binds, masks, python = runtime_view()
+    cmd = [bwrap, "--unshare-net", "--unshare-pid", "--unshare-ipc", "--unshare-uts",
+           "--unshare-cgroup-try", "--die-with-parent", "--new-session", "--clearenv"]
+    made: set[Path] = set()
+
+    def mkdirs(target: Path) -> None:
+        for q in _parents(target):
+            if q not in made and not any(_under(q, t) for _, t in binds if t in made):
+                cmd.extend(["--perms", "0755", "--dir", str(q)])
+                made.add(q)
+
+    for usr_link in ("lib", "lib64", "bin", "sbin"):
+        target = os.path.realpath("/" + usr_link)
+        if target.startswith("/usr/") and Path(target).exists():
+            cmd.extend(["--symlink", target.lstrip("/"), "/" + usr_link])
+    for src, dst in binds:
+        mkdirs(dst)
+        cmd.extend(["--ro-bind", str(src), str(dst)])
+        made.add(dst)
+    for m in masks:
+        cmd.extend(["--tmpfs", str(m)])
+    cmd.extend(["--perms", "0755", "--dir", BOX_GRADER,
+                "--ro-bind", str(SANDBOX_PACKAGE), f"{BOX_GRADER}/sandbox"])
+    if sub_dir is not None:
+        cmd.extend(["--ro-bind", str(sub_dir), BOX_SUB])
+    else:                                    # the zygote mounts a fresh /sub per child
+        cmd.extend(["--perms", "0755", "--dir", BOX_SUB])
+    cmd.extend(["--proc", "/proc", "--dev", "/dev",
+                "--size", str(limits.tmp_bytes), "--perms", "1777", "--tmpfs", "/tmp",
+                "--chdir", "/tmp"])
+    if os.geteuid() == 0:
+        # root outside: keep only what the worker needs to drop to its own uid
+        cmd.extend(["--cap-drop", "ALL", "--cap-add", "CAP_SETUID", "--cap-add", "CAP_SETGID"])
+        for cap in extra_caps:
+            cmd.extend(["--cap-add", cap])
+    for k, v in box_env().items():
+        cmd.extend(["--setenv", k, v])
+    return cmd + entry_argv(python, entry, args)
+
+
+@lru_cache(maxsize=1)
+def sandbox_available() -> str | None:
+    """None if bubblewrap works here, else the reason it does not."""
+    bwrap = shutil.which("bwrap")
+    if bwrap is None:
+        return "bubblewrap (bwrap) is not installed"
+    try:
+        r = subprocess.run([bwrap, "--unshare-net", "--unshare-pid", "--ro-bind", "/usr", "/usr",
+                            "--symlink", "usr/bin", "/bin", "--symlink", "usr/lib", "/lib",
+                            "--symlink", "usr/lib64", "/lib64", "--dev", "/dev",
+                            "--proc", "/proc", "true"],
+                           capture_output=True, timeout=20, env={})
+    except (OSError, subprocess.TimeoutExpired) as exc:
+        return f"bubblewrap failed to start: {exc}"
+    if r.returncode != 0:
+        why = r.stderr.decode(errors="replace")[:200]
+        return f"bubblewrap cannot create namespaces here: {why}"
+    return None
+
+
+def zygote_possible() -> bool:
+    """A zygote needs bubblewrap run as root (CAP_SYS_ADMIN for the per-child namespaces)."""
+    return os.geteuid() == 0 and sandbox_available() is None

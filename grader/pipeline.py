@@ -1,0 +1,314 @@
+"""Grade one submission: a short pipeline of named steps, one result record.
+
+    intake -> start the worker -> load the reference -> static checks
+           -> run the suites (failing closed) -> score -> write the reports
+
+The order matters for speed: the worker (and with it the student's imports)
+starts first, then this process loads the reference, pytest and the suites
+while the worker warms up.  Nothing is kept between runs except what pytest
+itself caches per process (imported test modules, see :mod:`grader.labproxy`),
+and no environment variable is left changed.
+"""
+
+from __future__ import annotations
+
+import importlib
+import os
+import tempfile
+import time
+from collections.abc import Iterator
+from contextlib import contextmanager
+from dataclasses import dataclass, field, replace
+from pathlib import Path
+from types import ModuleType
+from typing import Any
+
+from course.labs import Lab
+from course.labs import lab as lab_record
+
+from . import noinv, report
+from .harness import student_seed
+from .intake import Intake, SubmissionError, take_in
+from .labproxy import proxy_for, serving
+from .launch import sandbox_available
+from .limits import Limits
+from .plugin import GraderPlugin, Outcome
+from .session import Session
+from .workers import Zygote
+
+__all__ = ["GraderError", "SandboxRefused", "Options", "GradeResult", "grade", "suite_dir"]
+
+HERE = Path(__file__).resolve().parent
+TRUSTED_INI = HERE / "trusted.ini"
+#: pytest's command line for a grading run, after ``-c trusted.ini``: no conftest, no
+#: plugin the environment names, none of the plugins a grading run has no use for.
+PYTEST_ARGS = ("--noconftest", "--disable-plugin-autoload",
+               "-p", "no:cacheprovider", "-p", "no:terminal", "-p", "no:pastebin",
+               "-p", "no:junitxml", "-p", "no:doctest", "-p", "no:legacypath",
+               "-p", "no:unraisableexception", "-p", "no:threadexception",
+               "--import-mode=importlib", "-s")
+#: environment variables through which pytest would take options or plugins from outside
+PYTEST_ENV = ("PYTEST_ADDOPTS", "PYTEST_PLUGINS")
+
+
+class GraderError(RuntimeError):
+    """The grader itself could not run (exit status non-zero)."""
+
+
+class SandboxRefused(GraderError):
+    """No sandbox here, and --unsafe-no-sandbox was not given."""
+
+
+@dataclass(frozen=True)
+class Options:
+    """How to grade: who the student is, the sandbox, the limits, where the public checks are."""
+
+    student_id: str | None = None          # default: the submission's name
+    unsafe_no_sandbox: bool = False
+    hidden_visibility: str | None = None   # default: the lab's
+    limits: Limits = field(default_factory=Limits)
+    public_tests: Path | None = None       # default: labs/<lab>/tests of this checkout
+    zygote: Zygote | None = None           # a batch job's warm sandbox, or None
+
+
+@dataclass(frozen=True)
+class GradeResult:
+    """What one grading run produced; ``results`` is exactly what results.json holds."""
+
+    lab: str
+    student_id: str
+    score: float
+    max_score: float
+    sandboxed: bool
+    out_dir: Path
+    results: dict[str, Any]
+    grader_errors: tuple[str, ...]
+    seconds: float
+
+    @property
+    def tests(self) -> list[dict[str, Any]]:
+        return self.results["tests"]
+
+
+@dataclass(frozen=True)
+class Job:
+    """One grading run's settings, resolved."""
+
+    lab: Lab
+    submission: Path
+    out_dir: Path
+    student_id: str
+    sandboxed: bool
+    visibility: str
+    limits: Limits
+    public_tests: Path | None
+    zygote: Zygote | None
+
+
+@dataclass(frozen=True)
+class Received:
+    """The intake step's result: the clean copy, or why there is none."""
+
+    intake: Intake | None
+    error: str | None = None
+
+    @property
+    def sources(self) -> dict[str, str]:
+        return self.intake.sources if self.intake else {}
+
+
+@dataclass(frozen=True)
+class SuiteRun:
+    """The run-the-suites step's result."""
+
+    outcomes: tuple[Outcome, ...]
+    errors: tuple[str, ...]
+
+
+def suite_dir(lab: Lab) -> Path:
+    """Where the lab's hidden suite is (the installed ``grader.suites.<lab>``)."""
+    return HERE / "suites" / lab.name
+
+
+# --------------------------------------------------------------------------
+# the steps
+# --------------------------------------------------------------------------
+
+def resolve(lab: str, submission: Path, out_dir: Path, opts: Options) -> Job:
+    """Check the lab and the sandbox; fill in the defaults."""
+    try:
+        record = lab_record(lab)
+    except ValueError as exc:
+        raise GraderError(str(exc)) from None
+    sandboxed = not opts.unsafe_no_sandbox
+    if sandboxed and (why := sandbox_available()) is not None:
+        raise SandboxRefused(
+            f"no sandbox can be made here ({why}); refusing to run student code. "
+            "Install bubblewrap, or pass --unsafe-no-sandbox on a machine you can lose.")
+    submission = Path(submission)
+    public = opts.public_tests if opts.public_tests is not None else record.public_tests_dir
+    return Job(record, submission, Path(out_dir),
+               opts.student_id or submission.name.removesuffix(".zip"), sandboxed,
+               opts.hidden_visibility or record.hidden_visibility, opts.limits,
+               Path(public) if Path(public).is_dir() else None,
+               opts.zygote if sandboxed else None)
+
+
+def receive(job: Job, work: Path) -> Received:
+    """Intake: a clean copy of the student's package in ``work``, never imported here."""
+    try:
+        return Received(take_in(job.submission, job.lab.name, work))
+    except SubmissionError as exc:
+        return Received(None, str(exc))
+
+
+def start_worker(job: Job, got: Received, work: Path) -> Session:
+    """The submission's session, its worker already starting (or refused: nothing to run)."""
+    if got.intake is None:
+        return Session(job.lab.name, work, work / "output.txt", limits=job.limits,
+                       sandboxed=job.sandboxed).refuse(
+                           f"the submission could not be read: {got.error}")
+    return Session(job.lab.name, got.intake.root, work / "output.txt", limits=job.limits,
+                   sandboxed=job.sandboxed, preimport=job.lab.preimport,
+                   zygote=job.zygote).start()
+
+
+def load_reference(job: Job) -> ModuleType:
+    """The reference package, in this trusted process, and what it will need anyway
+    (loaded while the worker loads its own)."""
+    ref = importlib.import_module(job.lab.name)
+    for mod in job.lab.preimport:
+        importlib.import_module(mod)
+    return ref
+
+
+@contextmanager
+def _pytest_environment() -> Iterator[None]:
+    """No option or plugin reaches pytest from the environment; restored afterwards."""
+    saved = {k: os.environ.pop(k) for k in PYTEST_ENV if k in os.environ}
+    try:
+        yield
+    finally:
+        os.environ.update(saved)
+
+
+def run_suites(job: Job, session: Session, ref: ModuleType, got: Received) -> SuiteRun:
+    """The hidden suite and the public checks, in this process, calling the worker."""
+    import pytest
+
+    hidden = suite_dir(job.lab)
+    plugin = GraderPlugin(session=session, reference=ref,
+                          seed_value=student_seed(job.lab.name, job.student_id),
+                          suite_dir=hidden, public_points=job.lab.public_points,
+                          hidden_visibility=job.visibility, test_seconds=job.limits.test_seconds)
+    args = ["-c", str(TRUSTED_INI), "--rootdir", str(HERE), *PYTEST_ARGS, str(hidden)]
+    if job.public_tests is not None:
+        # the public rules check is left out: the rules line charges the same finding once
+        args += [str(job.public_tests), "--ignore",
+                 str(job.public_tests / job.lab.rules_check.name)]
+    package_dir = got.intake.package_dir if got.intake else None
+    with _pytest_environment(), serving(proxy_for(job.lab.name, ref), session, package_dir):
+        code = int(pytest.main(args, plugins=[plugin]))
+    errors = list(plugin.errors)
+    if code not in (0, 1):          # 0 all passed, 1 some failed; anything else is ours
+        errors.append(f"pytest exited with status {code}")
+    lost = plugin.lost()
+    if lost or plugin.collected != len(plugin.outcomes):
+        errors.append(f"{plugin.collected} tests collected but "
+                      f"{plugin.collected - len(lost)} reported")
+    return SuiteRun(tuple(plugin.outcomes.values()), tuple(errors))
+
+
+def fail_closed(run: SuiteRun) -> SuiteRun:
+    """A run that did not complete counts nothing: every test failed, at 0."""
+    if not run.errors:
+        return run
+    return SuiteRun(tuple(replace(o, score=0.0, status="failed",
+                                  output=o.output or "not graded: the grading run did not "
+                                  "complete") for o in run.outcomes), run.errors)
+
+
+def score(job: Job, run: SuiteRun, rules: noinv.NoInvReport, session: Session,
+          got: Received, seconds: float) -> GradeResult:
+    """Charge the inverse penalty once, build results.json."""
+    max_points = sum(o.points for o in run.outcomes)
+    earned = sum(o.score for o in run.outcomes)
+    penalty = round(job.lab.inverse_penalty * max_points, 6)
+    line = report.rules_line(rules, session.inv_calls, penalty, charge=earned > 0)
+    results = report.build_results(job.lab.name, run.outcomes, line,
+                                   _summary(job, session, got, run.errors), seconds)
+    results["extra_data"].update({"student_id": job.student_id, "sandboxed": job.sandboxed,
+                                  "grader_errors": list(run.errors)})
+    return GradeResult(job.lab.name, job.student_id, results["score"], results["max_score"],
+                       job.sandboxed, job.out_dir, results, run.errors, seconds)
+
+
+def write_reports(job: Job, result: GradeResult, session: Session, run: SuiteRun,
+                  rules: noinv.NoInvReport) -> None:
+    """results.json and feedback.md (the student's), grader.log (the instructor's)."""
+    report.write_results(job.out_dir, result.results)
+    (job.out_dir / "feedback.md").write_text(report.feedback_markdown(job.lab.name,
+                                                                      result.results))
+    tally = (f"calls: {session.calls}, restarts: {session.restarts}, budget used: "
+             f"{session.used:.2f} s, inverse-spy count: {session.inv_calls}")
+    (job.out_dir / "grader.log").write_text(report.grader_log(
+        session.events, run.outcomes, rules.review, run.errors, tally,
+        session.output.text(("hidden",), 4_000)))
+
+
+def _summary(job: Job, session: Session, got: Received, errors: tuple[str, ...]) -> str:
+    """The results' overall output: how the submission was graded, and its own output."""
+    lines = [f"{job.lab.name}, submission {job.student_id}."]
+    if not job.sandboxed:
+        lines.append("WARNING: graded WITHOUT a sandbox (--unsafe-no-sandbox): the submission "
+                     "ran with the grader's own file and network access.")
+    if got.error:
+        lines.append(f"The submission could not be graded: {got.error}. Every test scores 0.")
+    elif session.import_error:
+        lines.append(f"Your package could not be used: {session.import_error}. "
+                     "Every test scores 0.")
+    if got.intake is not None:
+        if got.intake.refused:
+            lines.append("Refused (not copied into the grader): " + ", ".join(got.intake.refused))
+        if got.intake.ignored:
+            lines.append("Ignored: " + ", ".join(got.intake.ignored[:30]))
+    if errors:
+        lines.append("The grading run did not complete; no test counts. An instructor has "
+                     "been told.")
+    out = session.output.text(("import", "public"), job.limits.output_bytes)
+    if out.strip():
+        lines += ["", "Output of your code (import and public checks; truncated):", out.rstrip()]
+    if "hidden" in session.output.phases():
+        lines.append("(Output printed during hidden tests is not shown.)")
+    return "\n".join(lines)
+
+
+# --------------------------------------------------------------------------
+# the pipeline
+# --------------------------------------------------------------------------
+
+def grade(lab: str, submission: Path | str, out_dir: Path | str,
+          opts: Options | None = None) -> GradeResult:
+    """Grade one submission; the reports are written to ``out_dir``.
+
+    Raises :class:`GraderError` (after writing the reports, every test at 0)
+    when the grading run itself did not complete, and :class:`SandboxRefused`
+    when no sandbox can be made and ``opts.unsafe_no_sandbox`` is not set.
+    """
+    t0 = time.monotonic()
+    job = resolve(lab, Path(submission), Path(out_dir), opts or Options())
+    with tempfile.TemporaryDirectory(prefix="grader-") as tmp:
+        work = Path(tmp)
+        got = receive(job, work)
+        session = start_worker(job, got, work)
+        try:
+            session.ref = load_reference(job)
+            rules = noinv.check_sources(got.sources)
+            run = fail_closed(run_suites(job, session, session.ref, got))
+            result = score(job, run, rules, session, got, time.monotonic() - t0)
+            write_reports(job, result, session, run, rules)
+        finally:
+            session.close()
+    if result.grader_errors:
+        raise GraderError("; ".join(result.grader_errors))
+    return result

@@ -1,0 +1,281 @@
+"""The trusted side's handle on one submission: calls into its sandboxed worker.
+
+A :class:`Session` owns the worker of one submission: it starts it (early,
+so the student's imports overlap our own), restarts it after a crash (a
+bounded number of times, so one function that kills the process does not
+zero the others), enforces the per-call deadline and the per-submission
+budget, answers the worker's callbacks with the reference's values, and
+records the stretches of student output by phase.  Every value it returns
+was decoded from bytes by :mod:`grader.sandbox.channel`: plain floats, ints,
+bools, strings, tuples, lists, dicts and ``ndarray``\\ s -- never an object
+the student made.
+"""
+
+from __future__ import annotations
+
+import sys
+import time
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
+from pathlib import Path
+from types import ModuleType
+from typing import Any
+
+from .failures import (
+    BadAnswer,
+    BudgetExhausted,
+    StudentCrashed,
+    StudentImportFailed,
+    StudentMissing,
+    StudentTimeout,
+    raised,
+)
+from .limits import Limits
+from .sandbox.channel import FnRef, ProtocolError
+from .sandbox.protocol import (
+    Call,
+    Callback,
+    CallbackError,
+    CallbackReply,
+    ErrorReply,
+    Hello,
+    ImportFailed,
+    Reply,
+    ReplyError,
+    exception_name,
+)
+from .workers import CallTimeout, ForkedWorker, ProcessWorker, Worker, WorkerDied, Zygote
+
+__all__ = ["Session", "OutputLog"]
+
+MIN_CALL_SECONDS = 0.05     # what a call that starts just before its test's deadline still gets
+
+
+class OutputLog:
+    """The student's captured output, and which phase (import, public, hidden) wrote what."""
+
+    def __init__(self, capture: Path):
+        self.capture = Path(capture)
+        self.capture.touch()
+        self.spans: list[tuple[str, int, int]] = []
+
+    def _size(self) -> int:
+        try:
+            return self.capture.stat().st_size
+        except OSError:
+            return 0
+
+    @contextmanager
+    def span(self, phase: str) -> Iterator[None]:
+        """Whatever the worker prints meanwhile belongs to ``phase``."""
+        start = self._size()
+        try:
+            yield
+        finally:
+            end = self._size()
+            if end > start:
+                self.spans.append((phase, start, end))
+
+    def phases(self) -> set[str]:
+        return {p for p, _, _ in self.spans}
+
+    def text(self, phases: tuple[str, ...], limit: int) -> str:
+        """Output from the given phases, truncated to ``limit`` bytes."""
+        chunks, total = [], 0
+        with open(self.capture, "rb") as f:
+            for phase, a, b in self.spans:
+                if phase not in phases or total >= limit:
+                    continue
+                f.seek(a)
+                data = f.read(min(b - a, limit - total))
+                total += len(data)
+                chunks.append(data)
+        text = b"".join(chunks).decode("utf-8", errors="replace")
+        full = sum(b - a for p, a, b in self.spans if p in phases)
+        if full > total:
+            text += f"\n[... output truncated: {full - total} more bytes not shown]\n"
+        return text
+
+
+def _ref_names(value: Any, acc: set[str]) -> set[str]:
+    """Names of reference functions passed by :class:`FnRef` anywhere in ``value``."""
+    if isinstance(value, FnRef) and value.tag == "__ref__":
+        acc.add(value.name)
+    elif isinstance(value, (list, tuple)):
+        for v in value:
+            _ref_names(v, acc)
+    elif isinstance(value, dict):
+        for v in value.values():
+            _ref_names(v, acc)
+    return acc
+
+
+class Session:
+    """One submission's worker(s), budget and log."""
+
+    def __init__(self, lab: str, sub_root: Path, capture: Path, ref: ModuleType | None = None,
+                 limits: Limits | None = None, sandboxed: bool = True,
+                 preimport: tuple[str, ...] = (), zygote: Zygote | None = None):
+        self.lab = lab
+        self.sub_root = Path(sub_root)
+        self.output = OutputLog(capture)
+        self.ref = ref
+        self.limits = limits or Limits()
+        self.sandboxed = sandboxed
+        self.preimport = tuple(preimport)
+        self.zygote = zygote             # a warm sandbox to fork workers from (batch jobs)
+        self.worker: Worker | None = None
+        self.hello: Hello | None = None
+        self.import_error: str | None = None
+        self.restarts = 0
+        self.calls = 0
+        self.used = 0.0                  # wall seconds spent in calls (the budget)
+        self.inv_calls = 0
+        self.events: list[str] = []      # instructor log
+        self.phase = "import"            # set per test by the plugin
+        self.deadline: float | None = None
+
+    # -- lifecycle -------------------------------------------------------
+    def refuse(self, reason: str) -> Session:
+        """Nothing to run: every call fails with ``reason``."""
+        self.import_error = reason
+        return self
+
+    def start(self) -> Session:
+        """Start the worker now, so the student's imports overlap the grader's."""
+        if self.worker is not None or self.import_error is not None:
+            return self
+        if self.zygote is not None and self.zygote.alive():
+            try:
+                self.worker = ForkedWorker(self.lab, self.sub_root, self.output.capture,
+                                           self.limits, self.zygote).start()
+                return self
+            except WorkerDied as exc:        # a broken zygote: a fresh sandbox instead
+                self.events.append(f"zygote unusable ({exc}); one sandbox per submission")
+                self.zygote.close()
+                self.zygote = None
+        self.worker = ProcessWorker(self.lab, self.sub_root, self.output.capture, self.limits,
+                                    sandboxed=self.sandboxed, preimport=self.preimport).start()
+        return self
+
+    def close(self) -> None:
+        if self.worker is not None:
+            self.worker.close()
+            self.worker = None
+
+    def _import_failed(self, reason: str, detail: str = "") -> StudentImportFailed:
+        self.worker = None
+        self.import_error = reason
+        self.events.append(f"{reason}: {detail}" if detail else reason)
+        return StudentImportFailed(reason)
+
+    def _greet(self, w: Worker) -> None:
+        """Wait for the worker's greeting: the package imported, or why not."""
+        try:
+            with self.output.span("import"):
+                hello = w.recv(w.start_deadline(), Hello, ImportFailed)
+        except CallTimeout:
+            raise self._import_failed("importing the package took too long") from None
+        except WorkerDied as exc:
+            raise self._import_failed(f"the worker {exc} while importing the package") from None
+        if isinstance(hello, ImportFailed):
+            w.kill()
+            raise self._import_failed(f"importing the package raised {hello.exc}", hello.msg[:200])
+        assert isinstance(hello, Hello)
+        self.hello = hello
+        self.inv_calls += hello.inv_calls
+
+    def _ready(self) -> Worker:
+        """A greeted worker: started (or restarted after a crash) if need be."""
+        if self.import_error is not None:
+            raise StudentImportFailed(self.import_error)
+        if self.worker is None:
+            if self.restarts >= self.limits.max_restarts:
+                raise StudentCrashed("too many restarts")
+            self.restarts += 1
+            self.hello = None
+            self.start()
+        w = self.worker
+        assert w is not None
+        if self.hello is None:
+            self._greet(w)
+        return w
+
+    # -- calls ---------------------------------------------------------------
+    def _limit(self, timeout: float | None) -> float:
+        """Seconds this call may take: its own limit, the budget left, the test's deadline."""
+        left = self.limits.budget_seconds - self.used
+        if left <= 0:
+            raise BudgetExhausted("budget used up")
+        limit = min(timeout or self.limits.call_seconds, left)
+        if self.deadline is not None:
+            limit = min(limit, max(self.deadline - time.monotonic(), MIN_CALL_SECONDS))
+        return limit
+
+    def call(self, fn: str, args: tuple[Any, ...] | list[Any] = (),
+             kwargs: dict[str, Any] | None = None, patch: tuple[str, ...] = (),
+             timeout: float | None = None) -> Any:
+        """The student's ``fn(*args, **kwargs)``, its ``patch`` functions gated."""
+        kwargs = kwargs or {}
+        self._limit(timeout)                  # no budget left: no worker started for nothing
+        w = self._ready()
+        limit = self._limit(timeout)          # after the greeting, which the budget does not pay
+        allowed = set(patch) | _ref_names(list(args), set()) | _ref_names(kwargs, set())
+        allowed.discard(fn)                   # never the reference of the function under test
+        t0 = time.monotonic()
+        self.calls += 1
+        try:
+            with self.output.span(self.phase):
+                w.send(Call(fn, list(args), kwargs, tuple(patch)))
+                answer = w.recv(t0 + limit, Reply, ErrorReply, Callback)
+                while isinstance(answer, Callback):
+                    self._answer(w, answer, allowed)
+                    answer = w.recv(t0 + limit, Reply, ErrorReply, Callback)
+        except CallTimeout:
+            self.worker = None
+            self.events.append(f"{fn}(): timed out after {limit:.1f} s; worker killed")
+            raise StudentTimeout(fn) from None
+        except WorkerDied as exc:
+            self.worker = None
+            self.events.append(f"{fn}(): the worker {exc}")
+            raise StudentCrashed(str(exc)) from None
+        finally:
+            self.used += time.monotonic() - t0
+        self.inv_calls += answer.inv_calls
+        if isinstance(answer, Reply):
+            return answer.value
+        assert isinstance(answer, ErrorReply)
+        if answer.error is ReplyError.RAISED:
+            raise raised(answer.exc, answer.msg)
+        if answer.error is ReplyError.MISSING:
+            raise StudentMissing(fn)
+        raise BadAnswer(answer.msg[:200] or answer.error.value)
+
+    # -- callbacks: the reference's values for gated calls ------------------------
+    def reference_function(self, name: str) -> Callable[..., Any] | None:
+        """The reference's function ``name``, from the package or one of its modules."""
+        if self.ref is None:
+            return None
+        fn = getattr(self.ref, name, None)
+        if callable(fn):
+            return fn
+        prefix = self.ref.__name__ + "."
+        for key, mod in sorted(sys.modules.items()):
+            if key.startswith(prefix) and callable(getattr(mod, name, None)):
+                return getattr(mod, name)
+        return None
+
+    def _answer(self, w: Worker, msg: Callback, allowed: set[str]) -> None:
+        """Answer one callback -- only for a function this call may ask about."""
+        fn = self.reference_function(msg.fn) if msg.fn in allowed else None
+        if fn is None:
+            w.send(CallbackError("RuntimeError", "callback not allowed"))
+            return
+        try:
+            reply: CallbackReply | CallbackError = CallbackReply(fn(*msg.args, **msg.kwargs))
+        except Exception as exc:
+            reply = CallbackError(exception_name(exc), str(exc)[:200])
+        try:
+            w.send(reply)
+        except ProtocolError:
+            w.send(CallbackError("ValueError", "reference value too large"))

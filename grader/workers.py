@@ -1,0 +1,318 @@
+"""Handles on the sandboxed processes, from the trusted side: a worker, a zygote,
+a worker forked from a zygote.
+
+A :class:`Worker` is the trusted end of one channel: it sends typed messages
+(:mod:`grader.sandbox.protocol`) and receives them with a deadline, and any
+failure -- the process exited, was killed, sent bytes that are not a
+well-formed message of an expected kind, or missed the deadline -- kills it
+and raises :class:`WorkerDied` (:class:`CallTimeout` for the deadline).
+"""
+
+from __future__ import annotations
+
+import itertools
+import json
+import os
+import select
+import signal
+import socket
+import struct
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+from .launch import BOX_SUB, HERE, _real, box_env, bwrap_command, entry_argv, host_runtime_path
+from .limits import Limits
+from .sandbox import channel
+from .sandbox.protocol import Files, Message, WorkerConfig, decode
+
+__all__ = ["WorkerDied", "CallTimeout", "Worker", "ProcessWorker", "ForkedWorker", "Zygote",
+           "worker_config", "next_uid", "UID_BASE", "UID_SPAN"]
+
+UID_BASE, UID_SPAN = 60000, 5000     # workers run as uids UID_BASE .. UID_BASE + UID_SPAN - 1
+_serial = itertools.count()
+POLL_SECONDS = 0.5                   # how often a wait checks that the worker still lives
+
+
+class WorkerDied(RuntimeError):
+    """The worker exited, was killed, or broke the protocol."""
+
+
+class CallTimeout(WorkerDied):
+    """The worker did not answer before its deadline (and has been killed)."""
+
+
+def next_uid() -> int:
+    """A uid for the next worker, distinct from this process's recent ones (root only)."""
+    return UID_BASE + (os.getpid() * 7 + next(_serial)) % UID_SPAN
+
+
+def worker_config(limits: Limits, sub_root: str, preimport: tuple[str, ...] = (),
+                  uid: int | None = None, tmp_bytes: int | None = None) -> WorkerConfig:
+    """The one place a worker's configuration is built from the :class:`Limits`."""
+    return WorkerConfig(sub_root=sub_root, preimport=preimport,
+                        mem_bytes=limits.mem_bytes, cpu_seconds=limits.cpu_seconds,
+                        fsize_bytes=limits.fsize_bytes, nofile=limits.nofile,
+                        nproc=limits.nproc if uid is not None else None,
+                        tmp_bytes=tmp_bytes, uid=uid)
+
+
+class Worker:
+    """The trusted end of one worker's channel (see the module docstring)."""
+
+    def __init__(self, lab: str, sub_dir: Path, capture: Path, limits: Limits):
+        self.lab = lab
+        self.sub_dir = Path(sub_dir)          # holds <lab>/ (the whitelisted copy)
+        self.capture = Path(capture)          # the student's stdout + stderr
+        self.limits = limits
+        self.started = 0.0
+
+    # -- what each kind provides ---------------------------------------------
+    def start(self) -> Worker:
+        raise NotImplementedError
+
+    def kill(self) -> None:
+        raise NotImplementedError
+
+    def _fds(self) -> tuple[int, int]:
+        """(read fd, write fd) of the channel."""
+        raise NotImplementedError
+
+    def _exited(self) -> bool:
+        raise NotImplementedError
+
+    def _death_reason(self, exc: BaseException) -> str:
+        return "exited or was killed"
+
+    # -- the channel, with deadlines ---------------------------------------------
+    def _waiter(self, deadline: float) -> channel.Wait:
+        def wait(fd: int) -> None:
+            while True:
+                left = deadline - time.monotonic()
+                if left <= 0:
+                    raise CallTimeout("no answer before the deadline")
+                if select.select([fd], [], [], min(left, POLL_SECONDS))[0]:
+                    return
+                if self._exited():
+                    # exited: drain whatever is buffered, then EOF
+                    if select.select([fd], [], [], 0)[0]:
+                        return
+                    raise EOFError("worker exited")
+        return wait
+
+    def recv(self, deadline: float, *kinds: type[Message]) -> Message:
+        """The next message, which must be one of ``kinds``, before ``deadline`` (monotonic)."""
+        try:
+            return decode(channel.read_frame(self._fds()[0], self._waiter(deadline)), *kinds)
+        except CallTimeout:
+            self.kill()
+            raise
+        except (EOFError, OSError, channel.ProtocolError) as exc:
+            self.kill()
+            raise WorkerDied(self._death_reason(exc)) from None
+
+    def send(self, msg: Message) -> None:
+        """Send one message (its encoding is checked by :func:`channel.encode`)."""
+        data = channel.encode(msg.wire())
+        try:
+            channel.write_frame(self._fds()[1], data)
+        except OSError as exc:
+            self.kill()
+            raise WorkerDied(self._death_reason(exc)) from None
+
+    def start_deadline(self) -> float:
+        """When the greeting must have arrived."""
+        return self.started + self.limits.start_seconds
+
+    def close(self) -> None:
+        # No goodbye: the worker holds nothing worth flushing, and SIGKILL on
+        # the sandbox ends it (and anything it started) at once.
+        self.kill()
+
+
+class ProcessWorker(Worker):
+    """A worker in a sandbox of its own (or, unsafe, a plain subprocess)."""
+
+    def __init__(self, lab: str, sub_dir: Path, capture: Path, limits: Limits,
+                 sandboxed: bool = True, preimport: tuple[str, ...] = ()):
+        super().__init__(lab, sub_dir, capture, limits)
+        self.sandboxed = sandboxed
+        self.preimport = tuple(preimport)     # trusted imports done before the student's
+        self.proc: subprocess.Popen[bytes] | None = None
+
+    def start(self) -> ProcessWorker:
+        if self.sandboxed:
+            cfg = worker_config(self.limits, BOX_SUB, self.preimport,
+                                uid=next_uid() if os.geteuid() == 0 else None)
+            cmd = bwrap_command([self.lab, cfg.to_json()], self.sub_dir, self.limits)
+            env, cwd = {}, None
+        else:
+            cfg = worker_config(self.limits, str(self.sub_dir), self.preimport)
+            cmd = entry_argv(_real(sys.executable), "worker", [self.lab, cfg.to_json()],
+                             root=str(HERE), runtime=host_runtime_path())
+            env, cwd = box_env(), str(self.sub_dir)
+        with open(self.capture, "ab") as out:
+            self.proc = subprocess.Popen(cmd, stdin=subprocess.PIPE, stdout=subprocess.PIPE,
+                                         stderr=out, env=env, cwd=cwd, close_fds=True,
+                                         start_new_session=True)
+        self.started = time.monotonic()
+        return self
+
+    def _fds(self) -> tuple[int, int]:
+        assert self.proc is not None and self.proc.stdout and self.proc.stdin
+        return self.proc.stdout.fileno(), self.proc.stdin.fileno()
+
+    def _exited(self) -> bool:
+        return self.proc is None or self.proc.poll() is not None
+
+    def _death_reason(self, exc: BaseException) -> str:
+        code = self.proc.poll() if self.proc else None
+        if code is None:
+            return f"broke the protocol ({type(exc).__name__})"
+        if code < 0:
+            try:
+                return f"was killed by {signal.Signals(-code).name}"
+            except ValueError:
+                return f"was killed by signal {-code}"
+        return f"exited with status {code}"
+
+    def kill(self) -> None:
+        p = self.proc
+        if p is None:
+            return
+        if p.poll() is None:
+            # bwrap's own process group; --die-with-parent and the PID namespace
+            # take every process the submission started down with it
+            for end in (lambda: os.killpg(p.pid, signal.SIGKILL), p.kill):
+                try:
+                    end()
+                except (ProcessLookupError, PermissionError):
+                    pass
+        try:
+            p.wait(timeout=5)
+        except subprocess.TimeoutExpired:
+            pass
+        for f in (p.stdin, p.stdout):
+            if f is not None:
+                f.close()
+
+
+# --------------------------------------------------------------------------
+# a warm sandbox that forks one isolated worker per submission (batch, root)
+# --------------------------------------------------------------------------
+
+class Zygote:
+    """One long-lived sandbox per batch job; ``grader/sandbox/zygote.py`` sets up each child."""
+
+    def __init__(self, limits: Limits | None = None, preimport: tuple[str, ...] = ()):
+        self.limits = limits or Limits()
+        self.preimport = tuple(preimport)
+        self.proc: subprocess.Popen[bytes] | None = None
+        self.sock: socket.socket | None = None
+
+    def start(self) -> Zygote:
+        ours, theirs = socket.socketpair(socket.AF_UNIX, socket.SOCK_STREAM)
+        cfg = worker_config(self.limits, BOX_SUB, self.preimport)
+        cmd = bwrap_command([cfg.to_json()], None, self.limits, entry="zygote",
+                            extra_caps=("CAP_SYS_ADMIN", "CAP_KILL"))
+        self.proc = subprocess.Popen(cmd, stdin=theirs.fileno(), stdout=subprocess.DEVNULL,
+                                     stderr=subprocess.DEVNULL, env={}, close_fds=True,
+                                     start_new_session=True)
+        theirs.close()
+        self.sock = ours
+        return self
+
+    def alive(self) -> bool:
+        return self.proc is not None and self.proc.poll() is None and self.sock is not None
+
+    def _ask(self, request: dict, fds: list[int], timeout: float) -> int:
+        """One control request; the zygote's 4-byte answer."""
+        assert self.sock is not None
+        socket.send_fds(self.sock, [json.dumps(request).encode()], fds)
+        self.sock.settimeout(timeout)
+        try:
+            reply = self.sock.recv(4)
+        finally:
+            self.sock.settimeout(None)
+        if len(reply) != 4:
+            raise WorkerDied("the zygote did not answer")
+        return struct.unpack(">i", reply)[0]
+
+    def spawn(self, lab: str, cfg: WorkerConfig, capture: Path) -> tuple[int, int, int]:
+        """Fork a child for one submission; returns (pid, write fd, read fd)."""
+        req_r, req_w = os.pipe()
+        rep_r, rep_w = os.pipe()
+        out = os.open(capture, os.O_WRONLY | os.O_APPEND | os.O_CREAT, 0o600)
+        try:
+            pid = self._ask({"op": "spawn", "lab": lab, "cfg": cfg.to_json()},
+                            [req_r, rep_w, out], self.limits.start_seconds)
+        except (OSError, WorkerDied) as exc:
+            for fd in (req_w, rep_r):
+                os.close(fd)
+            raise WorkerDied(f"the zygote failed ({type(exc).__name__})") from None
+        finally:
+            for fd in (req_r, rep_w, out):
+                os.close(fd)
+        return pid, req_w, rep_r
+
+    def kill_child(self, pid: int) -> None:
+        try:
+            self._ask({"op": "kill", "pid": pid}, [], 5)
+        except (OSError, WorkerDied):
+            self.close()                         # a zygote that cannot kill is not kept
+
+    def close(self) -> None:
+        if self.sock is not None:
+            self.sock.close()
+            self.sock = None
+        if self.proc is not None and self.proc.poll() is None:
+            try:
+                os.killpg(self.proc.pid, signal.SIGKILL)
+            except (ProcessLookupError, PermissionError):
+                pass
+            self.proc.wait(timeout=5)
+
+
+class ForkedWorker(Worker):
+    """A worker forked by a :class:`Zygote`: the same channel, its own namespaces."""
+
+    def __init__(self, lab: str, sub_dir: Path, capture: Path, limits: Limits, zygote: Zygote):
+        super().__init__(lab, sub_dir, capture, limits)
+        self.zygote = zygote
+        self.pid: int | None = None
+        self.fds: tuple[int, int] | None = None
+        self.dead = False
+
+    def start(self) -> ForkedWorker:
+        cfg = worker_config(self.limits, BOX_SUB, uid=next_uid(), tmp_bytes=self.limits.tmp_bytes)
+        self.started = time.monotonic()
+        self.pid, wfd, rfd = self.zygote.spawn(self.lab, cfg, self.capture)
+        self.fds = (rfd, wfd)
+        files = {path.relative_to(self.sub_dir).as_posix():
+                 np.frombuffer(path.read_bytes(), dtype=np.uint8)
+                 for path in sorted(self.sub_dir.rglob("*.py"))}
+        self.send(Files(files))
+        return self
+
+    def _fds(self) -> tuple[int, int]:
+        if self.fds is None:
+            raise OSError("the worker is closed")
+        return self.fds
+
+    def _exited(self) -> bool:
+        return self.dead
+
+    def kill(self) -> None:
+        if self.pid is not None and not self.dead:
+            self.dead = True
+            if self.zygote.alive():
+                self.zygote.kill_child(self.pid)
+        for fd in self.fds or ():
+            try:
+                os.close(fd)
+            except OSError:
+                pass
+        self.fds = None
