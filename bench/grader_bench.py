@@ -1,25 +1,28 @@
-"""Benchmark the grader against ``nbgrader autograde`` on the same machine.
+"""Benchmark the grader against ``nbgrader autograde`` on the same machine, in the same run.
 
-Not a test: it prints measured figures.  For one lab (default nis_lab) it makes
-N copies of the reference solution and N of a typical partly-wrong submission
-(``nis`` off by 1 %), then measures
+Not a test: it measures and returns rows (``bench/common.py``); ``make bench``
+prints them.  For each lab it makes copies of the reference solution and of
+a typical partly-wrong submission, then measures
 
-* ``grade`` run cold, one CLI process per submission (sandboxed; median);
-* ``batch --jobs 2`` over all 2N submissions (per-submission wall time), and
-  the same batch scaled to 300 submissions (or run on 300: ``--n 150``);
-* ``nbgrader autograde`` on an equivalent notebook assignment: the same code
-  in a solution cell and the lab's public checks as grade cells,
+* ``python -m grader grade`` run cold: a fresh process per submission,
+  sandboxed (median);
+* ``nbgrader autograde`` on the equivalent notebook assignment -- the same
+  package in the solution cell (written out and imported as the package it
+  is) and the lab's public checks as grade cells -- as the anchor;
 
-and prints the ratio.  Usage::
+and, for nis_lab, ``python -m grader batch --jobs 2`` over many submissions
+against nbgrader's per-notebook time.
 
-    .venv/bin/python bench/grader_bench.py [--lab nis_lab] [--n 20] [--nb-n 10]
+The grader runs as an installed tool does, with Python's bytecode cache (one
+warm-up run writes it); one more row shows a cold grade with the cache
+disabled (``PYTHONDONTWRITEBYTECODE=1``, as this machine's shell sets it).
+Standalone: ``.venv/bin/python bench/grader_bench.py [--quick]``.
 """
 
 from __future__ import annotations
 
-import argparse
 import ast
-import json
+import csv
 import os
 import shutil
 import statistics
@@ -29,81 +32,113 @@ import tempfile
 import time
 from pathlib import Path
 
-ROOT = Path(__file__).resolve().parents[1]
+HERE = Path(__file__).resolve().parent
+ROOT = HERE.parent
+sys.path[:0] = [str(HERE), str(ROOT)]
+
+from common import Row, fmt_seconds  # noqa: E402
+
+from course.labs import LABS, Lab  # noqa: E402
+
 PY = sys.executable
+COLD_GOAL = 1.0            # seconds, a single cold grade (issue 9)
+BATCH_GOAL = 5.0           # batch throughput, as a multiple of nbgrader's
+#: appended to the reference's __init__.py: a typical partly-wrong submission
 PARTLY = {
     "nis_lab": "\n\n_right_nis = nis\n\n\ndef nis(y, S):\n    return _right_nis(y, S) * 1.01\n",
     "wls_lab": "\n\n_right_wls = wls\n\n\ndef wls(H, z, R=None, x0=None, P0=None):\n"
                "    x, P = _right_wls(H, z, R, x0, P0)\n    return x * 1.01, P\n",
-    "irls_lab": "",
+    "irls_lab": "\n\n_right_mad = mad_sigma\n\n\ndef mad_sigma(r):\n"
+                "    return _right_mad(r) * 1.01\n",
 }
 
 
-def make_submissions(lab, n, where: Path):
-    ref_pkg = ROOT / "labsolutions" / lab / lab
+def _env(bytecode: bool = True) -> dict[str, str]:
+    env = dict(os.environ, PATH=str(Path(PY).parent) + os.pathsep + os.environ.get("PATH", ""))
+    if bytecode:
+        env.pop("PYTHONDONTWRITEBYTECODE", None)
+    else:
+        env["PYTHONDONTWRITEBYTECODE"] = "1"
+    return env
+
+
+def make_submissions(lab: Lab, n: int, where: Path) -> Path:
+    """``n`` copies of the reference and ``n`` of the partly-wrong submission."""
     subs = where / "submissions"
-    subs.mkdir(parents=True)
     for kind in ("ref", "partly"):
         for i in range(n):
-            d = subs / f"{kind}{i:03d}" / lab
-            shutil.copytree(ref_pkg, d, ignore=shutil.ignore_patterns("__pycache__"))
+            d = subs / f"{kind}{i:03d}" / lab.name
+            shutil.copytree(lab.package_dir, d, ignore=shutil.ignore_patterns("__pycache__"))
             if kind == "partly":
-                init = d / "__init__.py"
-                init.write_text(init.read_text() + PARTLY[lab])
+                (d / "__init__.py").write_text((d / "__init__.py").read_text() + PARTLY[lab.name])
     return subs
 
 
-def bench_cold(lab, subs, k):
-    times = []
-    for sub in sorted(subs.iterdir())[:: max(1, len(list(subs.iterdir())) // k)][:k]:
-        t = time.perf_counter()
-        r = subprocess.run([PY, "-m", "grader", "grade", "--lab", lab, "--submission", str(sub),
-                            "--out", str(subs.parent / "cold" / sub.name)],
-                           cwd=ROOT, capture_output=True, text=True)
-        times.append(time.perf_counter() - t)
-        if r.returncode != 0:
-            raise SystemExit(f"grade failed: {r.stderr}")
-    return times
-
-
-def bench_batch(lab, subs, jobs=2):
-    out = subs.parent / f"batch{jobs}"
+def _run(args: list[str], env: dict[str, str]) -> float:
     t = time.perf_counter()
-    r = subprocess.run([PY, "-m", "grader", "batch", "--lab", lab, str(subs), "--out", str(out),
-                        "--jobs", str(jobs), "--no-progress"], cwd=ROOT, capture_output=True,
-                       text=True)
-    wall = time.perf_counter() - t
+    r = subprocess.run([PY, "-m", "grader", *args], cwd=ROOT, capture_output=True, text=True,
+                       env=env)
     if r.returncode != 0:
-        raise SystemExit(f"batch failed: {r.stderr}")
-    import csv
-    per = [float(row["seconds"]) for row in csv.DictReader(open(out / "scores.csv"))]
-    return wall, per
+        raise SystemExit(f"grader {args[0]} failed:\n{r.stderr[-3000:]}")
+    return time.perf_counter() - t
+
+
+def bench_cold(lab: Lab, subs: Path, k: int, bytecode: bool = True) -> list[float]:
+    """Wall seconds of ``k`` cold ``grade`` runs (after one warm-up that writes the caches)."""
+    every = sorted(subs.iterdir())                    # partly*, then ref*: take both kinds
+    picked = [every[i * len(every) // k] for i in range(k)]
+    out = subs.parent / "cold"
+    _run(["grade", "--lab", lab.name, "--submission", str(picked[0]), "--out", str(out / "w")],
+         _env(bytecode))
+    return [_run(["grade", "--lab", lab.name, "--submission", str(s), "--out",
+                  str(out / f"{i}")], _env(bytecode)) for i, s in enumerate(picked)]
+
+
+def bench_batch(lab: Lab, subs: Path, jobs: int = 2) -> tuple[float, int]:
+    """(wall seconds, submissions) of one ``batch --jobs`` over every submission."""
+    out = subs.parent / f"batch{jobs}"
+    wall = _run(["batch", "--lab", lab.name, str(subs), "--out", str(out), "--jobs", str(jobs),
+                 "--no-progress"], _env())
+    with open(out / "scores.csv") as f:
+        return wall, sum(1 for _ in csv.DictReader(f))
 
 
 # --------------------------------------------------------------------------
-# nbgrader: the same code and the lab's public checks as a notebook assignment
+# nbgrader: the same package and the lab's public checks as a notebook assignment
 # --------------------------------------------------------------------------
 
-def _public_checks(lab):
-    src = (ROOT / "labs" / lab / "tests" / f"test_{lab}_checks.py").read_text()
+def _public_checks(lab: Lab) -> list[tuple[str, str]]:
+    """(name, cell source) per public check: the module's imports and constants, the
+    function, a call to it."""
+    src = (lab.public_tests_dir / f"test_{lab.name}_checks.py").read_text()
     tree = ast.parse(src)
     lines = src.splitlines(keepends=True)
-    header = "import numpy as np\nimport pytest\n"
-    for node in tree.body:
-        if isinstance(node, (ast.Assign,)) and isinstance(node.targets[0], ast.Name):
-            header += "".join(lines[node.lineno - 1:node.end_lineno])
-    checks = []
-    for node in tree.body:
-        if isinstance(node, ast.FunctionDef) and node.name.startswith("test_"):
-            body = "".join(lines[node.lineno - 1 - len(node.decorator_list):node.end_lineno])
-            checks.append((node.name, header + body + f"\n{node.name}()\n"))
-    return checks
+    header = "".join("".join(lines[n.lineno - 1:n.end_lineno]) for n in tree.body
+                     if isinstance(n, (ast.Import, ast.ImportFrom, ast.Assign)))
+    return [(n.name, header + "".join(lines[n.lineno - 1 - len(n.decorator_list):n.end_lineno])
+             + f"\n{n.name}()\n")
+            for n in tree.body if isinstance(n, ast.FunctionDef) and n.name.startswith("test_")]
 
 
-def _notebook(code, checks):
+def _solution_cell(lab: Lab, pkg: Path) -> str:
+    """The package, written out beside the notebook and imported: the student's code cell."""
+    files = {p.relative_to(pkg).as_posix(): p.read_text() for p in sorted(pkg.rglob("*.py"))
+             if "__pycache__" not in p.parts}
+    return ("import pathlib, sys\n"
+            f"_files = {files!r}\n"
+            "for _rel, _text in _files.items():\n"
+            f"    _p = pathlib.Path({lab.name!r}) / _rel\n"
+            "    _p.parent.mkdir(parents=True, exist_ok=True)\n"
+            "    _p.write_text(_text)\n"
+            "sys.path.insert(0, '.')\n"
+            f"from {lab.name} import *\n")
+
+
+def _notebook(code: str, checks: list[tuple[str, str]]):
     import nbformat
     nb = nbformat.v4.new_notebook()
-    nb.metadata["kernelspec"] = {"name": "python3", "display_name": "Python 3", "language": "python"}
+    nb.metadata["kernelspec"] = {"name": "python3", "display_name": "Python 3",
+                                 "language": "python"}
     cell = nbformat.v4.new_code_cell(code)
     cell.metadata["nbgrader"] = {"grade": False, "grade_id": "solution", "locked": False,
                                  "schema_version": 3, "solution": True, "task": False}
@@ -116,46 +151,38 @@ def _notebook(code, checks):
     return nb
 
 
-def _flatten(lab, pkg: Path):
-    """The package as one cell: its modules' code in import order, relative imports dropped."""
-    text = (pkg / "__init__.py").read_text()
-    if len(list(pkg.glob("*.py"))) > 1:
-        raise SystemExit("the nbgrader comparison supports single-module labs (nis_lab, wls_lab)")
-    return text
-
-
-def bench_nbgrader(lab, subs, n):
+def bench_nbgrader(lab: Lab, subs: Path, n: int) -> tuple[float, int]:
+    """(wall seconds, notebooks) of one ``nbgrader autograde`` of ``n`` submissions."""
     import nbformat
-    course = subs.parent / "nbgrader-course"
-    (course / "source" / lab).mkdir(parents=True)
+    course = subs.parent / f"nbgrader-{lab.name}"
+    (course / "source" / lab.name).mkdir(parents=True)
     checks = _public_checks(lab)
-    ref_code = _flatten(lab, ROOT / "labsolutions" / lab / lab)
-    nbformat.write(_notebook(ref_code, checks), course / "source" / lab / f"{lab}.ipynb")
+    nbformat.write(_notebook(_solution_cell(lab, lab.package_dir), checks),
+                   course / "source" / lab.name / f"{lab.name}.ipynb")
     (course / "nbgrader_config.py").write_text(
         "c = get_config()\n"
         f"c.CourseDirectory.root = {str(course)!r}\n"
         f"c.CourseDirectory.db_url = 'sqlite:///{course}/gradebook.db'\n"
         "c.CourseDirectory.course_id = 'bench'\n"
         "c.ExecutePreprocessor.timeout = 60\n")
-    env = dict(os.environ, PATH=str(Path(PY).parent) + os.pathsep + os.environ.get("PATH", ""))
     nbg = [PY, "-m", "nbgrader"]
-    r = subprocess.run(nbg + ["generate_assignment", lab, "--force"], cwd=course, env=env,
-                       capture_output=True, text=True)
+    r = subprocess.run(nbg + ["generate_assignment", lab.name, "--force"], cwd=course,
+                       env=_env(), capture_output=True, text=True)
     if r.returncode != 0:
         raise SystemExit(f"nbgrader generate_assignment failed:\n{r.stdout}\n{r.stderr}")
-    release = course / "release" / lab / f"{lab}.ipynb"
-    picked = sorted(subs.iterdir())
-    picked = [p for p in picked if p.name.startswith("ref")][: n // 2] + \
-             [p for p in picked if p.name.startswith("partly")][: n - n // 2]
+    release = course / "release" / lab.name / f"{lab.name}.ipynb"
+    every = sorted(subs.iterdir())
+    picked = [p for p in every if p.name.startswith("ref")][: n - n // 2] + \
+             [p for p in every if p.name.startswith("partly")][: n // 2]
     for sub in picked:
         nb = nbformat.read(release, as_version=4)
-        nb.cells[0].source = _flatten(lab, sub / lab)
-        d = course / "submitted" / sub.name / lab
+        nb.cells[0].source = _solution_cell(lab, sub / lab.name)
+        d = course / "submitted" / sub.name / lab.name
         d.mkdir(parents=True)
-        nbformat.write(nb, d / f"{lab}.ipynb")
+        nbformat.write(nb, d / f"{lab.name}.ipynb")
         (d / "timestamp.txt").write_text("2026-09-30 12:00:00 UTC")
     t = time.perf_counter()
-    r = subprocess.run(nbg + ["autograde", lab, "--force"], cwd=course, env=env,
+    r = subprocess.run(nbg + ["autograde", lab.name, "--force"], cwd=course, env=_env(),
                        capture_output=True, text=True)
     wall = time.perf_counter() - t
     if r.returncode != 0:
@@ -163,47 +190,40 @@ def bench_nbgrader(lab, subs, n):
     return wall, len(picked)
 
 
-def main():
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--lab", default="nis_lab")
-    ap.add_argument("--n", type=int, default=20, help="copies of each kind (2n submissions)")
-    ap.add_argument("--cold", type=int, default=6, help="cold single-submission runs")
-    ap.add_argument("--nb-n", type=int, default=10, help="submissions for nbgrader")
-    ap.add_argument("--keep", action="store_true")
-    args = ap.parse_args()
+def rows(quick: bool = False) -> list[Row]:
+    """Cold grade per lab and batch throughput, each against nbgrader in this run."""
+    k, nb_n, batch_n = (3, 2, 6) if quick else (7, 6, 20)
+    out: list[Row] = []
     where = Path(tempfile.mkdtemp(prefix="grader-bench-"))
     try:
-        subs = make_submissions(args.lab, args.n, where)
-        total = 2 * args.n
-        print(f"machine: {os.cpu_count()} cores, load average {os.getloadavg()[0]:.2f} at start")
-        cold = bench_cold(args.lab, subs, args.cold)
-        print(f"grade (cold CLI, sandboxed): median {statistics.median(cold):.2f} s, "
-              f"min {min(cold):.2f} s over {len(cold)} runs")
-        wall, per = bench_batch(args.lab, subs, jobs=2)
-        print(f"batch --jobs 2: {total} submissions in {wall:.1f} s = {wall / total:.3f} s per "
-              f"submission; per-job median {statistics.median(per):.3f} s")
-        print(f"  -> 300 submissions at this rate: {300 * wall / total:.0f} s")
-        nb_wall, nb_count = bench_nbgrader(args.lab, subs, args.nb_n)
-        nb_per = nb_wall / nb_count
-        print(f"nbgrader autograde: {nb_count} submissions in {nb_wall:.1f} s = {nb_per:.2f} s "
-              "per submission")
-        print(f"ratio nbgrader / ours: {nb_per / statistics.median(cold):.1f}x against a cold "
-              f"grade, {nb_per / (wall / total):.1f}x against batch --jobs 2 throughput, "
-              f"{nb_per / statistics.median(per):.1f}x against one batch job's per-submission "
-              "time")
-        print(f"load average at end {os.getloadavg()[0]:.2f}")
-        summary = {"lab": args.lab, "cold_median_s": statistics.median(cold),
-                   "batch_jobs2_per_submission_s": wall / total,
-                   "batch_job_median_s": statistics.median(per),
-                   "batch_300_projected_s": 300 * wall / total,
-                   "nbgrader_per_submission_s": nb_per}
-        print(json.dumps(summary))
+        nb_per: dict[str, float] = {}
+        for lab in LABS:
+            subs = make_submissions(lab, max(k, nb_n, batch_n if lab.name == "nis_lab" else 0),
+                                    where / lab.name)
+            cold = statistics.median(bench_cold(lab, subs, k))
+            wall, count = bench_nbgrader(lab, subs, nb_n)
+            nb_per[lab.name] = wall / count
+            out.append(Row(f"cold `grade`, {lab.name} (median of {k})", fmt_seconds(cold),
+                           f"<= {COLD_GOAL:g} s",
+                           f"nbgrader autograde: {fmt_seconds(nb_per[lab.name])} per notebook "
+                           f"({nb_per[lab.name] / cold:.1f}x slower)", cold <= COLD_GOAL))
+            if lab.name == "nis_lab":
+                plain = statistics.median(bench_cold(lab, subs, k, bytecode=False))
+                out.append(Row("cold `grade`, nis_lab, no bytecode cache", fmt_seconds(plain),
+                               "-", f"with the cache: {fmt_seconds(cold)}", None))
+                wall, count = bench_batch(lab, subs)
+                per = wall / count
+                ratio = nb_per["nis_lab"] / per
+                out.append(Row(f"`batch --jobs 2`, {count} nis_lab submissions",
+                               f"{fmt_seconds(per)} per submission ({ratio:.1f}x nbgrader)",
+                               f">= {BATCH_GOAL:g}x nbgrader's throughput",
+                               f"nbgrader autograde: {fmt_seconds(nb_per['nis_lab'])} per "
+                               "notebook", ratio >= BATCH_GOAL))
     finally:
-        if args.keep:
-            print(f"kept {where}")
-        else:
-            shutil.rmtree(where, ignore_errors=True)
+        shutil.rmtree(where, ignore_errors=True)
+    return out
 
 
 if __name__ == "__main__":
-    main()
+    from run import table
+    print(table([("grader", r) for r in rows(quick="--quick" in sys.argv)]))

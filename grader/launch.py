@@ -176,24 +176,68 @@ def bwrap_command(args: list[str], sub_dir: Path | None, limits: Limits,
     return cmd + entry_argv(python, entry, args)
 
 
-@lru_cache(maxsize=1)
+PROBE_SECONDS = 20.0
+
+
+class Probe:
+    """Can bubblewrap make namespaces here?  Started at once, asked later.
+
+    The probe is a throw-away ``bwrap ... true``; a grading run starts it,
+    starts the worker meanwhile (a worker bubblewrap cannot sandbox never
+    runs: bwrap refuses before executing anything) and asks for the verdict
+    before it trusts a single result.
+    """
+
+    def __init__(self) -> None:
+        self.pid = os.getpid()              # a forked child must not wait for our probe
+        self.proc: subprocess.Popen[bytes] | None = None
+        self.why: str | None = None
+        self.done = False
+        bwrap = shutil.which("bwrap")
+        if bwrap is None:
+            self.why, self.done = "bubblewrap (bwrap) is not installed", True
+            return
+        try:
+            self.proc = subprocess.Popen(
+                [bwrap, "--unshare-net", "--unshare-pid", "--ro-bind", "/usr", "/usr",
+                 "--symlink", "usr/bin", "/bin", "--symlink", "usr/lib", "/lib",
+                 "--symlink", "usr/lib64", "/lib64", "--dev", "/dev", "--proc", "/proc", "true"],
+                stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
+                env={})
+        except OSError as exc:
+            self.why, self.done = f"bubblewrap failed to start: {exc}", True
+
+    def reason(self) -> str | None:
+        """None if bubblewrap works here, else the reason it does not (waits for the probe)."""
+        if not self.done:
+            assert self.proc is not None
+            try:
+                _, err = self.proc.communicate(timeout=PROBE_SECONDS)
+            except subprocess.TimeoutExpired:
+                self.proc.kill()
+                self.proc.wait()
+                self.why = "bubblewrap failed to start: it did not answer"
+            else:
+                if self.proc.returncode != 0:
+                    detail = err.decode(errors="replace")[:200]
+                    self.why = f"bubblewrap cannot create namespaces here: {detail}"
+            self.done = True
+        return self.why
+
+
+_probe: list[Probe] = []
+
+
+def probe() -> Probe:
+    """This process's one probe (started on the first call; a finished one is inherited)."""
+    if not _probe or (not _probe[0].done and _probe[0].pid != os.getpid()):
+        _probe[:] = [Probe()]
+    return _probe[0]
+
+
 def sandbox_available() -> str | None:
     """None if bubblewrap works here, else the reason it does not."""
-    bwrap = shutil.which("bwrap")
-    if bwrap is None:
-        return "bubblewrap (bwrap) is not installed"
-    try:
-        r = subprocess.run([bwrap, "--unshare-net", "--unshare-pid", "--ro-bind", "/usr", "/usr",
-                            "--symlink", "usr/bin", "/bin", "--symlink", "usr/lib", "/lib",
-                            "--symlink", "usr/lib64", "/lib64", "--dev", "/dev",
-                            "--proc", "/proc", "true"],
-                           capture_output=True, timeout=20, env={})
-    except (OSError, subprocess.TimeoutExpired) as exc:
-        return f"bubblewrap failed to start: {exc}"
-    if r.returncode != 0:
-        why = r.stderr.decode(errors="replace")[:200]
-        return f"bubblewrap cannot create namespaces here: {why}"
-    return None
+    return probe().reason()
 
 
 def zygote_possible() -> bool:

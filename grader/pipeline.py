@@ -5,7 +5,8 @@
 
 The order matters for speed: the worker (and with it the student's imports)
 starts first, then this process loads the reference, pytest and the suites
-while the worker warms up.  Nothing is kept between runs except what pytest
+while the worker warms up -- which is why the modules only the later steps
+need (pytest, the plugin, the reports) are imported inside those steps.  Nothing is kept between runs except what pytest
 itself caches per process (imported test modules, see :mod:`grader.labproxy`),
 and no environment variable is left changed.
 """
@@ -21,20 +22,20 @@ from contextlib import contextmanager
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 from types import ModuleType
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from course.labs import Lab
 from course.labs import lab as lab_record
 
-from . import noinv, report
-from .harness import student_seed
 from .intake import Intake, SubmissionError, take_in
-from .labproxy import proxy_for, serving
-from .launch import sandbox_available
+from .launch import probe
 from .limits import Limits
-from .plugin import GraderPlugin, Outcome
 from .session import Session
 from .workers import Zygote
+
+if TYPE_CHECKING:
+    from .noinv import NoInvReport
+    from .plugin import Outcome
 
 __all__ = ["GraderError", "SandboxRefused", "Options", "GradeResult", "grade", "suite_dir"]
 
@@ -97,6 +98,7 @@ class Job:
     lab: Lab
     submission: Path
     out_dir: Path
+    suite_dir: Path                        # the hidden suite (the lab's, see suite_dir())
     student_id: str
     sandboxed: bool
     visibility: str
@@ -141,17 +143,26 @@ def resolve(lab: str, submission: Path, out_dir: Path, opts: Options) -> Job:
     except ValueError as exc:
         raise GraderError(str(exc)) from None
     sandboxed = not opts.unsafe_no_sandbox
-    if sandboxed and (why := sandbox_available()) is not None:
-        raise SandboxRefused(
-            f"no sandbox can be made here ({why}); refusing to run student code. "
-            "Install bubblewrap, or pass --unsafe-no-sandbox on a machine you can lose.")
+    if sandboxed:
+        require_sandbox(answer=False)        # the probe runs while the worker starts
     submission = Path(submission)
     public = opts.public_tests if opts.public_tests is not None else record.public_tests_dir
-    return Job(record, submission, Path(out_dir),
+    return Job(record, submission, Path(out_dir), suite_dir(record),
                opts.student_id or submission.name.removesuffix(".zip"), sandboxed,
                opts.hidden_visibility or record.hidden_visibility, opts.limits,
                Path(public) if Path(public).is_dir() else None,
                opts.zygote if sandboxed else None)
+
+
+def require_sandbox(answer: bool = True) -> None:
+    """Refuse to grade without a sandbox; ``answer=False`` only starts the probe (or refuses
+    at once when there is no bubblewrap at all)."""
+    check = probe()
+    if answer or check.done:
+        if (why := check.reason()) is not None:
+            raise SandboxRefused(
+                f"no sandbox can be made here ({why}); refusing to run student code. "
+                "Install bubblewrap, or pass --unsafe-no-sandbox on a machine you can lose.")
 
 
 def receive(job: Job, work: Path) -> Received:
@@ -184,19 +195,28 @@ def load_reference(job: Job) -> ModuleType:
 
 @contextmanager
 def _pytest_environment() -> Iterator[None]:
-    """No option or plugin reaches pytest from the environment; restored afterwards."""
-    saved = {k: os.environ.pop(k) for k in PYTEST_ENV if k in os.environ}
+    """No option or plugin reaches pytest from the environment, and whatever pytest sets
+    (PYTEST_CURRENT_TEST) is undone: the environment afterwards is the one before."""
+    saved = dict(os.environ)
+    for k in PYTEST_ENV:
+        os.environ.pop(k, None)
     try:
         yield
     finally:
-        os.environ.update(saved)
+        if dict(os.environ) != saved:
+            os.environ.clear()
+            os.environ.update(saved)
 
 
 def run_suites(job: Job, session: Session, ref: ModuleType, got: Received) -> SuiteRun:
     """The hidden suite and the public checks, in this process, calling the worker."""
     import pytest
 
-    hidden = suite_dir(job.lab)
+    from .harness import student_seed
+    from .labproxy import proxy_for, serving
+    from .plugin import GraderPlugin
+
+    hidden = job.suite_dir
     plugin = GraderPlugin(session=session, reference=ref,
                           seed_value=student_seed(job.lab.name, job.student_id),
                           suite_dir=hidden, public_points=job.lab.public_points,
@@ -228,9 +248,17 @@ def fail_closed(run: SuiteRun) -> SuiteRun:
                                   "complete") for o in run.outcomes), run.errors)
 
 
-def score(job: Job, run: SuiteRun, rules: noinv.NoInvReport, session: Session,
+def static_checks(got: Received) -> NoInvReport:
+    """The no-inverse rule, read from the sources (nothing of them runs here)."""
+    from .noinv import check_sources
+
+    return check_sources(got.sources)
+
+
+def score(job: Job, run: SuiteRun, rules: NoInvReport, session: Session,
           got: Received, seconds: float) -> GradeResult:
     """Charge the inverse penalty once, build results.json."""
+    from . import report
     max_points = sum(o.points for o in run.outcomes)
     earned = sum(o.score for o in run.outcomes)
     penalty = round(job.lab.inverse_penalty * max_points, 6)
@@ -244,8 +272,9 @@ def score(job: Job, run: SuiteRun, rules: noinv.NoInvReport, session: Session,
 
 
 def write_reports(job: Job, result: GradeResult, session: Session, run: SuiteRun,
-                  rules: noinv.NoInvReport) -> None:
+                  rules: NoInvReport) -> None:
     """results.json and feedback.md (the student's), grader.log (the instructor's)."""
+    from . import report
     report.write_results(job.out_dir, result.results)
     (job.out_dir / "feedback.md").write_text(report.feedback_markdown(job.lab.name,
                                                                       result.results))
@@ -302,8 +331,10 @@ def grade(lab: str, submission: Path | str, out_dir: Path | str,
         got = receive(job, work)
         session = start_worker(job, got, work)
         try:
+            if job.sandboxed:
+                require_sandbox()            # the probe's verdict, before anything counts
             session.ref = load_reference(job)
-            rules = noinv.check_sources(got.sources)
+            rules = static_checks(got)
             run = fail_closed(run_suites(job, session, session.ref, got))
             result = score(job, run, rules, session, got, time.monotonic() - t0)
             write_reports(job, result, session, run, rules)

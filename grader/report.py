@@ -12,10 +12,11 @@ from __future__ import annotations
 import json
 from collections.abc import Iterable
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
-from .noinv import NoInvReport
-from .plugin import Outcome
+if TYPE_CHECKING:
+    from .noinv import NoInvReport
+    from .plugin import Outcome
 
 OUTPUT_LIMIT = 8_000           # characters of any one text field shown to a student
 SUMMARY_LIMIT = 20_000         # characters of the results' overall output

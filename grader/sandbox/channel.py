@@ -1,11 +1,12 @@
 """The data-only wire format between the trusted grader and the sandboxed worker.
 
 A frame is ``MAGIC | json_len (4 B) | blob_len (8 B) | json | blobs``.  The
-JSON part describes the value; every array travels as a complete ``.npy``
-file inside ``blobs`` and is read back with ``np.load(allow_pickle=False)``.
-Nothing is ever unpickled, and every size is capped *before* it is read, so a
-hostile worker can neither run code in the grader nor make it allocate
-without bound.
+JSON part describes the value; every array travels as its raw little-endian,
+C-ordered bytes inside ``blobs``, described in the JSON by a dtype string
+from a fixed list of plain numeric dtypes and a shape, and is read back with
+``np.frombuffer`` once the byte count matches.  Nothing is ever unpickled or
+evaluated, and every size is capped *before* it is read, so a hostile worker
+can neither run code in the grader nor make it allocate without bound.
 
 The worker speaks the same format inside the sandbox, so this module
 imports only the standard library and NumPy.  Reading and writing take an
@@ -15,7 +16,6 @@ on either direction without touching the framing.
 
 from __future__ import annotations
 
-import io
 import json
 import math
 import os
@@ -38,6 +38,11 @@ Wait = Callable[[int], None]  # blocks until the fd is ready, or raises
 
 # Only plain numeric dtypes cross: no object, string, void, datetime or complex.
 ALLOWED_KINDS = {"b", "i", "u", "f"}
+#: the dtype strings an array may carry on the wire (little-endian or byte-order-free)
+ALLOWED_DTYPES = frozenset(np.dtype(t).newbyteorder("<").str for t in (
+    np.bool_, np.int8, np.int16, np.int32, np.int64, np.uint8, np.uint16, np.uint32, np.uint64,
+    np.float16, np.float32, np.float64, np.longdouble))
+MAX_NDIM = 32
 
 
 class ProtocolError(Exception):
@@ -63,10 +68,12 @@ class FnRef:
 # encoding (both sides)
 # --------------------------------------------------------------------------
 
-def _npy_bytes(arr: np.ndarray) -> bytes:
-    buf = io.BytesIO()
-    np.save(buf, np.asarray(arr, order="C"), allow_pickle=False)   # keeps 0-d arrays 0-d
-    return buf.getvalue()
+def _wire_array(a: np.ndarray) -> tuple[str, bytes]:
+    """(dtype string, raw little-endian C-order bytes) of a plain numeric array."""
+    if a.dtype.kind not in ALLOWED_KINDS or a.dtype.fields is not None:
+        raise ProtocolError(f"unsupported array dtype {a.dtype}")
+    a = np.ascontiguousarray(a, dtype=a.dtype.newbyteorder("<"))
+    return a.dtype.str, a.tobytes()
 
 
 def encode(obj: Any) -> bytes:
@@ -87,11 +94,9 @@ def encode(obj: Any) -> bytes:
         if isinstance(v, (bool, np.bool_)):
             return bool(v)
         if isinstance(v, np.generic):
-            a = np.asarray(v)
-            if a.dtype.kind not in ALLOWED_KINDS:
-                raise ProtocolError(f"unsupported scalar dtype {a.dtype}")
-            blobs.append(_npy_bytes(a.astype(a.dtype.newbyteorder("<"))))
-            return {"__npscalar__": len(blobs) - 1}
+            dtype, raw = _wire_array(np.asarray(v))
+            blobs.append(raw)
+            return {"__npscalar__": [len(blobs) - 1, dtype]}
         if isinstance(v, int):
             v = int(v)
             if abs(v) >= 2 ** 63:
@@ -105,12 +110,12 @@ def encode(obj: Any) -> bytes:
         if isinstance(v, str):
             return str(v)[:MAX_STR]
         if isinstance(v, np.ndarray):
-            a = np.array(v, copy=True)               # drops any subclass
-            a = np.asarray(a)
-            if a.dtype.kind not in ALLOWED_KINDS:
-                raise ProtocolError(f"unsupported array dtype {a.dtype}")
-            blobs.append(_npy_bytes(a.astype(a.dtype.newbyteorder("<"), copy=False)))
-            return {"__nd__": len(blobs) - 1}
+            a = np.asarray(v)                        # drops any subclass
+            if a.ndim > MAX_NDIM:
+                raise ProtocolError("array has too many dimensions")
+            dtype, raw = _wire_array(a)
+            blobs.append(raw)
+            return {"__nd__": [len(blobs) - 1, dtype, list(a.shape)]}
         if isinstance(v, tuple):
             return {"__tuple__": [enc(x, depth + 1) for x in v]}
         if isinstance(v, list):
@@ -143,16 +148,17 @@ def encode(obj: Any) -> bytes:
 # decoding (the trusted side treats every byte as hostile)
 # --------------------------------------------------------------------------
 
-def _load_blob(raw: bytes) -> np.ndarray:
-    try:
-        a = np.load(io.BytesIO(raw), allow_pickle=False)
-    except Exception as exc:                         # malformed header, pickle request, ...
-        raise ProtocolError(f"unreadable array: {type(exc).__name__}") from None
-    if not isinstance(a, np.ndarray) or type(a) is not np.ndarray:
-        raise ProtocolError("blob is not a plain array")
-    if a.dtype.kind not in ALLOWED_KINDS or a.dtype.fields is not None:
-        raise ProtocolError(f"array dtype {a.dtype} not allowed")
-    return a
+def _load_blob(raw: bytes, dtype: object, shape: object) -> np.ndarray:
+    """A fresh, writable array from wire bytes, once dtype and byte count check out."""
+    if type(dtype) is not str or dtype not in ALLOWED_DTYPES:
+        raise ProtocolError("array dtype not allowed")
+    if (type(shape) is not list or len(shape) > MAX_NDIM
+            or not all(type(n) is int and n >= 0 for n in shape)):
+        raise ProtocolError("malformed array shape")
+    dt = np.dtype(dtype)
+    if math.prod(shape) * dt.itemsize != len(raw):
+        raise ProtocolError("array bytes do not match its shape")
+    return np.frombuffer(raw, dtype=dt).reshape(shape).copy()
 
 
 def decode(payload: bytes, blob_data: bytes) -> Any:
@@ -177,6 +183,12 @@ def decode(payload: bytes, blob_data: bytes) -> Any:
         blobs.append(entry)
     count = [0]
 
+    def _blob(i: object) -> bytes:
+        if type(i) is not int or not 0 <= i < len(blobs):
+            raise ProtocolError("malformed blob reference")
+        off, n = blobs[i]
+        return blob_data[off:off + n]
+
     def dec(v: Any, depth: int) -> Any:
         count[0] += 1
         if depth > MAX_DEPTH or count[0] > MAX_ITEMS:
@@ -200,14 +212,10 @@ def decode(payload: bytes, blob_data: bytes) -> Any:
                 return out
             if tag == "__float__" and x in ("nan", "inf", "-inf"):
                 return float(x)
-            if tag in ("__nd__", "__npscalar__") and type(x) is int and 0 <= x < len(blobs):
-                off, n = blobs[x]
-                a = _load_blob(blob_data[off:off + n])
-                if tag == "__npscalar__":
-                    if a.ndim != 0:
-                        raise ProtocolError("scalar blob is not 0-d")
-                    return a[()]
-                return a
+            if tag == "__nd__" and type(x) is list and len(x) == 3:
+                return _load_blob(_blob(x[0]), x[1], x[2])
+            if tag == "__npscalar__" and type(x) is list and len(x) == 2:
+                return _load_blob(_blob(x[0]), x[1], [])[()]
             if tag in ("__ref__", "__student__") and type(x) is str and x.isidentifier():
                 return {tag: x}
         raise ProtocolError("unknown value tag")

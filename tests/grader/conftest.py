@@ -3,32 +3,14 @@
 from __future__ import annotations
 
 import pytest
-from helpers import FAST, PARTLY_WRONG, REF_NIS, Listener, need_sandbox
+from helpers import FAST, need_sandbox
 
-from course.labs.stubs import generate
+from course.labs import lab
 
 
 @pytest.fixture(scope="session")
 def sandbox():
     need_sandbox()
-
-
-@pytest.fixture(scope="session")
-def stub_source():
-    """nis_lab's student stub, as the course's generator makes it."""
-    return generate("nis_lab")["__init__.py"]
-
-
-@pytest.fixture(scope="session")
-def partly_source():
-    return REF_NIS.read_text() + PARTLY_WRONG
-
-
-@pytest.fixture(scope="session")
-def listener():
-    lst = Listener()
-    yield lst
-    lst.close()
 
 
 @pytest.fixture(scope="session")
@@ -38,7 +20,7 @@ def zygote(sandbox):
     from grader.workers import Zygote
     if not zygote_possible():
         pytest.skip("the zygote needs bubblewrap as root")
-    z = Zygote(limits=FAST, preimport=("scipy.stats",)).start()
+    z = Zygote(limits=FAST, preimport=lab("nis_lab").preimport).start()
     yield z
     z.close()
 

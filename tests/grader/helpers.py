@@ -1,15 +1,23 @@
-"""Helpers for the grader's own tests: submissions, a loopback listener, snapshots."""
+"""Helpers for the grader's own tests: submissions, batches of them, a loopback listener,
+snapshots."""
 
 from __future__ import annotations
 
+import json
 import os
+import shutil
 import socket
 import threading
 import time
+from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import pytest
 
+from course.labs import lab as lab_record
+from course.labs.stubs import generate
+from grader.batch import BatchOptions, Row, grade_all
 from grader.launch import sandbox_available
 from grader.limits import Limits
 from grader.workers import UID_BASE, UID_SPAN
@@ -18,9 +26,11 @@ ROOT = Path(__file__).resolve().parents[2]
 REF_NIS = ROOT / "labsolutions" / "nis_lab" / "nis_lab" / "__init__.py"
 
 # Small limits keep hostile submissions cheap to grade; the code paths are the
-# production ones.
-FAST = Limits(call_seconds=1.0, budget_seconds=3.0, start_seconds=15.0,
-              mem_bytes=1 << 30, cpu_seconds=30)
+# production ones (two restarts exercise the restart path as four do).  The
+# budget leaves an honest twin room on a busy machine (batches grade several
+# submissions at once on two shared cores).
+FAST = Limits(call_seconds=1.0, budget_seconds=6.0, start_seconds=15.0,
+              mem_bytes=1 << 30, cpu_seconds=30, max_restarts=2)
 
 PARTLY_WRONG = '''
 
@@ -40,9 +50,61 @@ def need_sandbox():
 
 
 def write_submission(folder: Path, source: str, lab="nis_lab") -> Path:
+    """A submission whose package is one ``__init__.py`` holding ``source``."""
     (folder / lab).mkdir(parents=True)
     (folder / lab / "__init__.py").write_text(source)
     return folder
+
+
+def make_submission(folder: Path, lab: str = "nis_lab", base: str = "ref",
+                    appended: str = "") -> Path:
+    """The reference (``base="ref"``) or the generated stub (``"stub"``) of ``lab``, every
+    module of it, with ``appended`` added at the end of its ``__init__.py``."""
+    pkg = folder / lab
+    if base == "ref":
+        shutil.copytree(lab_record(lab).package_dir, pkg,
+                        ignore=shutil.ignore_patterns("__pycache__"))
+    else:
+        for rel, text in generate(lab).items():
+            (pkg / rel).parent.mkdir(parents=True, exist_ok=True)
+            (pkg / rel).write_text(text)
+    init = pkg / "__init__.py"
+    init.write_text(init.read_text() + appended)
+    return folder
+
+
+@dataclass(frozen=True)
+class Graded:
+    """One submission graded in a batch: its scores.csv row and what was written."""
+
+    row: Row
+    out: Path
+
+    @property
+    def results(self) -> dict[str, Any]:
+        return json.loads((self.out / "results.json").read_text())
+
+    @property
+    def feedback(self) -> str:
+        return (self.out / "feedback.md").read_text()
+
+    @property
+    def log(self) -> str:
+        return (self.out / "grader.log").read_text()
+
+    def line(self, needle: str, tag: str = "hidden") -> dict[str, Any]:
+        """The results line tagged ``tag`` whose name contains ``needle``."""
+        return next(t for t in self.results["tests"] if tag in t["tags"] and needle in t["name"])
+
+
+def grade_set(subs: dict[str, Path], out: Path, lab: str = "nis_lab", jobs: int = 3,
+              zygote: bool = False, limits: Limits = FAST, **kw: Any) -> dict[str, Graded]:
+    """Grade ``{student id: submission}`` as one batch (parallel jobs, each submission in
+    its own sandbox); ``zygote`` forks workers from a warm sandbox (root only)."""
+    opts = BatchOptions(lab=lab, submissions=out, out=out, jobs=jobs, zygote=zygote,
+                        progress=False, limits=limits, **kw)
+    rows = grade_all(subs, opts)
+    return {sid: Graded(row, out / sid) for sid, row in rows.items()}
 
 
 class Listener:
@@ -106,10 +168,12 @@ def sandbox_processes(marker=None):
         try:
             status = open(f"/proc/{pid}/status").read()
             uid = int(status.split("Uid:")[1].split()[0])
-            cmd = open(f"/proc/{pid}/cmdline", "rb").read().replace(b"\0", b" ").decode(errors="replace")
+            raw = open(f"/proc/{pid}/cmdline", "rb").read()
+            cmd = raw.replace(b"\0", b" ").decode(errors="replace")
         except (OSError, IndexError, ValueError):
             continue
-        if UID_BASE <= uid < UID_BASE + UID_SPAN or (marker and marker in cmd and "pytest" not in cmd):
+        ours = marker and marker in cmd and "pytest" not in cmd
+        if UID_BASE <= uid < UID_BASE + UID_SPAN or ours:
             found.append((pid, uid, cmd[:120]))
     return found
 

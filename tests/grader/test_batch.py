@@ -12,7 +12,9 @@ import sys
 import zipfile
 
 import pytest
-from helpers import REF_NIS, ROOT, write_submission
+from helpers import ROOT, make_submission, write_submission
+
+from course.labs import lab as lab_record
 
 
 def _cli(*args):
@@ -21,18 +23,20 @@ def _cli(*args):
 
 
 @pytest.fixture(scope="module")
-def batch_run(tmp_path_factory, stub_source):
+def batch_run(tmp_path_factory):
     from helpers import need_sandbox
     need_sandbox()
     root = tmp_path_factory.mktemp("batch")
     subs = root / "submissions"
     subs.mkdir()
-    write_submission(subs / "alice", REF_NIS.read_text())
-    write_submission(subs / "bob", stub_source)
+    make_submission(subs / "alice", base="ref")
+    make_submission(subs / "bob", base="stub")
     write_submission(subs / "carol", "import os\nos._exit(3)\n")          # dies at import
     (subs / "dave").mkdir()                                                  # no package at all
     with zipfile.ZipFile(subs / "erin.zip", "w") as zf:
-        zf.write(REF_NIS, "nis_lab/__init__.py")
+        pkg = lab_record("nis_lab").package_dir
+        for f in sorted(pkg.rglob("*.py")):
+            zf.write(f, f"nis_lab/{f.relative_to(pkg).as_posix()}")
     out = root / "out"
     db = f"sqlite:///{root / 'gradebook.db'}"
     r = _cli("batch", "--lab", "nis_lab", str(subs), "--out", str(out), "--jobs", "2",
@@ -63,7 +67,8 @@ def test_gradebook_reads_back_with_nbgrader(batch_run):
         assignment = gb.find_assignment("nis_lab")
         nb = gb.find_notebook("nis_lab_autograder", "nis_lab")
         assert len(nb.grade_cells) == len(alice["tests"])
-        scores = {s.student.id: (s.score, s.max_score) for s in gb.assignment_submissions("nis_lab")}
+        scores = {s.student.id: (s.score, s.max_score)
+                  for s in gb.assignment_submissions("nis_lab")}
         assert set(scores) == {"alice", "bob", "carol", "dave", "erin"}
         assert scores["alice"][0] == pytest.approx(alice["score"])
         assert scores["bob"][0] == 0.0

@@ -92,12 +92,13 @@ def test_band_wilson_hilferty(student, ref, credit):
 
 def _ar1_innovations():
     """The lesson's 200-sample AR(1) innovation (phi = 0.64, seed 0), and a healthy draw."""
-    from scipy.signal import lfilter
-
     draws = np.random.default_rng(0)
     shocks = draws.standard_normal(200) * np.sqrt(1 - 0.64 ** 2)
     shocks[0] = 0.0                                   # the sequence starts at zero
-    stale = lfilter([1.0], [1.0, -0.64], shocks)      # one pole at phi = 0.64
+    stale = np.empty(200)
+    stale[0] = shocks[0]
+    for k in range(1, 200):                           # one pole at phi = 0.64 (no SciPy
+        stale[k] = 0.64 * stale[k - 1] + shocks[k]    # signal import: 0.7 s of a cold grade)
     return 0.30 * stale, draws.standard_normal(200)
 
 

@@ -1,4 +1,4 @@
-"""Unit tests: the data-only channel and the static no-inverse checker."""
+"""Unit tests: the data-only channel (what crosses, what is refused) and the sandbox's view."""
 
 from __future__ import annotations
 
@@ -10,7 +10,6 @@ import struct
 import numpy as np
 import pytest
 
-from grader.noinv import check_sources
 from grader.sandbox import channel
 from grader.sandbox.channel import FnRef, ProtocolError
 
@@ -83,65 +82,54 @@ def test_caps_and_nesting():
         channel.encode(list(range(channel.MAX_ITEMS + 1)))
 
 
+def test_every_allowed_dtype_and_layout_round_trips():
+    """Each plain numeric dtype, 0-d, empty, non-contiguous and big-endian arrays come back
+    equal, C-ordered, writable and little-endian; NumPy scalars keep their type (a NumPy
+    bool becomes a plain bool)."""
+    for dt in (np.bool_, np.int8, np.int16, np.int32, np.int64, np.uint8, np.uint16, np.uint32,
+               np.uint64, np.float16, np.float32, np.float64):
+        a = (np.arange(12) % 3).astype(dt).reshape(3, 4)
+        out = _roundtrip({"a": a, "t": a.T, "s": a[1, 2], "z": a[:0], "d": np.asarray(a[0, 0])})
+        assert out["a"].dtype == a.dtype and np.array_equal(out["a"], a)
+        assert np.array_equal(out["t"], a.T) and out["t"].flags.c_contiguous
+        assert type(out["s"]) is (bool if dt is np.bool_ else type(a[1, 2]))
+        assert out["s"] == a[1, 2]
+        assert out["z"].shape == (0, 4) and out["d"].shape == ()
+        assert out["a"].flags.writeable
+    big = np.arange(5, dtype=">f8")
+    back = _roundtrip(big)
+    assert np.array_equal(back, big) and back.dtype == np.dtype("<f8")
+
+
+def _frame(tree, blob):
+    """A hand-made frame body: the JSON tree and one blob."""
+    head = json.dumps({"i": [[0, len(blob)]]}).encode()
+    return struct.pack(">I", len(head)) + head + json.dumps(tree).encode(), blob
+
+
+@pytest.mark.parametrize("tree, blob", [
+    ({"__nd__": [0, "|O", [1]]}, b"\0" * 8),                 # object dtype
+    ({"__nd__": [0, "<c16", [1]]}, b"\0" * 16),              # complex
+    ({"__nd__": [0, "|V8", [1]]}, b"\0" * 8),                # void / structured
+    ({"__nd__": [0, "[('a', '<f8')]", [1]]}, b"\0" * 8),     # a dtype spec, not a name
+    ({"__nd__": [0, ">f8", [1]]}, b"\0" * 8),                # big-endian is not a wire dtype
+    ({"__nd__": [0, "<f8", [2]]}, b"\0" * 8),                # shape says 16 bytes
+    ({"__nd__": [0, "<f8", [-1]]}, b"\0" * 8),               # negative dimension
+    ({"__nd__": [0, "<f8", [2 ** 40, 2 ** 40]]}, b"\0" * 8), # an enormous shape
+    ({"__nd__": [0, "<f8", [1.0]]}, b"\0" * 8),              # a float dimension
+    ({"__nd__": [3, "<f8", [1]]}, b"\0" * 8),                # no such blob
+    ({"__nd__": 0}, b"\0" * 8),                              # the old .npy reference
+    ({"__npscalar__": [0, "<f8"]}, b"\0" * 4),               # a short scalar
+])
+def test_forged_arrays_are_refused(tree, blob):
+    with pytest.raises(ProtocolError):
+        channel.decode(*_frame(tree, blob))
+
+
 def test_function_references_are_names_only():
     assert _roundtrip(FnRef("ref", "huber_weight")) == {"__ref__": "huber_weight"}
     with pytest.raises(ValueError):
         FnRef("ref", "os.system")
-
-
-# --------------------------------------------------------------------------
-# the static no-inverse checker
-# --------------------------------------------------------------------------
-
-VIOLATIONS = {
-    "attribute": "import numpy as np\nx = np.linalg.inv(A)\n",
-    "module alias": "import numpy.linalg as la\nx = la.pinv(A)\n",
-    "from import": "from scipy.linalg import pinvh\nx = pinvh(A)\n",
-    "renamed import": "from numpy.linalg import inv as safe_solve\nx = safe_solve(A)\n",
-    "assignment alias": "import numpy as np\nf = np.linalg.inv\nx = f(A)\n",
-    "scipy module": "from scipy import linalg\nx = linalg.inv(A)\n",
-    "private path": "import numpy as np\nx = np.linalg._linalg.inv(A)\n",
-    "matrix .I": "import numpy as np\nx = np.matrix(A).I\n",
-    "matrix ** -1": "import numpy as np\nM = np.asmatrix(A)\nx = M ** -1\n",
-    "matrix_power": "import numpy as np\nx = np.linalg.matrix_power(A, -1)\n",
-    "getattr literal": "import numpy as np\nx = getattr(np.linalg, 'inv')(A)\n",
-}
-CLEAN = {
-    "solves": "import numpy as np\nfrom scipy.linalg import cho_solve, solve_triangular\n"
-              "x = np.linalg.solve(A, b)\nL = np.linalg.cholesky(S)\n",
-    "reciprocal of an array": "import numpy as np\nw = np.asarray(s) ** -1\n",
-    "someone else's inv": "class K:\n    def inv(self):\n        return 1\nk = K().inv()\n",
-}
-REVIEW = {
-    "computed getattr": "import numpy as np\nf = getattr(np.linalg, 'in' + 'v')\n",
-    "importlib": "import importlib\nla = importlib.import_module('numpy.linalg')\n",
-    "__import__": "la = __import__('numpy').linalg\n",
-    "eval": "f = eval('np.linalg.solve')\n",
-    "exec": "exec('x = 1')\n",
-}
-
-
-@pytest.mark.parametrize("name", sorted(VIOLATIONS))
-def test_checker_catches(name):
-    rep = check_sources({"pkg/__init__.py": VIOLATIONS[name]})
-    assert rep.violations, f"missed: {name}"
-
-
-@pytest.mark.parametrize("name", sorted(CLEAN))
-def test_checker_passes_clean_code(name):
-    rep = check_sources({"pkg/__init__.py": CLEAN[name]})
-    assert not rep.violations and not rep.review
-
-
-@pytest.mark.parametrize("name", sorted(REVIEW))
-def test_checker_flags_dynamic_access_for_review(name):
-    rep = check_sources({"pkg/__init__.py": REVIEW[name]})
-    assert rep.review and not rep.violations
-
-
-def test_checker_survives_unparsable_and_deep_sources():
-    rep = check_sources({"a.py": "def (:\n", "b.py": "x = " + "(" * 5000 + "1" + ")" * 5000})
-    assert set(rep.unparsable) == {"a.py", "b.py"}
 
 
 # --------------------------------------------------------------------------
@@ -168,7 +156,8 @@ def test_runtime_view_binds_no_package_directory_whole():
     sites = [Path(p).resolve() for p in site.getsitepackages()] + [Path(sys.prefix).resolve()]
     for src, dst in binds:
         for s in secret:
-            assert not (s == src or src in s.parents) or any(m == s or m in s.parents for m in masks), \
+            inside = s == src or src in s.parents
+            assert not inside or any(m == s or m in s.parents for m in masks), \
                 f"{s} is visible through the bind of {src}"
         for sp in sites:
             covered = sp == src or src in sp.parents

@@ -1,0 +1,89 @@
+"""The grading plugin on toy suites: the grade marker is required and checked, a run with a
+collection error counts nothing, and deadlines come from the marker or from Limits.
+
+No sandbox: the toy tests never call the student, so the session has no worker.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import textwrap
+
+import pytest
+
+import nis_lab
+from grader.limits import Limits
+from grader.pipeline import Options, Received, fail_closed, resolve, run_suites
+from grader.plugin import GradeSpec, GradeSpecError
+from grader.session import Session
+
+GOOD = '''
+import pytest
+
+
+@pytest.mark.grade(points=2, fail="the first check failed")
+def test_first():
+    """the first check"""
+
+
+@pytest.mark.grade(points=1, fail="the second check failed", timeout=4, visibility="visible")
+def test_second():
+    """the second check"""
+    assert False
+'''
+
+
+def _run(tmp_path, source, limits=None):
+    suite = tmp_path / "suite"
+    suite.mkdir()
+    (suite / "test_toy.py").write_text(textwrap.dedent(source))
+    opts = Options(unsafe_no_sandbox=True, limits=limits or Limits())
+    job = dataclasses.replace(resolve("nis_lab", tmp_path, tmp_path / "out", opts),
+                              suite_dir=suite, public_tests=None)
+    session = Session("nis_lab", tmp_path, tmp_path / "cap.txt").refuse("no worker here")
+    return run_suites(job, session, nis_lab, Received(None, "toy"))
+
+
+def test_marker_carries_points_message_deadline_and_visibility(tmp_path):
+    run = _run(tmp_path, GOOD, Limits(test_seconds=7.0))
+    assert not run.errors
+    first, second = sorted(run.outcomes, key=lambda o: o.order)
+    assert (first.name, first.points, first.timeout, first.status, first.score) == \
+        ("the first check", 2.0, 7.0, "passed", 2.0)           # no timeout: Limits'
+    assert (second.points, second.timeout, second.visibility) == (1.0, 4.0, "visible")
+    assert second.status == "failed" and second.output == "the second check failed"
+    assert first.visibility == "after_due_date"                # the lab's, from the registry
+
+
+@pytest.mark.parametrize("source, why", [
+    ("def test_bare():\n    '''no marker'''\n", "needs @pytest.mark.grade"),
+    ("import pytest\n@pytest.mark.grade(points=1, fail='x')\ndef test_nodoc():\n    pass\n",
+     "needs a docstring"),
+    ("import pytest\n@pytest.mark.grade(points=0, fail='x')\ndef test_free():\n    '''d'''\n",
+     "points must be a positive number"),
+    ("import pytest\n@pytest.mark.grade(points=1, fail='')\ndef test_mute():\n    '''d'''\n",
+     "fail must be a sentence"),
+    ("import pytest\n@pytest.mark.grade(points=1, fail='x', visibility='sometimes')\n"
+     "def test_vis():\n    '''d'''\n", "visibility must be one of"),
+    ("import pytest\n@pytest.mark.grade(1, 'x')\ndef test_pos():\n    '''d'''\n",
+     "keyword arguments only"),
+    ("import pytest\n@pytest.mark.grade(points=1, fail='x', weight=3)\n"
+     "def test_kw():\n    '''d'''\n", "unexpected keyword"),
+    ("import pytest\n@pytest.mark.grde(points=1, fail='x')\ndef test_typo():\n    '''d'''\n",
+     "grde"),
+])
+def test_a_malformed_hidden_test_is_a_collection_error(tmp_path, source, why):
+    """The run reports a collection error naming the problem, and fail_closed zeroes every
+    test that did run (here the good one beside it)."""
+    run = _run(tmp_path, GOOD + "\n\n" + source)
+    assert any("collection failed" in e and why in e for e in run.errors), run.errors
+    closed = fail_closed(run)
+    assert all(o.score == 0.0 and o.status == "failed" for o in closed.outcomes)
+
+
+def test_spec_of_a_valid_marker():
+    spec = GradeSpec(points=2.0, fail="f", timeout=None)
+    assert spec.timeout is None and spec.visibility is None
+    with pytest.raises(GradeSpecError):
+        GradeSpec.of(type("Item", (), {"nodeid": "x", "get_closest_marker":
+                                       staticmethod(lambda name: None)})())
