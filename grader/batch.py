@@ -150,7 +150,7 @@ def _grade_one(sid: str, path: str, out: str, opts: BatchOptions) -> Row:
 class Progress:
     """One line on stderr: bar, counts, elapsed and an ETA from the mean rate."""
 
-    def __init__(self, total: int, enabled: bool = True, stream: TextIO = sys.stderr):
+    def __init__(self, total: int, enabled: bool = True, stream: TextIO = sys.stderr) -> None:
         self.total, self.done, self.errors = total, 0, 0
         self.t0 = time.monotonic()
         self.enabled = enabled

@@ -40,7 +40,7 @@ __all__ = ["FnRef", "Mismatch", "Credit", "student_seed", "rng_for", "as_float",
 class Mismatch(AssertionError):
     """A check failed; ``note`` is safe to show (it names no value)."""
 
-    def __init__(self, note: str):
+    def __init__(self, note: str) -> None:
         super().__init__(note)
         self.note = note
 

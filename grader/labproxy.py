@@ -32,7 +32,7 @@ __all__ = ["LabProxy", "proxy_for", "serving"]
 class LabProxy(types.ModuleType):
     """``import <lab>`` in a public check: the student's functions, over the channel."""
 
-    def __init__(self, lab: str, ref: types.ModuleType):
+    def __init__(self, lab: str, ref: types.ModuleType) -> None:
         super().__init__(lab, f"grader proxy for the submitted {lab}")
         self.__path__: list[str] = []   # a package: `from lab import x` works, submodules do not
         self._session: Session | None = None

@@ -29,4 +29,5 @@ class Limits:
     test_seconds: float = 30.0        # one test, unless its marker says otherwise
     budget_seconds: float = 60.0      # wall time of all calls of one submission
     output_bytes: int = 20_000        # student output kept for feedback
+    log_output_bytes: int = 4_000     # output of hidden tests kept in grader.log (instructor)
     max_restarts: int = 4             # fresh workers after a crash, per submission

@@ -53,7 +53,7 @@ def _banned_name(qual: str | None) -> bool:
 
 
 class _Visitor(ast.NodeVisitor):
-    def __init__(self, path: str, report: NoInvReport):
+    def __init__(self, path: str, report: NoInvReport) -> None:
         self.path = path
         self.report = report
         self.alias: dict[str, str] = {}        # local name -> qualified name

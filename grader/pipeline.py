@@ -6,9 +6,10 @@
 The order matters for speed: the worker (and with it the student's imports)
 starts first, then this process loads the reference, pytest and the suites
 while the worker warms up -- which is why the modules only the later steps
-need (pytest, the plugin, the reports) are imported inside those steps.  Nothing is kept between runs except what pytest
-itself caches per process (imported test modules, see :mod:`grader.labproxy`),
-and no environment variable is left changed.
+need (pytest, the plugin, the reports) are imported inside those steps.
+Nothing is kept between runs except what pytest itself caches per process
+(imported test modules, see :mod:`grader.labproxy`), and the environment is
+left as it was.
 """
 
 from __future__ import annotations
@@ -282,7 +283,7 @@ def write_reports(job: Job, result: GradeResult, session: Session, run: SuiteRun
              f"{session.used:.2f} s, inverse-spy count: {session.inv_calls}")
     (job.out_dir / "grader.log").write_text(report.grader_log(
         session.events, run.outcomes, rules.review, run.errors, tally,
-        session.output.text(("hidden",), 4_000)))
+        session.output.text(("hidden",), job.limits.log_output_bytes)))
 
 
 def _summary(job: Job, session: Session, got: Received, errors: tuple[str, ...]) -> str:

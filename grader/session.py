@@ -54,7 +54,7 @@ MIN_CALL_SECONDS = 0.05     # what a call that starts just before its test's dea
 class OutputLog:
     """The student's captured output, and which phase (import, public, hidden) wrote what."""
 
-    def __init__(self, capture: Path):
+    def __init__(self, capture: Path) -> None:
         self.capture = Path(capture)
         self.capture.touch()
         self.spans: list[tuple[str, int, int]] = []
@@ -115,7 +115,7 @@ class Session:
 
     def __init__(self, lab: str, sub_root: Path, capture: Path, ref: ModuleType | None = None,
                  limits: Limits | None = None, sandboxed: bool = True,
-                 preimport: tuple[str, ...] = (), zygote: Zygote | None = None):
+                 preimport: tuple[str, ...] = (), zygote: Zygote | None = None) -> None:
         self.lab = lab
         self.sub_root = Path(sub_root)
         self.output = OutputLog(capture)

@@ -27,7 +27,7 @@ class Student:
     """
 
     def __init__(self, session: Callable[[], Session], patch: tuple[str, ...] = (),
-                 timeout: float | None = None):
+                 timeout: float | None = None) -> None:
         self._session = session           # a getter: a batch job grades many sessions
         self._patch = tuple(patch)
         self._timeout = timeout

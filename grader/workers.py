@@ -63,7 +63,7 @@ def worker_config(limits: Limits, sub_root: str, preimport: tuple[str, ...] = ()
 class Worker:
     """The trusted end of one worker's channel (see the module docstring)."""
 
-    def __init__(self, lab: str, sub_dir: Path, capture: Path, limits: Limits):
+    def __init__(self, lab: str, sub_dir: Path, capture: Path, limits: Limits) -> None:
         self.lab = lab
         self.sub_dir = Path(sub_dir)          # holds <lab>/ (the whitelisted copy)
         self.capture = Path(capture)          # the student's stdout + stderr
@@ -137,7 +137,7 @@ class ProcessWorker(Worker):
     """A worker in a sandbox of its own (or, unsafe, a plain subprocess)."""
 
     def __init__(self, lab: str, sub_dir: Path, capture: Path, limits: Limits,
-                 sandboxed: bool = True, preimport: tuple[str, ...] = ()):
+                 sandboxed: bool = True, preimport: tuple[str, ...] = ()) -> None:
         super().__init__(lab, sub_dir, capture, limits)
         self.sandboxed = sandboxed
         self.preimport = tuple(preimport)     # trusted imports done before the student's
@@ -207,7 +207,7 @@ class ProcessWorker(Worker):
 class Zygote:
     """One long-lived sandbox per batch job; ``grader/sandbox/zygote.py`` sets up each child."""
 
-    def __init__(self, limits: Limits | None = None, preimport: tuple[str, ...] = ()):
+    def __init__(self, limits: Limits | None = None, preimport: tuple[str, ...] = ()) -> None:
         self.limits = limits or Limits()
         self.preimport = tuple(preimport)
         self.proc: subprocess.Popen[bytes] | None = None
@@ -279,7 +279,8 @@ class Zygote:
 class ForkedWorker(Worker):
     """A worker forked by a :class:`Zygote`: the same channel, its own namespaces."""
 
-    def __init__(self, lab: str, sub_dir: Path, capture: Path, limits: Limits, zygote: Zygote):
+    def __init__(self, lab: str, sub_dir: Path, capture: Path, limits: Limits,
+                 zygote: Zygote) -> None:
         super().__init__(lab, sub_dir, capture, limits)
         self.zygote = zygote
         self.pid: int | None = None

@@ -57,7 +57,7 @@ class FnRef:
     ``FnRef("student", "huber_weight")`` is the student's own function.
     """
 
-    def __init__(self, side: str, name: str):
+    def __init__(self, side: str, name: str) -> None:
         if side not in ("ref", "student") or not name.isidentifier():
             raise ValueError(f"bad function reference {side}:{name}")
         self.tag = "__ref__" if side == "ref" else "__student__"

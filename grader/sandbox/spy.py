@@ -69,7 +69,7 @@ def _patch(modname: str, sub_root: str) -> None:
 class _SciPyHook(importlib.abc.MetaPathFinder):
     """Wrap scipy.linalg's inverses the moment SciPy's linalg is imported."""
 
-    def __init__(self, sub_root: str):
+    def __init__(self, sub_root: str) -> None:
         self.sub_root = sub_root
 
     def find_spec(self, name: str, path: Sequence[str] | None,

@@ -76,7 +76,7 @@ Undo = list[tuple[dict[Any, Any], Any, Any]]
 class Server:
     """Answers the trusted side's calls on one student package."""
 
-    def __init__(self, lab: str, module: ModuleType, req: int, rep: int):
+    def __init__(self, lab: str, module: ModuleType, req: int, rep: int) -> None:
         self.lab, self.module, self.req, self.rep = lab, module, req, rep
 
     # -- the channel ---------------------------------------------------------
