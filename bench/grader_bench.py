@@ -121,17 +121,23 @@ def _public_checks(lab: Lab) -> list[tuple[str, str]]:
 
 
 def _solution_cell(lab: Lab, pkg: Path) -> str:
-    """The package, written out beside the notebook and imported: the student's code cell."""
-    files = {p.relative_to(pkg).as_posix(): p.read_text() for p in sorted(pkg.rglob("*.py"))
-             if "__pycache__" not in p.parts}
-    return ("import pathlib, sys\n"
+    """The package, written out beside the notebook and imported: the student's code cell
+    (one nbgrader solution region; the package's own region markers, comments, dropped)."""
+    marks = ("### BEGIN SOLUTION", "### END SOLUTION")
+    files = {p.relative_to(pkg).as_posix():
+             "".join(ln for ln in p.read_text().splitlines(keepends=True)
+                     if ln.strip() not in marks)
+             for p in sorted(pkg.rglob("*.py")) if "__pycache__" not in p.parts}
+    return ("### BEGIN SOLUTION\n"
+            "import pathlib, sys\n"
             f"_files = {files!r}\n"
             "for _rel, _text in _files.items():\n"
             f"    _p = pathlib.Path({lab.name!r}) / _rel\n"
             "    _p.parent.mkdir(parents=True, exist_ok=True)\n"
             "    _p.write_text(_text)\n"
             "sys.path.insert(0, '.')\n"
-            f"from {lab.name} import *\n")
+            f"from {lab.name} import *\n"
+            "### END SOLUTION\n")
 
 
 def _notebook(code: str, checks: list[tuple[str, str]]):

@@ -7,7 +7,8 @@ A hidden test reads like a spec::
         \"\"\"nis(): the 2 cm claim -- 0.40 m against sigma = 2 cm -- is 400\"\"\"
         expect_scalar(student.nis(0.40, 0.02 ** 2), ref.nis(0.40, 0.02 ** 2))
 
-The docstring is the test's name in ``results.json``; ``fail`` is the only
+The docstring's first paragraph (on one line) is the test's name in
+``results.json``; ``fail`` is the only
 text a student sees when it fails (plus a harness-made note such as "shape
 wrong" or "your code raised ValueError", which never carries a value); the
 marker is read by :class:`grader.plugin.GradeSpec`.  ``student`` calls the

@@ -101,8 +101,10 @@ class Outcome:
 
 
 def _title(item: pytest.Item) -> str:
-    doc = (getattr(getattr(item, "function", None), "__doc__", None) or "").strip().splitlines()
-    return doc[0].strip() if doc else item.name
+    """A test's name in results.json: its docstring's first paragraph, on one line."""
+    doc = (getattr(getattr(item, "function", None), "__doc__", None) or "").strip()
+    first = doc.split("\n\n", 1)[0]
+    return " ".join(first.split()) or item.name
 
 
 @dataclass

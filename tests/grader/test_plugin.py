@@ -28,7 +28,11 @@ def test_first():
 
 @pytest.mark.grade(points=1, fail="the second check failed", timeout=4, visibility="visible")
 def test_second():
-    """the second check"""
+    """the second check, whose name
+    is long enough to wrap
+
+    and a paragraph that is not part of it
+    """
     assert False
 '''
 
@@ -51,6 +55,7 @@ def test_marker_carries_points_message_deadline_and_visibility(tmp_path):
     assert (first.name, first.points, first.timeout, first.status, first.score) == \
         ("the first check", 2.0, 7.0, "passed", 2.0)           # no timeout: Limits'
     assert (second.points, second.timeout, second.visibility) == (1.0, 4.0, "visible")
+    assert second.name == "the second check, whose name is long enough to wrap"
     assert second.status == "failed" and second.output == "the second check failed"
     assert first.visibility == "after_due_date"                # the lab's, from the registry
 
