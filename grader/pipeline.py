@@ -216,6 +216,7 @@ def run_suites(job: Job, session: Session, ref: ModuleType, got: Received) -> Su
     from .harness import student_seed
     from .labproxy import proxy_for, serving
     from .plugin import GraderPlugin
+    from .reference import memoized
 
     hidden = job.suite_dir
     plugin = GraderPlugin(session=session, reference=ref,
@@ -228,7 +229,8 @@ def run_suites(job: Job, session: Session, ref: ModuleType, got: Received) -> Su
         args += [str(job.public_tests), "--ignore",
                  str(job.public_tests / job.lab.rules_check.name)]
     package_dir = got.intake.package_dir if got.intake else None
-    with _pytest_environment(), serving(proxy_for(job.lab.name, ref), session, package_dir):
+    with (_pytest_environment(), serving(proxy_for(job.lab.name, ref), session, package_dir),
+          memoized(ref, job.lab.memoize)):
         code = int(pytest.main(args, plugins=[plugin]))
     errors = list(plugin.errors)
     if code not in (0, 1):          # 0 all passed, 1 some failed; anything else is ours

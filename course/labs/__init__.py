@@ -46,6 +46,9 @@ class Lab:
     public_points: float = 1.0
     #: Gradescope visibility of the hidden tests (one of :data:`VISIBILITIES`).
     hidden_visibility: str = "after_due_date"
+    #: Reference functions -- pure and expensive -- that a grading run computes once per
+    #: process for the same arguments (``grader.reference.memoized``).
+    memoize: tuple[str, ...] = ()
 
     def __post_init__(self) -> None:
         if not self.name.isidentifier():
@@ -91,7 +94,8 @@ LABS: tuple[Lab, ...] = (
     Lab("nis_lab", "NIS and whitening", preimport=("scipy.special",)),
     Lab("wls_lab", "Weighted least squares with a prior, without an inverse",
         preimport=("scipy.linalg",)),
-    Lab("irls_lab", "Robust kernels, IRLS and masking", preimport=("scipy.linalg",)),
+    Lab("irls_lab", "Robust kernels, IRLS and masking", preimport=("scipy.linalg",),
+        memoize=("basin_gap",)),
 )
 
 NAMES: tuple[str, ...] = tuple(x.name for x in LABS)

@@ -96,3 +96,13 @@ def test_rules_check_is_the_generated_one(x):
 
     rel = x.rules_check.relative_to(ROOT / "labs" / x.name).as_posix()
     assert rel in {k.format(lab=x.name) for k in LAB_FILES} and x.rules_check.is_file()
+
+
+@pytest.mark.parametrize("x", LABS, ids=NAMES)
+def test_memoized_names_are_reference_functions(x):
+    """What the grader memoizes exists in the reference, as a function."""
+    import importlib
+
+    ref = importlib.import_module(x.name)
+    for name in x.memoize:
+        assert callable(getattr(ref, name, None)), name
