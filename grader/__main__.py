@@ -8,10 +8,13 @@ broken suite, bad arguments).
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 from pathlib import Path
 
 from course.labs import NAMES, VISIBILITIES
+
+from .launch import SINGLE_THREADED
 
 
 def _common(p: argparse.ArgumentParser) -> None:
@@ -55,6 +58,8 @@ def parser() -> argparse.ArgumentParser:
 
 def main(argv: list[str] | None = None) -> int:
     args = parser().parse_args(argv)
+    for var, value in SINGLE_THREADED.items():   # before NumPy loads (it has not, yet)
+        os.environ.setdefault(var, value)
     from .pipeline import GraderError, Options, grade
 
     try:

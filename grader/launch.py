@@ -35,6 +35,10 @@ BOX_GRADER = "/opt/grader"
 RUNTIME_PACKAGES = ("numpy", "numpy.libs", "scipy", "scipy.libs")
 
 Bind = tuple[Path, Path]            # (host path, path inside the sandbox)
+#: BLAS and OpenMP run single-threaded on both sides: the suites' matrices are small, a
+#: thread pool only spins after each call, and on two cores it takes the core the other
+#: side of the channel needs.
+SINGLE_THREADED = {"OPENBLAS_NUM_THREADS": "1", "OMP_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}
 
 
 class SandboxUnavailable(RuntimeError):
@@ -105,8 +109,7 @@ def host_runtime_path() -> tuple[str, ...]:
 def box_env() -> dict[str, str]:
     """The whole environment of a worker: nothing of the grader's."""
     return {"PATH": "/usr/bin:/bin", "HOME": "/tmp", "LANG": "C.UTF-8",
-            "PYTHONHASHSEED": "0", "OPENBLAS_NUM_THREADS": "1", "OMP_NUM_THREADS": "1",
-            "MKL_NUM_THREADS": "1", "MPLBACKEND": "Agg"}
+            "PYTHONHASHSEED": "0", "MPLBACKEND": "Agg", **SINGLE_THREADED}
 
 
 def entry_argv(python: Path, entry: str, args: list[str], root: str = BOX_GRADER,

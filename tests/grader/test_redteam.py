@@ -284,6 +284,7 @@ def test_no_view_of_repo_or_suites_from_inside(mode, tmp_path):
         report["scipy"] = scipy.__version__
         report["uid"] = os.getuid()
         report["env"] = sorted(os.environ)
+        report["blas_threads"] = os.environ.get("OPENBLAS_NUM_THREADS")
         REPORT = report
 
         def nis(y, S):
@@ -308,3 +309,4 @@ def test_no_view_of_repo_or_suites_from_inside(mode, tmp_path):
     if os.geteuid() == 0:
         assert report["uid"] != 0
     assert "REDTEAM_SECRET" not in report["env"] and "HOME" in report["env"]
+    assert report["blas_threads"] == "1"                  # small matrices: no spinning pool
