@@ -35,9 +35,9 @@ class Lab:
 
     name: str
     title: str
-    #: Imported in the sandboxed worker before the student's package (trusted
-    #: code): most submissions need these, and importing them while the grading
-    #: process loads pytest overlaps the two start-ups.
+    #: Imported by the grader before the student's package, in the worker (trusted
+    #: code) and in the grading process: most submissions need these.  A batch job's
+    #: warm sandbox imports them once for every worker it forks.
     preimport: tuple[str, ...] = ()
     #: Fraction of the lab's points (hidden tests and public checks together)
     #: taken off, once, by the grader when an explicit inverse is found.
