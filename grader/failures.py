@@ -20,15 +20,17 @@ __all__ = ["StudentFailure", "StudentRaised", "StudentTimeout", "StudentCrashed"
 class StudentFailure(Exception):
     """Base of everything a student's call can do instead of answering."""
 
-    kind = "failed"
+    kind = "failed"                       # for the instructor's log
+    note = "your code failed"             # for the student: fixed, never a value
 
     def short(self) -> str:
-        return self.kind
+        return self.note
 
 
 class StudentRaised(StudentFailure):
     """The student's function raised; ``exc_name`` is the nearest known class."""
 
+    kind = "raised"
     exc_name = "Exception"
 
     def short(self) -> str:
@@ -36,45 +38,28 @@ class StudentRaised(StudentFailure):
 
 
 class StudentTimeout(StudentFailure):
-    kind = "timed out"
-
-    def short(self) -> str:
-        return "your code did not finish in time"
+    kind, note = "timed out", "your code did not finish in time"
 
 
 class StudentCrashed(StudentFailure):
-    kind = "crashed"
-
-    def short(self) -> str:
-        return "the process running your code died"
+    kind, note = "crashed", "the process running your code died"
 
 
 class StudentImportFailed(StudentFailure):
-    kind = "import failed"
-
-    def short(self) -> str:
-        return "your package could not be imported"
+    kind, note = "import failed", "your package could not be imported"
 
 
 class StudentMissing(StudentFailure):
-    kind = "missing"
-
-    def short(self) -> str:
-        return "the function is missing from your package"
+    kind, note = "missing", "the function is missing from your package"
 
 
 class BadAnswer(StudentFailure):
-    kind = "unreadable answer"
-
-    def short(self) -> str:
-        return "your function returned something that is not plain numbers or arrays"
+    kind, note = ("unreadable answer",
+                  "your function returned something that is not plain numbers or arrays")
 
 
 class BudgetExhausted(StudentFailure):
-    kind = "budget exhausted"
-
-    def short(self) -> str:
-        return "the time budget for the whole submission was used up"
+    kind, note = "budget exhausted", "the time budget for the whole submission was used up"
 
 
 def _raised_classes() -> dict[str, type[StudentRaised]]:

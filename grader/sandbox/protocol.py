@@ -132,20 +132,30 @@ class Message:
 
 
 @dataclass(frozen=True)
-class Call(Message):
+class _Invocation(Message):
+    """A function called by name with plain-data arguments."""
+
+    fn: str
+    args: list[Any] = field(default_factory=list)
+    kwargs: dict[str, Any] = field(default_factory=dict)
+
+    @staticmethod
+    def _invocation(d: dict[str, Any]) -> tuple[str, list[Any], dict[str, Any]]:
+        return (_text(d.get("fn"), "fn"), _of(d.get("args"), list, "args"),
+                _of(d.get("kwargs"), dict, "kwargs"))
+
+
+@dataclass(frozen=True)
+class Call(_Invocation):
     """Call the student's ``fn(*args, **kwargs)``; each name in ``patch`` is answered by
     the reference over the channel while it runs (dependency gating)."""
 
     op: ClassVar[str] = "call"
-    fn: str
-    args: list[Any] = field(default_factory=list)
-    kwargs: dict[str, Any] = field(default_factory=dict)
     patch: tuple[str, ...] = ()
 
     @classmethod
     def parse(cls, d: dict[str, Any]) -> Call:
-        return cls(_text(d.get("fn"), "fn"), _of(d.get("args"), list, "args"),
-                   _of(d.get("kwargs"), dict, "kwargs"), _names(d.get("patch"), "patch"))
+        return cls(*cls._invocation(d), _names(d.get("patch"), "patch"))
 
 
 @dataclass(frozen=True)
@@ -168,16 +178,22 @@ class Hello(Message):
 
 
 @dataclass(frozen=True)
-class ImportFailed(Message):
-    """Importing the student's package raised ``exc`` (a name) with ``msg``."""
+class _Raised(Message):
+    """An exception, by name (one of :data:`EXCEPTION_NAMES`), and its message."""
 
-    op: ClassVar[str] = "import_failed"
     exc: str
     msg: str = ""
 
     @classmethod
-    def parse(cls, d: dict[str, Any]) -> ImportFailed:
+    def parse(cls, d: dict[str, Any]) -> _Raised:
         return cls(_text(d.get("exc"), "exc"), _text(d.get("msg"), "msg"))
+
+
+@dataclass(frozen=True)
+class ImportFailed(_Raised):
+    """Importing the student's package raised ``exc`` with ``msg``."""
+
+    op: ClassVar[str] = "import_failed"
 
 
 @dataclass(frozen=True)
@@ -219,18 +235,14 @@ class ErrorReply(Message):
 
 
 @dataclass(frozen=True)
-class Callback(Message):
+class Callback(_Invocation):
     """The student's code called a gated function: answer with the reference's value."""
 
     op: ClassVar[str] = "callback"
-    fn: str
-    args: list[Any] = field(default_factory=list)
-    kwargs: dict[str, Any] = field(default_factory=dict)
 
     @classmethod
     def parse(cls, d: dict[str, Any]) -> Callback:
-        return cls(_text(d.get("fn"), "fn"), _of(d.get("args"), list, "args"),
-                   _of(d.get("kwargs"), dict, "kwargs"))
+        return cls(*cls._invocation(d))
 
 
 @dataclass(frozen=True)
@@ -248,17 +260,11 @@ class CallbackReply(Message):
 
 
 @dataclass(frozen=True)
-class CallbackError(Message):
-    """The reference raised ``exc`` (a name in :data:`EXCEPTION_NAMES`), or the callback
-    was refused; the worker raises it in the student's code."""
+class CallbackError(_Raised):
+    """The reference raised ``exc``, or the callback was refused; the worker raises it in
+    the student's code."""
 
     op: ClassVar[str] = "callback_error"
-    exc: str
-    msg: str = ""
-
-    @classmethod
-    def parse(cls, d: dict[str, Any]) -> CallbackError:
-        return cls(_text(d.get("exc"), "exc"), _text(d.get("msg"), "msg"))
 
 
 @dataclass(frozen=True)
