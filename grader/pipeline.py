@@ -42,12 +42,16 @@ __all__ = ["GraderError", "SandboxRefused", "Options", "GradeResult", "grade", "
 
 HERE = Path(__file__).resolve().parent
 TRUSTED_INI = HERE / "trusted.ini"
+#: pytest's built-in plugins a grading run has no use for (each one costs every test a
+#: round of hook calls): reporting, caching, doctests, log and warning capture, the
+#: step-by-step modes.  The fixtures a check may use (tmp_path, monkeypatch) stay.
+UNUSED_PLUGINS = ("terminal", "pastebin", "junitxml", "doctest", "cacheprovider", "legacypath",
+                  "unraisableexception", "threadexception", "logging", "warnings",
+                  "faulthandler", "stepwise", "setuponly", "setupplan", "unittest", "subtests")
 #: pytest's command line for a grading run, after ``-c trusted.ini``: no conftest, no
-#: plugin the environment names, none of the plugins a grading run has no use for.
+#: plugin the environment names, none of the unused ones.
 PYTEST_ARGS = ("--noconftest", "--disable-plugin-autoload",
-               "-p", "no:cacheprovider", "-p", "no:terminal", "-p", "no:pastebin",
-               "-p", "no:junitxml", "-p", "no:doctest", "-p", "no:legacypath",
-               "-p", "no:unraisableexception", "-p", "no:threadexception",
+               *(arg for name in UNUSED_PLUGINS for arg in ("-p", f"no:{name}")),
                "--import-mode=importlib", "-s")
 #: environment variables through which pytest would take options or plugins from outside
 PYTEST_ENV = ("PYTEST_ADDOPTS", "PYTEST_PLUGINS")

@@ -121,6 +121,7 @@ class GraderPlugin:
     outcomes: dict[str, Outcome] = field(default_factory=dict)
     collected: int = 0
     errors: list[str] = field(default_factory=list)
+    _hidden: dict[str, bool] = field(default_factory=dict)
 
     # -- fixtures ----------------------------------------------------------
     @pytest.fixture(scope="session")
@@ -145,10 +146,14 @@ class GraderPlugin:
 
     # -- collection ----------------------------------------------------------
     def is_hidden(self, path: Any) -> bool:
-        try:
-            return Path(str(path)).resolve().is_relative_to(self.suite_dir.resolve())
-        except (OSError, ValueError):
-            return False
+        """Is this file part of the hidden suite (and not a public check)?"""
+        key = str(path)
+        if key not in self._hidden:
+            try:
+                self._hidden[key] = Path(key).resolve().is_relative_to(self.suite_dir.resolve())
+            except (OSError, ValueError):
+                self._hidden[key] = False
+        return self._hidden[key]
 
     @pytest.hookimpl(wrapper=True)
     def pytest_pycollect_makeitem(self, collector: pytest.Collector, name: str,
