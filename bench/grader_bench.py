@@ -13,9 +13,12 @@ a typical partly-wrong submission, then measures
 and, for nis_lab, ``python -m grader batch --jobs 2`` over many submissions
 against nbgrader's per-notebook time.
 
-The grader runs as an installed tool does, with Python's bytecode cache (one
-warm-up run writes it); one more row shows a cold grade with the cache
-disabled (``PYTHONDONTWRITEBYTECODE=1``, as this machine's shell sets it).
+The grader runs as an installed tool does, with its caches: Python's bytecode
+and the reference answers it keeps on disk (``grader.reference``), both
+written by one warm-up run into a cache folder of this run's own.  A second
+row per lab shows the first grade on a machine: nothing cached at all
+(``PYTHONDONTWRITEBYTECODE=1``, as this machine's shell sets it, and
+``GRADER_CACHE=off``).
 Standalone: ``.venv/bin/python bench/grader_bench.py [--quick]``.
 """
 
@@ -53,12 +56,17 @@ PARTLY = {
 }
 
 
-def _env(bytecode: bool = True) -> dict[str, str]:
+_CACHE = Path(tempfile.gettempdir()) / f"grader-bench-cache-{os.getpid()}"   # made on first use
+
+
+def _env(cached: bool = True) -> dict[str, str]:
+    """The environment of the grader's runs: with its caches (this run's own), or none."""
     env = dict(os.environ, PATH=str(Path(PY).parent) + os.pathsep + os.environ.get("PATH", ""))
-    if bytecode:
+    if cached:
         env.pop("PYTHONDONTWRITEBYTECODE", None)
+        env["GRADER_CACHE"] = str(_CACHE)
     else:
-        env["PYTHONDONTWRITEBYTECODE"] = "1"
+        env.update(PYTHONDONTWRITEBYTECODE="1", GRADER_CACHE="off")
     return env
 
 
@@ -83,15 +91,15 @@ def _run(args: list[str], env: dict[str, str]) -> float:
     return time.perf_counter() - t
 
 
-def bench_cold(lab: Lab, subs: Path, k: int, bytecode: bool = True) -> list[float]:
+def bench_cold(lab: Lab, subs: Path, k: int, cached: bool = True) -> list[float]:
     """Wall seconds of ``k`` cold ``grade`` runs (after one warm-up that writes the caches)."""
     every = sorted(subs.iterdir())                    # partly*, then ref*: take both kinds
     picked = [every[i * len(every) // k] for i in range(k)]
     out = subs.parent / "cold"
     _run(["grade", "--lab", lab.name, "--submission", str(picked[0]), "--out", str(out / "w")],
-         _env(bytecode))
+         _env(cached))
     return [_run(["grade", "--lab", lab.name, "--submission", str(s), "--out",
-                  str(out / f"{i}")], _env(bytecode)) for i, s in enumerate(picked)]
+                  str(out / f"{i}")], _env(cached)) for i, s in enumerate(picked)]
 
 
 def bench_batch(lab: Lab, subs: Path, jobs: int = 2) -> tuple[float, int]:
@@ -197,8 +205,9 @@ def bench_nbgrader(lab: Lab, subs: Path, n: int) -> tuple[float, int]:
 
 
 def rows(quick: bool = False) -> list[Row]:
-    """Cold grade per lab and batch throughput, each against nbgrader in this run."""
-    k, nb_n, batch_n = (3, 2, 6) if quick else (7, 6, 20)
+    """Cold grade per lab (cached, and nothing cached) and batch throughput, each against
+    nbgrader in this run."""
+    k, nb_n, batch_n = (3, 2, 6) if quick else (7, 10, 20)
     out: list[Row] = []
     where = Path(tempfile.mkdtemp(prefix="grader-bench-"))
     try:
@@ -207,26 +216,26 @@ def rows(quick: bool = False) -> list[Row]:
             subs = make_submissions(lab, max(k, nb_n, batch_n if lab.name == "nis_lab" else 0),
                                     where / lab.name)
             cold = statistics.median(bench_cold(lab, subs, k))
+            first = statistics.median(bench_cold(lab, subs, k, cached=False))
             wall, count = bench_nbgrader(lab, subs, nb_n)
-            nb_per[lab.name] = wall / count
+            nb_per[lab.name] = nb = wall / count
             out.append(Row(f"cold `grade`, {lab.name} (median of {k})", fmt_seconds(cold),
-                           f"<= {COLD_GOAL:g} s",
-                           f"nbgrader autograde: {fmt_seconds(nb_per[lab.name])} per notebook "
-                           f"({nb_per[lab.name] / cold:.1f}x slower)", cold <= COLD_GOAL))
+                           f"<= {COLD_GOAL:g} s", f"nbgrader autograde: {fmt_seconds(nb)} per "
+                           f"notebook ({nb / cold:.1f}x slower)", cold <= COLD_GOAL))
+            out.append(Row(f"cold `grade`, {lab.name}, nothing cached", fmt_seconds(first), "-",
+                           f"with the caches: {fmt_seconds(cold)}", None))
             if lab.name == "nis_lab":
-                plain = statistics.median(bench_cold(lab, subs, k, bytecode=False))
-                out.append(Row("cold `grade`, nis_lab, no bytecode cache", fmt_seconds(plain),
-                               "-", f"with the cache: {fmt_seconds(cold)}", None))
                 wall, count = bench_batch(lab, subs)
                 per = wall / count
-                ratio = nb_per["nis_lab"] / per
+                ratio = nb / per
                 out.append(Row(f"`batch --jobs 2`, {count} nis_lab submissions",
                                f"{fmt_seconds(per)} per submission ({ratio:.1f}x nbgrader)",
                                f">= {BATCH_GOAL:g}x nbgrader's throughput",
-                               f"nbgrader autograde: {fmt_seconds(nb_per['nis_lab'])} per "
-                               "notebook", ratio >= BATCH_GOAL))
+                               f"nbgrader autograde: {fmt_seconds(nb)} per notebook",
+                               ratio >= BATCH_GOAL))
     finally:
         shutil.rmtree(where, ignore_errors=True)
+        shutil.rmtree(_CACHE, ignore_errors=True)
     return out
 
 

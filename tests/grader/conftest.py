@@ -8,6 +8,15 @@ from helpers import FAST, need_sandbox
 from course.labs import lab
 
 
+@pytest.fixture(scope="session", autouse=True)
+def reference_cache(tmp_path_factory):
+    """The grader keeps reference answers on disk (grader.reference): in the tests, in a
+    folder of their own (the CLI and batch jobs the tests start inherit it)."""
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setenv("GRADER_CACHE", str(tmp_path_factory.mktemp("reference-cache")))
+        yield
+
+
 @pytest.fixture(scope="session")
 def sandbox():
     need_sandbox()

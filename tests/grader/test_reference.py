@@ -76,3 +76,111 @@ def test_the_package_is_memoized_while_a_proxy_stands_in_for_it(toy):
         pkg.slow(np.zeros(1))
         sub.slow(np.zeros(1))
     assert len(calls) == 1
+
+
+# --------------------------------------------------------------------------
+# on disk: a fresh process reads the answers instead of computing them
+# --------------------------------------------------------------------------
+
+DISK_PKG = "toy_ref_on_disk"
+SOURCE = '''
+from dataclasses import dataclass
+
+import numpy as np
+
+CALLS = []
+
+
+@dataclass(frozen=True)
+class Gap:
+    gap: float
+    theta: np.ndarray
+    note: tuple
+
+
+def slow(c, theta):
+    CALLS.append(c)
+    return Gap(gap=c * 2.0, theta=np.asarray(theta, float) * c, note=("ok", c))
+'''
+
+
+@pytest.fixture
+def on_disk(tmp_path, monkeypatch):
+    """An importable toy reference package and an empty cache folder; ``fresh()`` forgets
+    everything in memory, as a new process would."""
+    from grader import reference
+
+    root = tmp_path / "pkgs"
+    (root / DISK_PKG).mkdir(parents=True)
+    (root / DISK_PKG / "__init__.py").write_text(SOURCE)
+    monkeypatch.syspath_prepend(str(root))
+    monkeypatch.setenv("GRADER_CACHE", str(tmp_path / "cache"))
+
+    def fresh():
+        reference._MEMOS.clear()
+        sys.modules.pop(DISK_PKG, None)
+        import importlib
+        return importlib.import_module(DISK_PKG)
+
+    yield fresh, tmp_path / "cache", root / DISK_PKG / "__init__.py"
+    reference._MEMOS.clear()
+    sys.modules.pop(DISK_PKG, None)
+
+
+def test_a_fresh_process_reads_the_answers(on_disk):
+    fresh, cache, _ = on_disk
+    ref = fresh()
+    with memoized(ref, ("slow",)):
+        first = ref.slow(0.5, np.ones(2))
+    assert ref.CALLS == [0.5] and len(list(cache.glob("*.bin"))) == 1
+    ref = fresh()                                  # a new process: nothing in memory
+    with memoized(ref, ("slow",)):
+        again = ref.slow(0.5, np.ones(2))
+        other = ref.slow(0.25, np.ones(2))
+    assert ref.CALLS == [0.25]                     # 0.5 came from the file
+    assert type(again) is ref.Gap and again.note == ("ok", 0.5)
+    assert again.gap == first.gap and np.array_equal(again.theta, first.theta)
+    assert other.gap == 0.5
+
+
+def test_a_changed_reference_never_reads_old_answers(on_disk):
+    fresh, cache, init = on_disk
+    ref = fresh()
+    with memoized(ref, ("slow",)):
+        ref.slow(0.5, np.ones(2))
+    init.write_text(SOURCE.replace("c * 2.0", "c * 3.0"))
+    ref = fresh()
+    with memoized(ref, ("slow",)):
+        assert ref.slow(0.5, np.ones(2)).gap == 1.5
+    assert ref.CALLS == [0.5] and len(list(cache.glob("*.bin"))) == 2
+
+
+def test_a_broken_file_is_computed_again_and_off_keeps_nothing(on_disk, monkeypatch):
+    fresh, cache, _ = on_disk
+    ref = fresh()
+    with memoized(ref, ("slow",)):
+        ref.slow(0.5, np.ones(2))
+    (path,) = cache.glob("*.bin")
+    path.write_bytes(b"GRD1 not a frame")
+    ref = fresh()
+    with memoized(ref, ("slow",)):
+        assert ref.slow(0.5, np.ones(2)).gap == 1.0
+    assert ref.CALLS == [0.5]
+    monkeypatch.setenv("GRADER_CACHE", "off")
+    for p in cache.glob("*.bin"):
+        p.unlink()
+    ref = fresh()
+    with memoized(ref, ("slow",)):
+        ref.slow(0.5, np.ones(2))
+    assert not list(cache.glob("*.bin"))
+
+
+def test_only_the_references_own_records_come_back():
+    """A file naming a dataclass outside the reference package is refused, not imported."""
+    from grader.reference import _freeze, _thaw
+    from grader.sandbox.channel import ProtocolError
+
+    foreign = {"__dataclass__": "grader.limits:Limits", "fields": {}}
+    with pytest.raises(ProtocolError):
+        _thaw(foreign, types.ModuleType("irls_lab"))
+    assert _thaw(_freeze({"a": (1, [2.0])}), types.ModuleType("x")) == {"a": (1, [2.0])}
