@@ -16,9 +16,10 @@ against nbgrader's per-notebook time.
 The grader runs as an installed tool does, with its caches: Python's bytecode
 and the reference answers it keeps on disk (``grader.reference``), both
 written by one warm-up run into a cache folder of this run's own.  A second
-row per lab shows the first grade on a machine: nothing cached at all
-(``PYTHONDONTWRITEBYTECODE=1``, as this machine's shell sets it, and
-``GRADER_CACHE=off``).
+row per lab shows the first grade after installing: no bytecode of the
+project's own modules (their ``__pycache__`` removed before each run and
+``PYTHONDONTWRITEBYTECODE=1``, as this machine's shell sets it; the
+libraries keep theirs, which pip writes at install) and ``GRADER_CACHE=off``.
 Standalone: ``.venv/bin/python bench/grader_bench.py [--quick]``.
 """
 
@@ -91,15 +92,31 @@ def _run(args: list[str], env: dict[str, str]) -> float:
     return time.perf_counter() - t
 
 
+OWN_CODE = ("grader", "course", "labsolutions", "labs")
+
+
+def _forget_bytecode() -> None:
+    for top in OWN_CODE:
+        for d in (ROOT / top).rglob("__pycache__"):
+            shutil.rmtree(d, ignore_errors=True)
+
+
 def bench_cold(lab: Lab, subs: Path, k: int, cached: bool = True) -> list[float]:
-    """Wall seconds of ``k`` cold ``grade`` runs (after one warm-up that writes the caches)."""
+    """Wall seconds of ``k`` cold ``grade`` runs: after one warm-up that writes the caches,
+    or (``cached=False``) each with none of them."""
     every = sorted(subs.iterdir())                    # partly*, then ref*: take both kinds
     picked = [every[i * len(every) // k] for i in range(k)]
-    out = subs.parent / "cold"
-    _run(["grade", "--lab", lab.name, "--submission", str(picked[0]), "--out", str(out / "w")],
-         _env(cached))
-    return [_run(["grade", "--lab", lab.name, "--submission", str(s), "--out",
-                  str(out / f"{i}")], _env(cached)) for i, s in enumerate(picked)]
+    out = subs.parent / ("cold" if cached else "first")
+    if cached:
+        _run(["grade", "--lab", lab.name, "--submission", str(picked[0]), "--out",
+              str(out / "w")], _env())
+    times = []
+    for i, s in enumerate(picked):
+        if not cached:
+            _forget_bytecode()
+        times.append(_run(["grade", "--lab", lab.name, "--submission", str(s), "--out",
+                           str(out / f"{i}")], _env(cached)))
+    return times
 
 
 def bench_batch(lab: Lab, subs: Path, jobs: int = 2) -> tuple[float, int]:

@@ -124,11 +124,11 @@ class GraderPlugin:
     _hidden: dict[str, bool] = field(default_factory=dict)
 
     # -- fixtures ----------------------------------------------------------
-    @pytest.fixture(scope="session")
+    @pytest.fixture
     def student(self) -> Student:
         return Student(lambda: self.session)
 
-    @pytest.fixture(scope="session")
+    @pytest.fixture
     def ref(self) -> ModuleType:
         return self.reference
 
