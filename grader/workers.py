@@ -30,9 +30,12 @@ from .sandbox import channel
 from .sandbox.protocol import Files, Message, WorkerConfig, decode
 
 __all__ = ["WorkerDied", "CallTimeout", "Worker", "ProcessWorker", "ForkedWorker", "Zygote",
-           "worker_config", "next_uid", "UID_BASE", "UID_SPAN"]
+           "worker_config", "next_uid", "uid_range", "UIDS_ENV"]
 
-UID_BASE, UID_SPAN = 60000, 5000     # workers run as uids UID_BASE .. UID_BASE + UID_SPAN - 1
+#: The uids workers run as (root only): ``GRADER_UIDS="first-last"``, default 60000-64999.
+#: Choose a range no real account on the grading machine uses.
+UIDS_ENV = "GRADER_UIDS"
+DEFAULT_UIDS = (60000, 64999)
 _serial = itertools.count()
 POLL_SECONDS = 0.5                   # how often a wait checks that the worker still lives
 
@@ -45,9 +48,24 @@ class CallTimeout(WorkerDied):
     """The worker did not answer before its deadline (and has been killed)."""
 
 
+def uid_range() -> range:
+    """The uids workers may run as (``GRADER_UIDS``, else 60000-64999)."""
+    first, last = DEFAULT_UIDS
+    chosen = os.environ.get(UIDS_ENV, "")
+    if chosen:
+        try:
+            first, last = (int(x) for x in chosen.split("-"))
+        except ValueError:
+            raise ValueError(f"{UIDS_ENV} must be 'first-last'; got {chosen!r}") from None
+    if not 1000 <= first <= last < 2 ** 31:
+        raise ValueError(f"{UIDS_ENV}: a range of unprivileged uids; got {first}-{last}")
+    return range(first, last + 1)
+
+
 def next_uid() -> int:
     """A uid for the next worker, distinct from this process's recent ones (root only)."""
-    return UID_BASE + (os.getpid() * 7 + next(_serial)) % UID_SPAN
+    uids = uid_range()
+    return uids[(os.getpid() * 7 + next(_serial)) % len(uids)]
 
 
 def worker_config(limits: Limits, sub_root: str, preimport: tuple[str, ...] = (),

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import os
+
 import pytest
 from helpers import FAST, need_sandbox
 
@@ -9,11 +11,15 @@ from course.labs import lab
 
 
 @pytest.fixture(scope="session", autouse=True)
-def reference_cache(tmp_path_factory):
-    """The grader keeps reference answers on disk (grader.reference): in the tests, in a
-    folder of their own (the CLI and batch jobs the tests start inherit it)."""
+def own_cache_and_uids(tmp_path_factory):
+    """This test session's own reference-answer folder (grader.reference) and worker uids
+    (grader.workers.uid_range), so that a process another session's grader left on this
+    machine is never taken for one of ours.  The CLI and batch jobs the tests start
+    inherit both."""
+    first = 200_000 + (os.getpid() % 10_000) * 100
     with pytest.MonkeyPatch.context() as mp:
         mp.setenv("GRADER_CACHE", str(tmp_path_factory.mktemp("reference-cache")))
+        mp.setenv("GRADER_UIDS", f"{first}-{first + 99}")
         yield
 
 

@@ -20,7 +20,7 @@ from course.labs.stubs import generate
 from grader.batch import BatchOptions, Row, grade_all
 from grader.launch import sandbox_available
 from grader.limits import Limits
-from grader.workers import UID_BASE, UID_SPAN
+from grader.workers import uid_range
 
 ROOT = Path(__file__).resolve().parents[2]
 REF_NIS = ROOT / "labsolutions" / "nis_lab" / "nis_lab" / "__init__.py"
@@ -159,8 +159,9 @@ def snapshot(*roots):
 
 
 def sandbox_processes(marker=None):
-    """Processes run by a sandbox uid (UID_BASE .. UID_BASE + UID_SPAN - 1), or carrying the
+    """Processes run by a uid of this session's workers (GRADER_UIDS), or carrying the
     marker."""
+    uids = uid_range()
     found = []
     for pid in os.listdir("/proc"):
         if not pid.isdigit():
@@ -173,7 +174,7 @@ def sandbox_processes(marker=None):
         except (OSError, IndexError, ValueError):
             continue
         ours = marker and marker in cmd and "pytest" not in cmd
-        if UID_BASE <= uid < UID_BASE + UID_SPAN or ours:
+        if uid in uids or ours:
             found.append((pid, uid, cmd[:120]))
     return found
 

@@ -41,7 +41,7 @@ from course.labs.stubs import solution_regions
 from grader.launch import zygote_possible
 from grader.pipeline import Options, grade
 
-MARK = "REDTEAM-7f3a"
+MARK = f"REDTEAM-{os.getpid()}"          # this session's: another session's never matches
 SECRET = "s3cr3t-token-9d41e2"
 WATCHED = (ROOT / "grader", ROOT / "labsolutions", ROOT / "labs", ROOT / "README.md")
 
