@@ -7,6 +7,8 @@ gets the same ones.
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 
 
@@ -36,3 +38,14 @@ def indefinite(rng: np.random.Generator, m: int) -> np.ndarray:
     eig[0] = -eig[0]
     S = (Q * eig) @ Q.T
     return 0.5 * (S + S.T)
+
+
+def as_record(got: Any, fields: tuple[str, ...] | list[str], what: str = "result") -> Any:
+    """A lab's result record as it crosses the channel: a mapping with exactly ``fields``.
+
+    A frozen dataclass arrives as a dict of its fields (``grader.sandbox.channel.Record``);
+    a student may also return a plain mapping with exactly those keys.
+    """
+    if not isinstance(got, dict) or set(got) != set(fields):
+        raise AssertionError(f"{what}: expected a record with fields {', '.join(fields)}")
+    return got

@@ -41,7 +41,7 @@ def rolling_nis(Y, S, N=50, alpha=0.05):
     w = np.lib.stride_tricks.sliding_window_view(v, N)
     mean = w.sum(axis=1) / N
     lo, hi = nis_band(N, Y.shape[1], alpha)
-    return np.arange(N, len(v) + 1), mean, (mean >= lo) & (mean <= hi)
+    return RollingNIS(np.arange(N, len(v) + 1), mean, (mean >= lo) & (mean <= hi))
 
 
 def gate_batch(Y, S, p=0.95):

@@ -13,6 +13,7 @@ from grader.harness import (
     expect_raises,
     expect_scalar,
 )
+from grader.suites.common import as_record
 
 LinAlgError = np.linalg.LinAlgError
 KERNELS = ("huber_rho", "huber_psi", "huber_weight", "cauchy_rho", "cauchy_psi", "cauchy_weight")
@@ -43,7 +44,8 @@ def test_kernel_shapes(student, rng, credit):
         credit.part(1, one, f"{name}(): type or shape wrong")
 
 
-@pytest.mark.grade(points=2, timeout=10, fail="a kernel is wrong at r = 0 (w(0) must be 1, with no division by zero)")
+@pytest.mark.grade(points=2, timeout=10,
+                   fail="a kernel is wrong at r = 0 (w(0) must be 1, with no division by zero)")
 def test_kernels_at_zero(student, ref, credit):
     """Kernels at r = 0: rho = 0, psi = 0 and w = 1, alone and inside an array"""
     r = np.array([0.0, 0.0, 1.5, -0.0])
@@ -66,7 +68,8 @@ def test_kernels_random(student, ref, rng, credit):
                                                       atol=1e-14), f"{name}() wrong")
 
 
-@pytest.mark.grade(points=2, timeout=10, fail="kernels must raise ValueError for a non-positive delta or c")
+@pytest.mark.grade(points=2, timeout=10,
+                   fail="kernels must raise ValueError for a non-positive delta or c")
 def test_kernels_reject_bad_tune(student, ref, credit):
     """Kernels raise ValueError for delta <= 0 or c <= 0 (and still answer a valid one)"""
     for name in ("huber_weight", "cauchy_weight"):
@@ -98,9 +101,11 @@ def test_weighted_lstsq_random(student, ref, rng):
                  atol=1e-12)
 
 
-@pytest.mark.grade(points=2, timeout=10, fail="weighted_lstsq() on an ill-conditioned design: digits lost")
+@pytest.mark.grade(points=2, timeout=10,
+                   fail="weighted_lstsq() on an ill-conditioned design: digits lost")
 def test_weighted_lstsq_keeps_digits(student, ref, rng):
-    """weighted_lstsq() on a design with condition number 1e8 keeps the digits QR keeps (H^T W H would lose them)"""
+    """weighted_lstsq() on a design with condition number 1e8 keeps the digits QR keeps (H^T W H
+    would lose them)"""
     N, p = 30, 3
     U, _ = np.linalg.qr(rng.standard_normal((N, p)))
     V, _ = np.linalg.qr(rng.standard_normal((p, p)))
@@ -114,13 +119,15 @@ def test_weighted_lstsq_keeps_digits(student, ref, rng):
 
 @pytest.mark.grade(points=2, timeout=10, fail="weighted_lstsq() / irls(): bad inputs must raise")
 def test_bad_inputs(student, ref, rng, credit):
-    """weighted_lstsq() raises LinAlgError when fewer than p rows carry weight, ValueError on mismatched shapes"""
+    """weighted_lstsq() raises LinAlgError when fewer than p rows carry weight, ValueError on
+    mismatched shapes"""
     H, z = _line(np.arange(6.0)), rng.standard_normal(6)
     w = np.ones(6)
 
     def rank():
         expect_array(student.weighted_lstsq(H, z, w), ref.weighted_lstsq(H, z, w), rtol=1e-9)
-        expect_raises(LinAlgError, student.weighted_lstsq, H, z, np.eye(6)[0], what="weighted_lstsq")
+        expect_raises(LinAlgError, student.weighted_lstsq, H, z, np.eye(6)[0],
+                      what="weighted_lstsq")
 
     def shapes():
         expect_array(student.weighted_lstsq(H, z, w), ref.weighted_lstsq(H, z, w), rtol=1e-9)
@@ -131,52 +138,58 @@ def test_bad_inputs(student, ref, rng, credit):
     credit.part(1, shapes, "mismatched shapes or negative weights must raise ValueError")
 
 
+IRLS_FIELDS = ("theta", "w", "scale", "sweeps", "converged", "theta_trace", "sum_w_trace")
+
+
 @pytest.mark.grade(points=2, timeout=15, fail="irls(): wrong return types or trace shapes")
 def test_irls_contract(student, rng):
-    """irls() returns (theta (p,), w (N,), sweeps int, trace with theta (sweeps, p), sum_w (sweeps,), converged bool)"""
+    """irls() returns an IRLSResult: theta (p,), w (N,), scale float, sweeps int, converged bool,
+    theta_trace (sweeps, p), sum_w_trace (sweeps,)"""
     x, z = _contaminated_line(rng)
     N = x.size
-    theta, w, sweeps, trace = as_tuple(
-        student.gated("weighted_lstsq", "mad_sigma")
-        .irls(_line(x), z, FnRef("ref", "huber_weight"), 1.345), 4, "irls")
-    as_array(theta, (2,), "theta")
-    as_array(w, (N,), "w")
+    got = as_record(student.gated("weighted_lstsq", "mad_sigma")
+                    .irls(_line(x), z, FnRef("ref", "huber_weight"), 1.345), IRLS_FIELDS, "irls")
+    as_array(got["theta"], (2,), "theta")
+    as_array(got["w"], (N,), "w")
+    as_float(got["scale"], "scale")
+    sweeps = got["sweeps"]
     if isinstance(sweeps, bool) or not isinstance(sweeps, (int, np.integer)):
         raise AssertionError("sweeps is not an int")
-    if not isinstance(trace, dict):
-        raise AssertionError("trace is not a dict")
-    as_array(trace.get("theta"), (int(sweeps), 2), "trace theta")
-    as_array(trace.get("sum_w"), (int(sweeps),), "trace sum_w")
-    assert isinstance(trace.get("converged"), (bool, np.bool_)), "trace converged is not a bool"
+    as_array(got["theta_trace"], (int(sweeps), 2), "theta_trace")
+    as_array(got["sum_w_trace"], (int(sweeps),), "sum_w_trace")
+    assert isinstance(got["converged"], (bool, np.bool_)), "converged is not a bool"
 
 
 @pytest.mark.grade(points=3, timeout=20, fail="irls() wrong on random contaminated lines")
 def test_irls_random(student, ref, rng, credit):
-    """irls() on random lines with 15 % outliers: Huber from OLS and Cauchy from a consensus start, MAD scale"""
+    """irls() on random lines with 15 % outliers: Huber from OLS and Cauchy from a consensus start,
+    MAD scale"""
     x, z = _contaminated_line(rng)
     H = _line(x)
     g = student.gated("weighted_lstsq", "mad_sigma")
     start = ref.lmeds_line(x, z)
     for kernel, tune, theta0 in (("huber", 1.345, None), ("cauchy", 2.3849, start)):
         def one(kernel=kernel, tune=tune, theta0=theta0):
-            got = as_tuple(g.irls(H, z, FnRef("ref", f"{kernel}_weight"), tune, theta0=theta0,
-                                  iters=200, tol=1e-11), 4, "irls")
-            rt, rw, _, _ = ref.irls(H, z, kernel, tune, theta0=theta0, iters=200, tol=1e-11)
-            expect_array(got[0], rt, rtol=1e-6, atol=1e-8)
-            expect_array(got[1], rw, rtol=1e-5, atol=1e-8)
+            got = as_record(g.irls(H, z, FnRef("ref", f"{kernel}_weight"), tune, theta0=theta0,
+                                   iters=200, tol=1e-11), IRLS_FIELDS, "irls")
+            exp = ref.irls(H, z, kernel, tune, theta0=theta0, iters=200, tol=1e-11)
+            expect_array(got["theta"], exp.theta, rtol=1e-6, atol=1e-8)
+            expect_array(got["w"], exp.w, rtol=1e-5, atol=1e-8)
         credit.part(1, one, f"{kernel}: fit or weights wrong")
 
     def by_name():           # the kernel may also be given by name, with the student's own kernels
-        got = as_tuple(student.gated("weighted_lstsq", "mad_sigma", "huber_weight")
-                       .irls(H, z, "huber", 1.345, iters=200, tol=1e-11), 4, "irls")
-        expect_array(got[0], ref.irls(H, z, "huber", 1.345, iters=200, tol=1e-11)[0],
+        got = as_record(student.gated("weighted_lstsq", "mad_sigma", "huber_weight")
+                        .irls(H, z, "huber", 1.345, iters=200, tol=1e-11), IRLS_FIELDS, "irls")
+        expect_array(got["theta"], ref.irls(H, z, "huber", 1.345, iters=200, tol=1e-11).theta,
                      rtol=1e-6, atol=1e-8)
     credit.part(1, by_name, "kernel given by name: fit wrong")
 
 
-@pytest.mark.grade(points=2, timeout=15, fail="lmeds_line() / two_point_line() wrong on random data")
+@pytest.mark.grade(points=2, timeout=15,
+                   fail="lmeds_line() / two_point_line() wrong on random data")
 def test_consensus_random(student, ref, rng, credit):
-    """lmeds_line() is deterministic and matches the reference on random contaminated lines; two_point_line() is exact"""
+    """lmeds_line() is deterministic and matches the reference on random contaminated lines;
+    two_point_line() is exact"""
     x, z = _contaminated_line(rng, N=int(rng.integers(10, 40)), rate=0.3)
     i, j = sorted(rng.choice(x.size, 2, replace=False).tolist())
     credit.part(1, lambda: expect_array(student.lmeds_line(x, z), ref.lmeds_line(x, z),
@@ -188,17 +201,19 @@ def test_consensus_random(student, ref, rng, credit):
 
 @pytest.mark.grade(points=2, timeout=15, fail="shares() / robust_cost() wrong on random data")
 def test_instruments_random(student, ref, rng, credit):
-    """shares() columns sum to 1 and match the reference; robust_cost() matches for l2, Huber and Cauchy"""
+    """shares() columns sum to 1 and match the reference; robust_cost() matches for l2, Huber and
+    Cauchy"""
     x, z = _contaminated_line(rng)
     H = _line(x)
-    theta = ref.irls(H, z, "huber", 1.0, scale=1.0)[0]
+    theta = ref.irls(H, z, "huber", 1.0, scale=1.0).theta
     for kernel in ("l2", "huber", "cauchy"):
         credit.part(1, lambda kernel=kernel: expect_array(
             student.shares(H, z, theta, kernel, 1.0), ref.shares(H, z, theta, kernel, 1.0),
             rtol=1e-8, atol=1e-12), f"shares() with {kernel} wrong")
         credit.part(1, lambda kernel=kernel: expect_scalar(
-            student.robust_cost(H, z, theta, kernel, 1.0), ref.robust_cost(H, z, theta, kernel, 1.0),
-            rtol=1e-9), f"robust_cost() with {kernel} wrong")
+            student.robust_cost(H, z, theta, kernel, 1.0),
+            ref.robust_cost(H, z, theta, kernel, 1.0), rtol=1e-9),
+            f"robust_cost() with {kernel} wrong")
 
 
 @pytest.mark.grade(points=2, timeout=15, fail="frozen_offset() wrong on another data set")
@@ -216,7 +231,8 @@ def test_frozen_offset_random(student, ref, rng):
     expect_bool(got[1], holds)
 
 
-@pytest.mark.grade(points=2, timeout=15, fail="weight_health() / weight_monitor() wrong on random inputs")
+@pytest.mark.grade(points=2, timeout=15,
+                   fail="weight_health() / weight_monitor() wrong on random inputs")
 def test_weight_monitors_random(student, ref, rng, credit):
     """weight_health() on random weights; weight_monitor() windows on a random mean-weight log"""
     w = np.clip(rng.uniform(0.0, 1.3, int(rng.integers(10, 60))), 0.0, 1.0)
@@ -227,8 +243,8 @@ def test_weight_monitors_random(student, ref, rng, credit):
         exp = ref.weight_health(w, rate)
         assert isinstance(got, dict), "not a dict"
         for key in ("mean_weight", "n_eff_frac", "frac_downweighted"):
-            expect_scalar(got.get(key), exp[key], rtol=1e-9)
-        expect_bool(got.get("looks_right"), exp["looks_right"])
+            expect_scalar(got.get(key), getattr(exp, key), rtol=1e-9)
+        expect_bool(got.get("looks_right"), exp.looks_right)
 
     def monitor():
         m = np.clip(0.93 + 0.05 * rng.standard_normal(int(rng.integers(30, 90))), 0.0, 1.0)
@@ -236,9 +252,9 @@ def test_weight_monitors_random(student, ref, rng, credit):
         got = student.weight_monitor(m, window)
         exp = ref.weight_monitor(m, window)
         assert isinstance(got, dict), "not a dict"
-        expect_array(got.get("k"), exp["k"], kind="i")
-        expect_array(got.get("mean"), exp["mean"], rtol=1e-9)
-        assert list(got.get("verdict", [])) == exp["verdict"], "verdicts wrong"
+        expect_array(got.get("k"), exp.k, kind="i")
+        expect_array(got.get("mean"), exp.mean, rtol=1e-9)
+        assert list(got.get("verdict", [])) == exp.verdict, "verdicts wrong"
 
     credit.part(1, health, "weight_health() wrong")
     credit.part(1, monitor, "weight_monitor() wrong")

@@ -1,1 +1,2 @@
-"""The hidden suite of nis_lab (its tests are the test_*.py files; its settings are in course.labs)."""
+"""The hidden suite of nis_lab: its tests are the test_*.py files; its settings are in
+course.labs."""

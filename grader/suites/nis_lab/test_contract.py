@@ -12,9 +12,10 @@ from grader.harness import (
     expect_scalar,
     first,
 )
-from grader.suites.common import indefinite, spd, spd_stack
+from grader.suites.common import as_record, indefinite, spd, spd_stack
 
 LinAlgError = np.linalg.LinAlgError
+WHITENESS = ("rho1", "threshold", "is_white")
 
 
 @pytest.mark.grade(points=1, timeout=10, fail="nis(): wrong return type or shape")
@@ -41,28 +42,31 @@ def test_whiten_shapes(student, rng, credit):
 
 @pytest.mark.grade(points=1, timeout=10, fail="rolling_nis(): wrong return types or shapes")
 def test_rolling_shapes(student, rng):
-    """rolling_nis(): (k int64, mean float64, inside bool), each of length K - N + 1"""
-    got = as_tuple(student.rolling_nis(rng.standard_normal((60, 2)), np.eye(2), N=10), 3,
-                   "rolling_nis")
-    as_array(got[0], (51,), "k", kind="i")
-    as_array(got[1], (51,), "mean")
-    as_array(got[2], (51,), "inside", kind="b")
+    """rolling_nis(): a RollingNIS of k int64, mean float64, inside bool, each of length K - N +
+    1"""
+    got = as_record(student.rolling_nis(rng.standard_normal((60, 2)), np.eye(2), N=10),
+                    ("k", "mean", "inside"), "rolling_nis")
+    as_array(got["k"], (51,), "k", kind="i")
+    as_array(got["mean"], (51,), "mean")
+    as_array(got["inside"], (51,), "inside", kind="b")
 
 
-@pytest.mark.grade(points=1, timeout=10, fail="whiteness() / whiteness_vec(): wrong return types or shapes")
+@pytest.mark.grade(points=1, timeout=10,
+                   fail="whiteness() / whiteness_vec(): wrong return types or shapes")
 def test_whiteness_shapes(student, rng, credit):
-    """whiteness() returns (float, float, bool); whiteness_vec() returns ((m,), float, (m,) bool)"""
+    """whiteness() returns a Whiteness (float, float, bool); whiteness_vec() a VectorWhiteness
+    ((m,), float, (m,) bool)"""
     def scalar():
-        rho, thr, ok = as_tuple(student.whiteness(rng.standard_normal(40)), 3, "whiteness")
-        as_float(rho)
-        as_float(thr)
-        assert isinstance(ok, (bool, np.bool_))
+        got = as_record(student.whiteness(rng.standard_normal(40)), WHITENESS, "whiteness")
+        as_float(got["rho1"])
+        as_float(got["threshold"])
+        assert isinstance(got["is_white"], (bool, np.bool_))
     def vector():
-        rho, thr, ok = as_tuple(student.whiteness_vec(rng.standard_normal((40, 3)), spd(rng, 3)),
-                                3, "whiteness_vec")
-        as_array(rho, (3,))
-        as_float(thr)
-        as_array(ok, (3,), kind="b")
+        got = as_record(student.whiteness_vec(rng.standard_normal((40, 3)), spd(rng, 3)),
+                        WHITENESS, "whiteness_vec")
+        as_array(got["rho1"], (3,))
+        as_float(got["threshold"])
+        as_array(got["is_white"], (3,), kind="b")
     credit.part(1, scalar, "whiteness() return types wrong")
     credit.part(1, vector, "whiteness_vec() return types or shapes wrong")
 
@@ -75,7 +79,8 @@ def test_gate_shapes(student, rng):
     as_array(got[1], (9,), "keep", kind="b")
 
 
-@pytest.mark.grade(points=2, timeout=10, fail="nis(): m = 1 given as a scalar, (1,) or (1, 1) disagrees")
+@pytest.mark.grade(points=2, timeout=10,
+                   fail="nis(): m = 1 given as a scalar, (1,) or (1, 1) disagrees")
 def test_m_equals_one(student, ref, credit):
     """nis() and whiten(): m = 1 as a scalar S, a (1, 1) S and a (1,) innovation agree"""
     exp = ref.nis(0.40, 0.0004)
@@ -95,9 +100,11 @@ def _works_then_raises(good, bad):
 
 
 @pytest.mark.grade(points=3, timeout=10,
-      fail="a non-positive-definite S must raise numpy.linalg.LinAlgError (the raise is the feature)")
+                   fail="a non-positive-definite S must raise numpy.linalg.LinAlgError "
+                        "(the raise is the feature)")
 def test_non_pd_raises(student, ref, rng, credit):
-    """nis(), whiten() and gate_batch() raise LinAlgError on an indefinite S instead of returning numbers"""
+    """nis(), whiten() and gate_batch() raise LinAlgError on an indefinite S instead of returning
+    numbers"""
     S, G = indefinite(rng, 3), spd(rng, 3)
     y, Y = rng.standard_normal(3), rng.standard_normal((4, 3))
     credit.part(1, _works_then_raises(
@@ -115,7 +122,8 @@ def test_non_pd_raises(student, ref, rng, credit):
         "gate_batch() did not raise LinAlgError (or fails on a valid S)")
 
 
-@pytest.mark.grade(points=2, timeout=10, fail="inconsistent shapes of y and S must raise ValueError")
+@pytest.mark.grade(points=2, timeout=10,
+                   fail="inconsistent shapes of y and S must raise ValueError")
 def test_mismatched_shapes(student, ref, rng, credit):
     """nis(), whiten() and gate_batch() raise ValueError when y and S do not fit together"""
     S2, S3 = spd(rng, 2), spd(rng, 3)
@@ -144,7 +152,8 @@ def test_ill_conditioned_nis(student, ref, rng):
     expect_array(student.nis(Y, S), ref.nis(Y, S), rtol=1e-6, what="nis on ill-conditioned S")
 
 
-@pytest.mark.grade(points=2, timeout=10, fail="gate_batch() on an ill-conditioned range-bearing S: decision wrong")
+@pytest.mark.grade(points=2, timeout=10,
+                   fail="gate_batch() on an ill-conditioned range-bearing S: decision wrong")
 def test_ill_conditioned_gate(student, ref, rng):
     """gate_batch() on a range (cm) and bearing (mrad) covariance, condition number about 1e4"""
     S = np.array([[0.02 ** 2, 0.0], [0.0, 0.0002 ** 2]])

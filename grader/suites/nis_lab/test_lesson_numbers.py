@@ -9,13 +9,17 @@ import numpy as np
 import pytest
 
 from grader.harness import as_tuple, expect_array, expect_bool, expect_scalar
+from grader.suites.common import as_record
+
+WHITENESS = ("rho1", "threshold", "is_white")
 
 P_2x2 = [[0.0100, 0.0040], [0.0040, 0.0025]]
 E_2x2 = [-0.12, 0.15]
 Y8 = [0.31, 0.28, 0.33, 0.25, -0.30, -0.27, -0.31, -0.29]
 
 
-@pytest.mark.grade(points=2, timeout=10, fail="nis() on the 2 cm claim (one scalar innovation): value wrong")
+@pytest.mark.grade(points=2, timeout=10,
+                   fail="nis() on the 2 cm claim (one scalar innovation): value wrong")
 def test_two_cm_claim(student, ref):
     """nis(): the 2 cm claim -- 0.40 m observed against sigma = 2 cm -- gives 400"""
     expect_scalar(student.nis(0.40, 0.02 ** 2), ref.nis(0.40, 0.02 ** 2), rtol=1e-9,
@@ -29,7 +33,8 @@ def test_two_by_two_nees(student, ref):
                   what="nees(e, P)")
 
 
-@pytest.mark.grade(points=2, timeout=10, fail="whiten() on the lesson's 2x2 example: whitened vector wrong")
+@pytest.mark.grade(points=2, timeout=10,
+                   fail="whiten() on the lesson's 2x2 example: whitened vector wrong")
 def test_two_by_two_whitened(student, ref):
     """whiten(): the lesson's 2x2 example whitens to (-1.2, 6.6)"""
     expect_array(student.whiten(E_2x2, P_2x2), ref.whiten(E_2x2, P_2x2), rtol=1e-9,
@@ -45,15 +50,17 @@ def test_band_row_50_1(student, ref, credit):
     credit.part(1, lambda: expect_scalar(got[1], hi, rtol=1e-6), "upper edge wrong")
 
 
-@pytest.mark.grade(points=2, timeout=10, fail="whiteness() on the eight innovations: verdict or numbers wrong")
+@pytest.mark.grade(points=2, timeout=10,
+                   fail="whiteness() on the eight innovations: verdict or numbers wrong")
 def test_eight_innovations(student, ref, credit):
     """whiteness(): the eight hand-worked innovations -- rho1 = 0.64 inside a 0.69 band: white"""
-    got = as_tuple(student.whiteness(Y8), 3, "whiteness(y)")
-    rho, thr, ok = ref.whiteness(Y8)
-    rho_ok = credit.part(1, lambda: expect_scalar(got[0], rho, rtol=1e-9), "rho1 wrong")
-    thr_ok = credit.part(1, lambda: expect_scalar(got[1], thr, rtol=1e-9), "threshold wrong")
+    got = as_record(student.whiteness(Y8), WHITENESS, "whiteness(y)")
+    exp = ref.whiteness(Y8)
+    rho_ok = credit.part(1, lambda: expect_scalar(got["rho1"], exp.rho1, rtol=1e-9), "rho1 wrong")
+    thr_ok = credit.part(1, lambda: expect_scalar(got["threshold"], exp.threshold, rtol=1e-9),
+                         "threshold wrong")
     # a verdict can be guessed; it counts only on top of the right numbers
-    credit.part(1, rho_ok and thr_ok and (lambda: expect_bool(got[2], ok)),
+    credit.part(1, rho_ok and thr_ok and (lambda: expect_bool(got["is_white"], exp.is_white)),
                 "white / not-white verdict wrong")
 
 
@@ -66,7 +73,8 @@ def test_two_by_two_nis(student, ref):
 BAND_ROWS = [(30, 1), (50, 1), (50, 2), (100, 2), (500, 1), (50, 6)]
 
 
-@pytest.mark.grade(points=3, timeout=15, fail="nis_band(): a row of the lesson's band table is wrong")
+@pytest.mark.grade(points=3, timeout=15,
+                   fail="nis_band(): a row of the lesson's band table is wrong")
 def test_band_table(student, ref, credit):
     """nis_band(): all six rows of the band table, (30, 1) to (50, 6)"""
     for N, m in BAND_ROWS:
@@ -102,34 +110,39 @@ def _ar1_innovations():
     return 0.30 * stale, draws.standard_normal(200)
 
 
-@pytest.mark.grade(points=2, timeout=10, fail="whiteness() on the 200-sample AR(1) log: verdict or numbers wrong")
+@pytest.mark.grade(points=2, timeout=10,
+                   fail="whiteness() on the 200-sample AR(1) log: verdict or numbers wrong")
 def test_ar1_convicted(student, ref, credit):
     """whiteness(): 200 samples of the phi = 0.64 defect are convicted; a healthy draw is not"""
     bad, good = _ar1_innovations()
     for y, label in ((bad, "the AR(1) log"), (good, "the healthy log")):
         def one(y=y):
-            got = as_tuple(student.whiteness(y), 3, "whiteness")
-            rho, thr, ok = ref.whiteness(y)
-            expect_scalar(got[0], rho, rtol=1e-9)
-            expect_scalar(got[1], thr, rtol=1e-9)
-            expect_bool(got[2], ok)
+            got = as_record(student.whiteness(y), WHITENESS, "whiteness")
+            exp = ref.whiteness(y)
+            expect_scalar(got["rho1"], exp.rho1, rtol=1e-9)
+            expect_scalar(got["threshold"], exp.threshold, rtol=1e-9)
+            expect_bool(got["is_white"], exp.is_white)
         credit.part(1, one, f"whiteness() on {label} wrong")
 
 
-@pytest.mark.grade(points=2, timeout=10, fail="rolling_nis() on 50 copies of the 2 cm claim: window wrong")
+@pytest.mark.grade(points=2, timeout=10,
+                   fail="rolling_nis() on 50 copies of the 2 cm claim: window wrong")
 def test_rolling_two_cm(student, ref, credit):
     """rolling_nis(): fifty copies of the 2 cm claim give one window at 400, outside the band"""
     Y, S = [[0.40]] * 50, [[0.0004]]
-    got = as_tuple(student.rolling_nis(Y, S, N=50), 3, "rolling_nis")
-    k, mean, inside = ref.rolling_nis(Y, S, N=50)
-    credit.part(1, lambda: expect_array(got[0], k, what="k", kind="i"), "window end index wrong")
-    mean_ok = credit.part(2, lambda: expect_array(got[1], mean, rtol=1e-9, what="mean"),
+    got = as_record(student.rolling_nis(Y, S, N=50), ("k", "mean", "inside"), "rolling_nis")
+    exp = ref.rolling_nis(Y, S, N=50)
+    credit.part(1, lambda: expect_array(got["k"], exp.k, what="k", kind="i"),
+                "window end index wrong")
+    mean_ok = credit.part(2, lambda: expect_array(got["mean"], exp.mean, rtol=1e-9, what="mean"),
                           "window mean wrong")
-    credit.part(1, mean_ok and (lambda: expect_array(got[2], inside, what="inside", kind="b")),
+    credit.part(1, mean_ok and (lambda: expect_array(got["inside"], exp.inside, what="inside",
+                                                     kind="b")),
                 "inside-band verdict wrong")
 
 
-@pytest.mark.grade(points=2, timeout=10, fail="gate_batch() on the lesson's lidar gate example: decision wrong")
+@pytest.mark.grade(points=2, timeout=10,
+                   fail="gate_batch() on the lesson's lidar gate example: decision wrong")
 def test_drill_gate(student, ref, credit):
     """gate_batch(): the drill's lidar gate -- d2 = 2.50 kept, 9.25 rejected at 5.991"""
     Y = [[0.30, 0.05], [0.60, 0.05]]

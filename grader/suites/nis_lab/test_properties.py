@@ -12,16 +12,20 @@ import pytest
 
 from course.timing import best_time
 from grader.harness import as_tuple, expect_array, expect_bool, expect_scalar
-from grader.suites.common import spd, spd_stack
+from grader.suites.common import as_record, spd, spd_stack
+
+ROLLING = ("k", "mean", "inside")
+WHITENESS = ("rho1", "threshold", "is_white")
 
 
-@pytest.mark.grade(points=2, timeout=15, fail="nis() on random batches with a shared S: values wrong")
+@pytest.mark.grade(points=2, timeout=15,
+                   fail="nis() on random batches with a shared S: values wrong")
 def test_nis_random_shared(student, ref, rng, credit):
     """nis(): random (K, m) batches against one S, m from 1 to 6"""
     for m in range(1, 7):
         S = spd(rng, m)
         Y = rng.standard_normal((int(rng.integers(3, 40)), m))
-        credit.part(1, lambda: expect_array(student.nis(Y, S), ref.nis(Y, S), rtol=1e-8),
+        credit.part(1, lambda Y=Y, S=S: expect_array(student.nis(Y, S), ref.nis(Y, S), rtol=1e-8),
                     f"wrong for m = {m}")
 
 
@@ -54,7 +58,8 @@ def test_nees_random(student, ref, rng):
     expect_scalar(student.nees(e, P), ref.nees(e, P), rtol=1e-8)
 
 
-@pytest.mark.grade(points=2, timeout=15, fail="nis_band() / nis_band_wh(): edges wrong for random N, m, alpha")
+@pytest.mark.grade(points=2, timeout=15,
+                   fail="nis_band() / nis_band_wh(): edges wrong for random N, m, alpha")
 def test_bands_random(student, ref, rng, credit):
     """nis_band() and nis_band_wh(): random window lengths, dimensions and tail probabilities"""
     for _ in range(3):
@@ -84,15 +89,17 @@ def test_rolling_random(student, ref, rng, credit):
     K, m, N = int(rng.integers(80, 300)), int(rng.integers(1, 4)), int(rng.integers(5, 60))
     S = spd(rng, m)
     Y = rng.multivariate_normal(np.zeros(m), S * rng.uniform(0.5, 2.0), size=K)
-    got = as_tuple(student.gated("nis").rolling_nis(Y, S, N=N), 3, "rolling_nis")
-    k, mean, inside = ref.rolling_nis(Y, S, N=N)
-    credit.part(1, lambda: expect_array(got[0], k, kind="i"), "window end indices wrong")
-    mean_ok = credit.part(2, lambda: expect_array(got[1], mean, rtol=1e-8), "window means wrong")
-    credit.part(1, mean_ok and (lambda: expect_array(got[2], inside, kind="b")),
+    got = as_record(student.gated("nis").rolling_nis(Y, S, N=N), ROLLING, "rolling_nis")
+    exp = ref.rolling_nis(Y, S, N=N)
+    credit.part(1, lambda: expect_array(got["k"], exp.k, kind="i"), "window end indices wrong")
+    mean_ok = credit.part(2, lambda: expect_array(got["mean"], exp.mean, rtol=1e-8),
+                          "window means wrong")
+    credit.part(1, mean_ok and (lambda: expect_array(got["inside"], exp.inside, kind="b")),
                 "inside-band verdicts wrong")
 
 
-@pytest.mark.grade(points=2, timeout=15, fail="whiteness(): rho1, threshold or verdict wrong on random logs")
+@pytest.mark.grade(points=2, timeout=15,
+                   fail="whiteness(): rho1, threshold or verdict wrong on random logs")
 def test_whiteness_random(student, ref, rng, credit):
     """whiteness(): random white and correlated scalar logs"""
     for phi in (0.0, float(rng.uniform(0.3, 0.9))):
@@ -104,28 +111,31 @@ def test_whiteness_random(student, ref, rng, credit):
             y[i] = phi * y[i - 1] + e[i]
 
         def one(y=y):
-            got = as_tuple(student.whiteness(y), 3, "whiteness")
-            rho, thr, ok = ref.whiteness(y)
-            expect_scalar(got[0], rho, rtol=1e-8)
-            expect_scalar(got[1], thr, rtol=1e-8)
-            expect_bool(got[2], ok)
+            got = as_record(student.whiteness(y), WHITENESS, "whiteness")
+            exp = ref.whiteness(y)
+            expect_scalar(got["rho1"], exp.rho1, rtol=1e-8)
+            expect_scalar(got["threshold"], exp.threshold, rtol=1e-8)
+            expect_bool(got["is_white"], exp.is_white)
         credit.part(1, one, "wrong on a white log" if phi == 0 else "wrong on a correlated log")
 
 
 @pytest.mark.grade(points=2, timeout=15, fail="whiteness_vec(): per-axis numbers wrong")
 def test_whiteness_vec_random(student, ref, rng):
-    """whiteness_vec(): whiten, then test each axis (your whiten() and whiteness() replaced by the reference)"""
+    """whiteness_vec(): whiten, then test each axis (your whiten() and whiteness() replaced by
+    the reference)"""
     K, m = int(rng.integers(60, 300)), int(rng.integers(2, 5))
     S = spd(rng, m)
     Y = rng.multivariate_normal(np.zeros(m), S, size=K)
-    got = as_tuple(student.gated("whiten", "whiteness").whiteness_vec(Y, S), 3, "whiteness_vec")
-    rho, thr, ok = ref.whiteness_vec(Y, S)
-    expect_array(got[0], rho, rtol=1e-8)
-    expect_scalar(got[1], thr, rtol=1e-8)
-    expect_array(got[2], ok, kind="b")
+    got = as_record(student.gated("whiten", "whiteness").whiteness_vec(Y, S), WHITENESS,
+                    "whiteness_vec")
+    exp = ref.whiteness_vec(Y, S)
+    expect_array(got["rho1"], exp.rho1, rtol=1e-8)
+    expect_scalar(got["threshold"], exp.threshold, rtol=1e-8)
+    expect_array(got["is_white"], exp.is_white, kind="b")
 
 
-@pytest.mark.grade(points=2, timeout=15, fail="gate_batch(): distances or decisions wrong on random batches")
+@pytest.mark.grade(points=2, timeout=15,
+                   fail="gate_batch(): distances or decisions wrong on random batches")
 def test_gate_random(student, ref, rng, credit):
     """gate_batch(): random candidates, a random gate probability, shared and stacked S"""
     m, K = int(rng.integers(2, 5)), int(rng.integers(20, 200))
@@ -168,9 +178,9 @@ def _ratio(call_small, call_big, check):
 def _rolling_check(ref, S, cases):
     def check(got, which):
         Y, N = cases[which]
-        k, mean, inside = ref.rolling_nis(Y, S, N=N)
-        got = as_tuple(got, 3, "rolling_nis")
-        expect_array(got[1], mean, rtol=1e-7, what="rolling_nis (timed run)")
+        got = as_record(got, ROLLING, "rolling_nis")
+        expect_array(got["mean"], ref.rolling_nis(Y, S, N=N).mean, rtol=1e-7,
+                     what="rolling_nis (timed run)")
     return check
 
 
@@ -182,7 +192,8 @@ def _gate_check(ref, S, cases):
     return check
 
 
-@pytest.mark.grade(points=2, timeout=60, fail="rolling_nis(): cost grows faster than linearly in the number of updates")
+@pytest.mark.grade(points=2, timeout=60,
+                   fail="rolling_nis(): cost grows faster than linearly in the number of updates")
 def test_rolling_linear_in_K(student, ref, rng):
     """rolling_nis() scales linearly in K: 16x the updates costs far less than 16^2 x the time"""
     S = spd(rng, 2)
@@ -194,7 +205,9 @@ def test_rolling_linear_in_K(student, ref, rng):
     assert r < 64, "rolling_nis() superlinear in K"
 
 
-@pytest.mark.grade(points=2, timeout=60, fail="rolling_nis(): cost grows with the window length (prefix sums make it independent of N)")
+@pytest.mark.grade(points=2, timeout=60,
+                   fail="rolling_nis(): cost grows with the window length (prefix sums make it "
+                        "independent of N)")
 def test_rolling_independent_of_N(student, ref, rng):
     """rolling_nis() with prefix sums: a 2000x longer window costs about the same"""
     S = spd(rng, 2)
@@ -207,7 +220,8 @@ def test_rolling_independent_of_N(student, ref, rng):
     assert r < 4, "rolling_nis() cost grows with N"
 
 
-@pytest.mark.grade(points=2, timeout=60, fail="gate_batch(): cost grows faster than linearly in the batch size")
+@pytest.mark.grade(points=2, timeout=60,
+                   fail="gate_batch(): cost grows faster than linearly in the batch size")
 def test_gate_linear_in_K(student, ref, rng):
     """gate_batch() scales linearly in K (no K x K intermediate such as diag(Y S^-1 Y^T))"""
     S = spd(rng, 3)

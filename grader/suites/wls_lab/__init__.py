@@ -1,1 +1,2 @@
-"""The hidden suite of wls_lab (its tests are the test_*.py files; its settings are in course.labs)."""
+"""The hidden suite of wls_lab: its tests are the test_*.py files; its settings are in
+course.labs."""

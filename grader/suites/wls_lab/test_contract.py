@@ -15,7 +15,8 @@ def _design(rng, m=None, n=None):
     return rng.standard_normal((m, n)), m, n
 
 
-@pytest.mark.grade(points=2, timeout=10, fail="wls() / wls_sqrt() / kalman_update(): wrong return shapes")
+@pytest.mark.grade(points=2, timeout=10,
+                   fail="wls() / wls_sqrt() / kalman_update(): wrong return shapes")
 def test_shapes(student, rng, credit):
     """Every function returns (x_hat of shape (n,), P_hat of shape (n, n)), float64"""
     H, m, n = _design(rng)
@@ -32,14 +33,16 @@ def test_shapes(student, rng, credit):
                 "kalman_update() shapes wrong")
 
 
-@pytest.mark.grade(points=2, timeout=10, fail="wls(): R given as None, a scalar, variances or a matrix disagree")
+@pytest.mark.grade(points=2, timeout=10,
+                   fail="wls(): R given as None, a scalar, variances or a matrix disagree")
 def test_R_forms(student, ref, rng, credit):
     """wls(): R = sigma^2 as a scalar, as (m,) variances and as an (m, m) matrix give one answer"""
     H, m, n = _design(rng)
     z = rng.standard_normal(m)
     s2 = float(rng.uniform(0.1, 2.0))
     exp = ref.wls(H, z, R=s2)
-    for R, label in ((s2, "a scalar"), (np.full(m, s2), "(m,) variances"), (s2 * np.eye(m), "an (m, m) matrix")):
+    for R, label in ((s2, "a scalar"), (np.full(m, s2), "(m,) variances"),
+                     (s2 * np.eye(m), "an (m, m) matrix")):
         def one(R=R):
             x, P = as_tuple(student.wls(H, z, R=R), 2, "wls")
             expect_array(x, exp[0], rtol=1e-8)
@@ -47,9 +50,11 @@ def test_R_forms(student, ref, rng, credit):
         credit.part(1, one, f"R as {label}: result wrong")
 
 
-@pytest.mark.grade(points=2, timeout=10, fail="a rank-deficient H with no prior must raise numpy.linalg.LinAlgError")
+@pytest.mark.grade(points=2, timeout=10,
+                   fail="a rank-deficient H with no prior must raise numpy.linalg.LinAlgError")
 def test_rank_deficient(student, ref, rng, credit):
-    """wls() and wls_sqrt() raise LinAlgError when a direction of x is unobserved (rank-deficient H)"""
+    """wls() and wls_sqrt() raise LinAlgError when a direction of x is unobserved (rank-deficient
+    H)"""
     H, m, n = _design(rng, n=3)
     G = H.copy()                                 # full rank: must be answered
     H[:, 2] = 0.0                                # no measurement sees the third component
@@ -68,7 +73,9 @@ def test_rank_deficient(student, ref, rng, credit):
     credit.part(1, sqrt_case, "wls_sqrt() did not raise LinAlgError (or fails on a full-rank H)")
 
 
-@pytest.mark.grade(points=1, timeout=10, fail="wls(): a prior on the unobserved direction should make the problem solvable")
+@pytest.mark.grade(points=1, timeout=10,
+                   fail="wls(): a prior on the unobserved direction should make the problem "
+                        "solvable")
 def test_rank_deficient_with_prior(student, ref, rng):
     """wls(): the same rank-deficient H becomes solvable once a prior covers every direction"""
     H, m, n = _design(rng, n=3)
@@ -106,11 +113,14 @@ def test_mismatched_shapes(student, ref, rng, credit):
                       np.eye(m), what="kalman_update")
 
     credit.part(1, wls_case, "wls() with len(z) != rows of H did not raise ValueError")
-    credit.part(1, sqrt_case, "wls_sqrt() with a prior of the wrong length did not raise ValueError")
-    credit.part(1, kalman_case, "kalman_update() with P of the wrong size did not raise ValueError")
+    credit.part(1, sqrt_case,
+                "wls_sqrt() with a prior of the wrong length did not raise ValueError")
+    credit.part(1, kalman_case,
+                "kalman_update() with P of the wrong size did not raise ValueError")
 
 
-@pytest.mark.grade(points=1, timeout=10, fail="a non-positive-definite R must raise numpy.linalg.LinAlgError")
+@pytest.mark.grade(points=1, timeout=10,
+                   fail="a non-positive-definite R must raise numpy.linalg.LinAlgError")
 def test_non_pd_R(student, ref, rng):
     """wls() raises LinAlgError when R is not positive definite"""
     H, m, n = _design(rng)
@@ -129,9 +139,11 @@ def _ill_conditioned(rng, m=20, n=3, kappa=1e8):
 
 
 @pytest.mark.grade(points=3, timeout=10,
-      fail="wls_sqrt() on an ill-conditioned design: digits lost (forming H^T H squares the condition number)")
+                   fail="wls_sqrt() on an ill-conditioned design: digits lost "
+                        "(forming H^T H squares the condition number)")
 def test_sqrt_keeps_digits(student, ref, rng):
-    """wls_sqrt() on a design with condition number 1e8 recovers x to 1e-5, where the normal equations cannot"""
+    """wls_sqrt() on a design with condition number 1e8 recovers x to 1e-5, where the normal
+    equations cannot"""
     H = _ill_conditioned(rng)
     x_true = rng.standard_normal(H.shape[1])
     z = H @ x_true                                  # consistent: QR error ~ kappa * eps
@@ -142,7 +154,8 @@ def test_sqrt_keeps_digits(student, ref, rng):
     assert err < 1e-5, "digits lost"
 
 
-@pytest.mark.grade(points=2, timeout=15, fail="wls(): OLS and WLS estimates or covariances wrong on random problems")
+@pytest.mark.grade(points=2, timeout=15,
+                   fail="wls(): OLS and WLS estimates or covariances wrong on random problems")
 def test_wls_random(student, ref, rng, credit):
     """wls(): random OLS and full-R WLS problems"""
     H, m, n = _design(rng)
@@ -157,7 +170,8 @@ def test_wls_random(student, ref, rng, credit):
         credit.part(1, one, f"{label}: wrong")
 
 
-@pytest.mark.grade(points=2, timeout=15, fail="wls(): MAP estimate or covariance wrong on random problems")
+@pytest.mark.grade(points=2, timeout=15,
+                   fail="wls(): MAP estimate or covariance wrong on random problems")
 def test_map_random(student, ref, rng):
     """wls(): random MAP problems (R and a prior x0, P0)"""
     H, m, n = _design(rng)
@@ -170,7 +184,8 @@ def test_map_random(student, ref, rng):
     expect_array(P, Pr, rtol=1e-8, atol=1e-12)
 
 
-@pytest.mark.grade(points=2, timeout=15, fail="wls_sqrt(): estimate or covariance wrong on random problems")
+@pytest.mark.grade(points=2, timeout=15,
+                   fail="wls_sqrt(): estimate or covariance wrong on random problems")
 def test_sqrt_random(student, ref, rng, credit):
     """wls_sqrt(): random per-row sigmas, with and without a prior"""
     H, m, n = _design(rng)
@@ -186,9 +201,11 @@ def test_sqrt_random(student, ref, rng, credit):
         credit.part(1, one, f"{label}: wrong")
 
 
-@pytest.mark.grade(points=3, timeout=15, fail="kalman_update(): posterior wrong, not symmetric, or not the MAP answer")
+@pytest.mark.grade(points=3, timeout=15,
+                   fail="kalman_update(): posterior wrong, not symmetric, or not the MAP answer")
 def test_kalman_random(student, ref, rng, credit):
-    """kalman_update(): random updates agree with the reference, are symmetric, and equal wls() on the MAP problem"""
+    """kalman_update(): random updates agree with the reference, are symmetric, and equal wls()
+    on the MAP problem"""
     n, m = int(rng.integers(2, 6)), int(rng.integers(1, 5))
     x, P = rng.standard_normal(n), spd(rng, n)
     H, R = rng.standard_normal((m, n)), spd(rng, m, scale=0.2)
@@ -197,7 +214,8 @@ def test_kalman_random(student, ref, rng, credit):
     xr, Pr = ref.kalman_update(x, P, z, H, R)
     xm, Pm = ref.wls(H, z, R, x0=x, P0=P)
     credit.part(1, lambda: expect_array(got[0], xr, rtol=1e-8, atol=1e-12), "posterior mean wrong")
-    credit.part(1, lambda: expect_array(got[1], Pr, rtol=1e-8, atol=1e-12), "posterior covariance wrong")
+    credit.part(1, lambda: expect_array(got[1], Pr, rtol=1e-8, atol=1e-12),
+                "posterior covariance wrong")
 
     def symmetric_and_map():
         Pg = as_array(got[1], (n, n))

@@ -24,6 +24,8 @@ from grader.noinv import check_package
 # in the reference).
 YOURS = {
     "_weighted_solve",
+    "_weighted_solve_batch",
+    "_window_means",
     "basin_boundary",
     "basin_fold",
     "basin_gap",
@@ -35,6 +37,7 @@ YOURS = {
     "huber_rho",
     "huber_weight",
     "irls",
+    "irls_batch",
     "lmeds_line",
     "mad_sigma",
     "robust_cost",

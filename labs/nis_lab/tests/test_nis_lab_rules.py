@@ -24,6 +24,7 @@ from grader.noinv import check_package
 # in the reference).
 YOURS = {
     "_forward_substitute",
+    "_window_means",
     "gate_batch",
     "nees",
     "nis",
