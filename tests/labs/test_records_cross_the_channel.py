@@ -1,7 +1,7 @@
 """Every result record of the labs crosses the grader's data-only channel as a dict of its fields.
 
 A frozen dataclass is encoded field by field (plain arrays, floats, ints,
-bools, lists) and decoded as a ``grader.channel.Record``: a dict, so the
+bools, lists) and decoded as a ``grader.sandbox.channel.Record``: a dict, so the
 hidden suites read ``got["theta"]``, that also answers ``got.theta``, so a
 student's instrument fed the reference ``irls`` over the channel still reads
 ``.theta``.  Nothing else about the object crosses.
@@ -16,7 +16,7 @@ import pytest
 
 import irls_lab as il
 import nis_lab as nl
-from grader.channel import HEADER, ProtocolError, Record, decode, encode
+from grader.sandbox.channel import HEADER, ProtocolError, Record, decode, encode
 
 
 def _roundtrip(value):
