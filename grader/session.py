@@ -59,20 +59,20 @@ class OutputLog:
         self.capture.touch()
         self.spans: list[tuple[str, int, int]] = []
 
-    def _size(self) -> int:
+    def size(self) -> int:
         try:
             return self.capture.stat().st_size
         except OSError:
             return 0
 
     @contextmanager
-    def span(self, phase: str) -> Iterator[None]:
-        """Whatever the worker prints meanwhile belongs to ``phase``."""
-        start = self._size()
+    def span(self, phase: str, start: int | None = None) -> Iterator[None]:
+        """Whatever the worker prints meanwhile (or since ``start``) belongs to ``phase``."""
+        start = self.size() if start is None else start
         try:
             yield
         finally:
-            end = self._size()
+            end = self.size()
             if end > start:
                 self.spans.append((phase, start, end))
 
@@ -134,6 +134,7 @@ class Session:
         self.events: list[str] = []      # instructor log
         self.phase = "import"            # set per test by the plugin
         self.deadline: float | None = None
+        self._import_from = 0            # the output's size when the worker started
 
     # -- lifecycle -------------------------------------------------------
     def refuse(self, reason: str) -> Session:
@@ -145,6 +146,7 @@ class Session:
         """Start the worker now, so the student's imports overlap the grader's."""
         if self.worker is not None or self.import_error is not None:
             return self
+        self._import_from = self.output.size()   # all it prints before its greeting: import
         if self.zygote is not None and self.zygote.alive():
             try:
                 self.worker = ForkedWorker(self.lab, self.sub_root, self.output.capture,
@@ -172,7 +174,7 @@ class Session:
     def _greet(self, w: Worker) -> None:
         """Wait for the worker's greeting: the package imported, or why not."""
         try:
-            with self.output.span("import"):
+            with self.output.span("import", start=self._import_from):
                 hello = w.recv(w.start_deadline(), Hello, ImportFailed)
         except CallTimeout:
             raise self._import_failed("importing the package took too long") from None

@@ -30,3 +30,23 @@ def test_worker_config_comes_from_the_limits():
         (123 << 20, 7, 1 << 20, 9, 5)
     assert cfg.uid == 61234 and cfg.preimport == ("scipy.linalg",) and cfg.tmp_bytes == 1 << 20
     assert worker_config(limits, "/sub").nproc is None     # no uid of its own: no NPROC cap
+
+
+def test_output_written_before_the_greeting_counts_as_import(tmp_path):
+    """A worker may finish printing at import before the grader starts waiting for its
+    greeting: what it printed since it started is still the import's (and shown)."""
+    from grader.session import OutputLog
+
+    log = OutputLog(tmp_path / "capture.txt")
+    started = log.size()
+    with open(log.capture, "a") as f:           # the worker's import, already done
+        f.write("x" * 50)
+    with log.span("import", start=started):
+        pass
+    with log.span("hidden"):
+        with open(log.capture, "a") as f:
+            f.write("y" * 5)
+    assert log.spans == [("import", 0, 50), ("hidden", 50, 55)]
+    assert log.text(("import",), 1000) == "x" * 50
+    assert log.text(("import",), 10).startswith("x" * 10) and "40 more bytes" in \
+        log.text(("import",), 10)
