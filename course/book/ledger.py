@@ -1,24 +1,36 @@
 """The worked-number ledger.
 
 Every number the prose shows that results from a computation goes through
-:meth:`Ledger.record`.  The call
+:meth:`Ledger.record`; every statement about what a number *means* ("NIS
+falls", "eight samples cannot convict", "the parts sum to the total") goes
+through :meth:`Ledger.claim`.  A record
 
 * glues the computed value (a plain Python ``float``) under a stable key, so the
   prose renders it with ``{glue:text}`key:.3f``` and never types it;
 * registers the value the lesson printed, *as printed* (a string), with a
   tolerance that matches the printed precision -- half a unit in the last
   printed digit -- or, for a random quantity, a stated multiple of its
-  Monte-Carlo standard error;
-* decides a status by comparing the two:
+  Monte-Carlo standard error (:func:`tolerance_for`, the tolerance step);
+* decides a :class:`Status` by comparing the two (:func:`decide`, the status
+  step).
 
-  ``agrees``     the computed value is within tolerance of the printed one;
-  ``erratum``    it is not, and the entry carries a one-line reason (the
-                 Errata page lists these);
-  ``new``        the lesson prints no such number (the course adds it);
-  ``measured``   a machine measurement (a timing), never compared, not
-                 expected to repeat between builds;
-  ``DISAGREES``  it is not within tolerance and nobody has explained why --
-                 the build warns and the ledger test fails.
+A claim records the number that decides it, the comparison (``"<"``,
+``">="``, ...) and the reference it is compared with, so the ledger test can
+re-derive whether it holds from the JSON alone.
+
+The statuses (the JSON carries their string values):
+
+``agrees``     the computed value is within tolerance of the printed one;
+``erratum``    it is not (or a claim the lesson makes does not hold), and the
+               entry carries a one-line reason (the Errata page lists these);
+``new``        the lesson prints no such number (the course adds it);
+``measured``   a machine measurement (a timing), never compared, not
+               expected to repeat between builds;
+``holds``      a claim the prose makes, and the number that decides it
+               bears it out;
+``DISAGREES``  a number outside tolerance, or a claim that does not hold, and
+               nobody has explained why -- the build warns (``-W`` fails it)
+               and the ledger test fails.
 
 :meth:`Ledger.publish` (the last cell of a chapter) glues the whole ledger as
 JSON; ``course.book.sphinxext`` collects it into ``_build/ledger/<chapter>.json``
@@ -34,13 +46,29 @@ from __future__ import annotations
 
 import json
 import math
+import operator
 import re
 from dataclasses import asdict, dataclass, field
+from enum import StrEnum
 from typing import Any
 
-__all__ = ["Ledger", "Entry", "parse_printed", "compare", "scientific", "STATUSES"]
+__all__ = ["Ledger", "Entry", "Status", "Tolerance", "ClaimTest", "STATUSES", "CLAIM_OPS",
+           "parse_printed", "compare", "scientific", "tolerance_for", "decide"]
 
-STATUSES = ("agrees", "erratum", "new", "measured", "DISAGREES")
+
+class Status(StrEnum):
+    """The verdict on one ledger entry (its value is the string the JSON carries)."""
+
+    AGREES = "agrees"
+    ERRATUM = "erratum"
+    NEW = "new"
+    MEASURED = "measured"
+    HOLDS = "holds"
+    DISAGREES = "DISAGREES"
+
+
+STATUSES = tuple(s.value for s in Status)
+DEFAULT_BASIS = "half a unit in the last printed digit"
 
 _MINUS = "\u2212"
 _NUMBER = re.compile(
@@ -93,10 +121,11 @@ def parse_printed(printed: str) -> tuple[float, float, str]:
     decimals = len(digits.split(".")[1]) if "." in digits else 0
     value = sign * float(digits) * 10.0 ** exp10
     tol = 0.5 * 10.0 ** (exp10 - decimals)
-    return value, tol, "half a unit in the last printed digit"
+    return value, tol, DEFAULT_BASIS
 
 
-_SUPERSCRIPT = str.maketrans("0123456789-", "\u2070\u00b9\u00b2\u00b3\u2074\u2075\u2076\u2077\u2078\u2079\u207b")
+_SUPERSCRIPT = str.maketrans("0123456789-", "\u2070\u00b9\u00b2\u00b3\u2074\u2075\u2076"
+                                            "\u2077\u2078\u2079\u207b")
 
 
 def scientific(value: float, decimals: int = 1) -> str:
@@ -121,6 +150,124 @@ def compare(computed: float, value: float, tol: float, basis: str) -> bool:
     return abs(computed - value) <= tol * (1 + 1e-9) + 1e-15 * abs(value)
 
 
+
+# ------------------------------------------------------------ the two steps
+@dataclass(frozen=True)
+class Tolerance:
+    """What a printed number claims: its value and the band around it."""
+
+    printed_value: float
+    tolerance: float
+    basis: str            # DEFAULT_BASIS, "log10", or a stated reason
+
+
+def tolerance_for(printed: str, *, tol: float | None = None, tol_basis: str | None = None,
+                  mc_se: float | None = None, mc_k: float = 3.0) -> Tolerance:
+    """The tolerance step: the band a printed number is compared within.
+
+    The printed precision (:func:`parse_printed`) unless ``mc_se`` widens it to
+    ``mc_k`` Monte-Carlo standard errors (never narrower than the printed
+    precision), or ``tol`` replaces it with a stated tolerance.
+
+    >>> tolerance_for("1.59", mc_se=0.03).tolerance
+    0.09
+    >>> tolerance_for("0.5", mc_se=0.008).basis
+    'half a unit in the last printed digit (wider than 3 x Monte-Carlo standard error, 0.024)'
+    """
+    value, ptol, basis = parse_printed(printed)
+    if mc_se is not None:
+        mc_tol = mc_k * float(mc_se)
+        if mc_tol >= ptol:
+            return Tolerance(value, mc_tol,
+                             f"{mc_k:g} x Monte-Carlo standard error ({float(mc_se):.3g})")
+        return Tolerance(value, ptol, f"{DEFAULT_BASIS} (wider than {mc_k:g} x Monte-Carlo "
+                                      f"standard error, {mc_tol:.3g})")
+    if tol is not None:
+        return Tolerance(value, float(tol), tol_basis or "stated tolerance")
+    return Tolerance(value, ptol, basis)
+
+
+CLAIM_OPS = {"<": operator.lt, "<=": operator.le, ">": operator.gt, ">=": operator.ge,
+             "==": operator.eq}
+
+
+@dataclass(frozen=True)
+class ClaimTest:
+    """``value op ref``, required to hold by ``margin`` (Monte-Carlo noise, say).
+
+    >>> ClaimTest("<", 1.0, margin=0.03).holds(0.95)
+    True
+    >>> ClaimTest("<", 1.0, margin=0.06).holds(0.95)
+    False
+    """
+
+    op: str
+    ref: float
+    margin: float = 0.0
+
+    def __post_init__(self):
+        if self.op not in CLAIM_OPS:
+            raise ValueError(f"claim comparison must be one of {sorted(CLAIM_OPS)}; "
+                             f"got {self.op!r}")
+        if not (math.isfinite(self.ref) and math.isfinite(self.margin) and self.margin >= 0):
+            raise ValueError(f"claim reference and margin must be finite, margin >= 0: {self}")
+        if self.op == "==" and self.margin:
+            raise ValueError("an equality claim is exact; state a tolerance as |a - b| < tol")
+
+    def holds(self, value: float) -> bool:
+        """True when ``value op ref`` holds with ``margin`` to spare."""
+        if self.op in ("<", "<="):
+            return CLAIM_OPS[self.op](value + self.margin, self.ref)
+        if self.op in (">", ">="):
+            return CLAIM_OPS[self.op](value - self.margin, self.ref)
+        return value == self.ref
+
+    def text(self, value: float) -> str:
+        extra = f" by a margin of {self.margin:.3g}" if self.margin else ""
+        return f"{value:.6g} {self.op} {self.ref:.6g}{extra}"
+
+
+def decide(value: float, band: Tolerance | None = None, *, measured: bool = False,
+           erratum: str | None = None, test: ClaimTest | None = None,
+           refuted: bool = False) -> tuple[Status, list[str]]:
+    """The status step: a :class:`Status` and the notes that explain it.
+
+    ``band`` is the printed number's tolerance (``None`` when the lesson
+    printed none), ``test`` a claim's comparison, ``refuted`` a statement in
+    words that ``erratum`` refutes.  An erratum whose numbers agree (or whose
+    claim holds) is refused: it becomes ``DISAGREES``, as does an unexplained
+    disagreement.
+
+    >>> decide(0.6471, Tolerance(0.647, 0.0005, DEFAULT_BASIS))
+    (<Status.AGREES: 'agrees'>, [])
+    >>> decide(0.95, test=ClaimTest("<", 1.0))[0]
+    <Status.HOLDS: 'holds'>
+    """
+    if measured:
+        return Status.MEASURED, []
+    if refuted:
+        return Status.ERRATUM, [erratum]
+    if test is not None:
+        ok = test.holds(value)
+        if erratum:
+            if ok:
+                return Status.DISAGREES, ["marked as an erratum but the claim holds:",
+                                          test.text(value) + ";", erratum]
+            return Status.ERRATUM, [erratum]
+        if ok:
+            return Status.HOLDS, []
+        return Status.DISAGREES, [f"the claim does not hold: {test.text(value)} is false"]
+    if band is None:
+        return Status.NEW, []
+    ok = compare(value, band.printed_value, band.tolerance, band.basis)
+    if erratum:
+        if ok:
+            return Status.DISAGREES, ["marked as an erratum but the values agree", erratum]
+        return Status.ERRATUM, [erratum]
+    return (Status.AGREES if ok else Status.DISAGREES), []
+
+
+# ------------------------------------------------------------------- records
 @dataclass
 class Entry:
     key: str
@@ -129,13 +276,16 @@ class Entry:
     printed_value: float | None
     tolerance: float | None
     tolerance_basis: str | None
-    status: str
+    status: Status
     note: str = ""
     unit: str = ""
     what: str = ""
     section: str = ""
     fmt: str = ""
-    claim: str | None = None
+    claim: str | None = None          # the words of a claim (the prose's or the lesson's)
+    claim_op: str | None = None       # a claim's comparison: computed <op> claim_ref ...
+    claim_ref: float | None = None
+    claim_margin: float | None = None  # ... with this much to spare
     extra: dict[str, Any] = field(default_factory=dict)
 
 
@@ -151,6 +301,16 @@ class Ledger:
     glue : bool
         Glue each value as it is recorded (the default).  Tests and scripts
         that only want the numbers pass ``False``.
+
+    Examples
+    --------
+    >>> led = Ledger("t", glue=False)
+    >>> led.record("band_hi", 1.4284, "1.428", what="97.5 % point / N")
+    1.4284
+    >>> led.claim("nis_falls", 0.42, "<", 1.0, says="correlated noise pulls NIS below m")
+    0.42
+    >>> [str(e.status) for e in led.entries.values()]
+    ['agrees', 'holds']
     """
 
     def __init__(self, chapter: str, title: str = "", glue: bool = True):
@@ -161,7 +321,7 @@ class Ledger:
         self.section = ""
 
     # -- recording -----------------------------------------------------
-    def at(self, section: str) -> "Ledger":
+    def at(self, section: str) -> Ledger:
         """Set the section label attached to the entries that follow."""
         self.section = section
         return self
@@ -192,85 +352,137 @@ class Ledger:
             Display format for the ledger pages, e.g. ``".3f"``.
         tol : float, optional
             Explicit tolerance instead of the printed precision; say why in
-            ``note``.
+            ``tol_basis``.
+        tol_basis : str, optional
+            Why ``tol`` is the right tolerance (shown on the Errata page).
         mc_se : float, optional
             Monte-Carlo standard error of ``computed``: the tolerance becomes
             ``mc_k * mc_se`` (3 by default) or the printed precision,
             whichever is wider, and the basis says which.
+        mc_k : float
+            Standard errors in a Monte-Carlo tolerance.
         erratum : str, optional
             One-line reason the lesson's number is wrong.  Required for an
             entry that disagrees; forbidden (the test fails) for one that
             agrees.
+        note : str
+            Anything else worth saying on the ledger page.
         claim : str, optional
             The lesson's words, when what it gets wrong is a statement rather
             than a printed number ("assert the fraction is under 5 %").  Only
             with ``erratum``: ``computed`` is the evidence that refutes it.
+            (A statement that can be decided by a comparison is better
+            recorded with :meth:`claim`.)
         measured : bool
             A machine measurement such as a timing: glued but never compared.
         sci : int, optional
             Also glue ``key_sci``, the value as ``7.5 × 10⁻³⁶`` with ``sci``
             decimals, for prose where ``e`` notation would read as code.
+        **extra
+            Stored with the entry, unread by the machinery.
+
+        Returns
+        -------
+        float
+            ``computed`` as a Python float.
         """
+        value = self._check(key, computed)
+        if claim is not None and (printed is not None or not erratum):
+            raise ValueError(f"{key}: a claim in words needs an erratum and no printed value")
+        band = None
+        if printed is not None and not measured and claim is None:
+            band = tolerance_for(printed, tol=tol, tol_basis=tol_basis, mc_se=mc_se, mc_k=mc_k)
+        status, notes = decide(value, band, measured=measured, erratum=erratum,
+                               refuted=claim is not None)
+        entry = Entry(key=key, computed=value, printed=printed,
+                      printed_value=band.printed_value if band else None,
+                      tolerance=band.tolerance if band else None,
+                      tolerance_basis=band.basis if band else None, status=status,
+                      note=" ".join(notes + ([note] if note else [])), unit=unit, what=what,
+                      section=self.section, fmt=fmt, claim=claim, extra=dict(extra))
+        return self._add(entry, sci)
+
+    def claim(self, key: str, computed: Any, op: str, ref: Any, *, says: str,
+              what: str = "", unit: str = "", fmt: str = "", mc_se: float | None = None,
+              mc_k: float = 3.0, erratum: str | None = None, note: str = "",
+              sci: int | None = None, **extra: Any) -> float:
+        """Register a claim about what a number means, with the number that decides it.
+
+        The claim is the comparison ``computed op ref``; the build warns (and
+        ``-W`` fails it) and the ledger test fails when it does not hold, so
+        the prose and the computation cannot part.  Glues ``computed`` under
+        ``key`` like :meth:`record`.
+
+        Parameters
+        ----------
+        key : str
+            Stable identifier (glued like a record).
+        computed : float-like
+            The number that decides the claim.
+        op : {"<", "<=", ">", ">=", "=="}
+            How it is compared with ``ref``.  ``"=="`` is exact (for counts);
+            for "the same to eight decimals" claim ``abs(a - b) < 1e-8``.
+        ref : float-like
+            What it is compared with: a threshold, a critical value, zero.
+        says : str
+            The claim in words, as the prose makes it ("correlated
+            measurement noise pulls mean NIS below m").
+        mc_se : float, optional
+            Monte-Carlo standard error of ``computed``: the claim must hold
+            with ``mc_k * mc_se`` to spare.
+        erratum : str, optional
+            For a claim the *lesson* makes that does not hold: why.  The entry
+            is then an erratum, and it is refused if the claim holds after all.
+        what, unit, fmt, mc_k, note, sci, **extra
+            As for :meth:`record`.
+
+        Returns
+        -------
+        float
+            ``computed`` as a Python float.
+        """
+        value = self._check(key, computed)
+        if not says or not says.strip():
+            raise ValueError(f"{key}: a claim needs its words (says=...)")
+        margin = 0.0 if mc_se is None else mc_k * float(mc_se)
+        test = ClaimTest(op, float(ref), margin)
+        status, notes = decide(value, test=test, erratum=erratum)
+        basis = None
+        if margin:
+            basis = f"holds by {mc_k:g} x Monte-Carlo standard error ({float(mc_se):.3g})"
+        entry = Entry(key=key, computed=value, printed=None, printed_value=None,
+                      tolerance=margin if margin else None, tolerance_basis=basis,
+                      status=status, note=" ".join(notes + ([note] if note else [])),
+                      unit=unit, what=what, section=self.section, fmt=fmt, claim=says,
+                      claim_op=op, claim_ref=float(ref), claim_margin=margin, extra=dict(extra))
+        return self._add(entry, sci)
+
+    def _check(self, key: str, computed: Any) -> float:
         if key in self.entries:
             raise KeyError(f"ledger key {key!r} recorded twice in {self.chapter}")
         value = float(computed)
         if not math.isfinite(value):
             raise ValueError(f"ledger value {key!r} is not finite: {value!r}")
-        pv = ptol = basis = None
-        notes = [note] if note else []
-        if claim is not None and (printed is not None or not erratum):
-            raise ValueError(f"{key}: a claim in words needs an erratum and no printed value")
-        if measured:
-            status = "measured"
-        elif claim is not None:
-            status = "erratum"
-            notes.insert(0, erratum)
-        elif printed is None:
-            status = "new"
-        else:
-            pv, ptol, basis = parse_printed(printed)
-            if mc_se is not None:
-                # no stricter than the printed precision, nor than the sampling noise
-                mc_tol = mc_k * float(mc_se)
-                if mc_tol >= ptol:
-                    ptol = mc_tol
-                    basis = f"{mc_k:g} x Monte-Carlo standard error ({float(mc_se):.3g})"
-                else:
-                    basis = (f"half a unit in the last printed digit (wider than "
-                             f"{mc_k:g} x Monte-Carlo standard error, {mc_tol:.3g})")
-            elif tol is not None:
-                ptol = float(tol)
-                basis = tol_basis or "stated tolerance"
-            ok = compare(value, pv, ptol, basis)
-            if erratum:
-                status = "erratum"
-                notes.insert(0, erratum)
-                if ok:
-                    # keep the entry visible; the ledger test refuses it
-                    status = "DISAGREES"
-                    notes.insert(0, "marked as an erratum but the values agree")
-            else:
-                status = "agrees" if ok else "DISAGREES"
-        entry = Entry(key=key, computed=value, printed=printed, printed_value=pv,
-                      tolerance=ptol, tolerance_basis=basis, status=status,
-                      note=" ".join(notes), unit=unit, what=what,
-                      section=self.section, fmt=fmt, claim=claim, extra=dict(extra))
-        self.entries[key] = entry
+        return value
+
+    def _add(self, entry: Entry, sci: int | None) -> float:
+        self.entries[entry.key] = entry
         if self._glue:
             from myst_nb import glue
-            glue(key, value, display=False)
+            glue(entry.key, entry.computed, display=False)
             if sci is not None:
                 # the same value in a x10^k form for prose; the float stays the record
-                glue(f"{key}_sci", scientific(value, sci), display=False)
-        return value
+                glue(f"{entry.key}_sci", scientific(entry.computed, sci), display=False)
+        return entry.computed
 
     def __getitem__(self, key: str) -> float:
         return self.entries[key].computed
 
     # -- output ----------------------------------------------------------
     def problems(self) -> list[str]:
-        return [f"{e.key}: {e.note or 'computed ' + repr(e.computed) + ' vs printed ' + repr(e.printed)}"
-                for e in self.entries.values() if e.status == "DISAGREES"]
+        """One line per entry the build will warn about (status ``DISAGREES``)."""
+        return [f"{e.key}: {e.note or f'computed {e.computed!r} vs printed {e.printed!r}'}"
+                for e in self.entries.values() if e.status is Status.DISAGREES]
 
     def to_json(self) -> str:
         return json.dumps({"chapter": self.chapter, "title": self.title,

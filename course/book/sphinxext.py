@@ -93,6 +93,15 @@ def _read_ledger(path: Path):
     return json.loads(ast.literal_eval(text))
 
 
+def _disagreement(chapter: str, e: dict) -> str:
+    """The build warning for an entry the ledger refuses."""
+    if e.get("claim_op"):
+        return (f"ledger {chapter}:{e['key']}: the claim \u201c{e['claim']}\u201d does not "
+                f"square with its number ({e['note']})")
+    return (f"ledger {chapter}:{e['key']}: computed {e['computed']!r} but the lesson printed "
+            f"{e['printed']!r} and no erratum explains it ({e['note']})")
+
+
 def _collect_ledgers(app, env):
     ledgers = {}
     for docname in sorted(env.found_docs):
@@ -110,10 +119,7 @@ def _collect_ledgers(app, env):
         (out / f"{chapter}.json").write_text(json.dumps(ledger, indent=1), encoding="utf8")
         for e in ledger["entries"]:
             if e["status"] == "DISAGREES":
-                logger.warning(
-                    f"ledger {chapter}:{e['key']}: computed {e['computed']!r} but the "
-                    f"lesson printed {e['printed']!r} and no erratum explains it ({e['note']})",
-                    location=ledger["docname"])
+                logger.warning(_disagreement(chapter, e), location=ledger["docname"])
     for docname in app.config.course_ledger_docs:
         if docname in env.found_docs and docname not in {l["docname"] for l in ledgers.values()}:
             logger.warning(f"chapter {docname!r} published no ledger (Ledger.publish())",
@@ -178,6 +184,22 @@ def _why(e) -> str:
     return text
 
 
+def _printed_or_test(e) -> str:
+    """The Printed column: the lesson's value, or a claim's comparison (``< 1``)."""
+    if e["printed"]:
+        return e["printed"]
+    if e.get("claim_op"):
+        return f"{e['claim_op']} {e['claim_ref']:.6g}".replace("-", "\u2212")
+    return "\u2014"
+
+
+def _note(e) -> str:
+    """The Note column: a claim's words first, then any note."""
+    if e.get("claim_op"):
+        return f"\u201c{e['claim']}\u201d {e['note']}".strip()
+    return e["note"]
+
+
 def _table(header, rows, widths):
     table = nodes.table(classes=["ledger-table"])
     group = nodes.tgroup(cols=len(header))
@@ -214,7 +236,8 @@ def _render(app, doctree, docname):
                     continue
                 section = nodes.rubric(text=f"{ledger['title'] or chapter}")
                 rows = [[e["section"], e["what"] or e["key"],
-                         e["printed"] or (f"\u201c{e['claim']}\u201d" if e.get("claim") else "\u2014"),
+                         e["printed"] or (f"\u201c{e['claim']}\u201d" if e.get("claim")
+                                          else "\u2014"),
                          _fmt(e["computed"], e["fmt"], e["unit"]), _why(e)]
                         for e in entries]
                 out += [section, _table(["Where", "Quantity", "The lesson printed",
@@ -227,10 +250,10 @@ def _render(app, doctree, docname):
                 summary = ", ".join(f"{n} {s}" for s, n in sorted(counts.items()))
                 out += [nodes.rubric(text=f"{ledger['title'] or chapter} "
                                           f"({len(entries)} entries: {summary})")]
-                rows = [[e["key"], e["what"], e["printed"] or "\u2014",
+                rows = [[e["key"], e["what"], _printed_or_test(e),
                          _fmt(e["computed"], e["fmt"], e["unit"]),
                          "\u2014" if e["tolerance"] is None else f"{e['tolerance']:.3g}",
-                         e["status"], e["note"]] for e in entries]
+                         e["status"], _note(e)] for e in entries]
                 out += [_table(["Key", "Quantity", "Printed", "Computed", "Tolerance",
                                 "Status", "Note"], rows, [14, 24, 9, 11, 8, 8, 26])]
         if not out:

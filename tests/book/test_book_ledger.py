@@ -1,20 +1,19 @@
 """The worked-number ledger of the built book.
 
 Every number in a chapter's prose is a glued ledger entry; every entry either
-agrees with what the lesson printed, is new, is a measurement, or is an
-erratum that says why the lesson is wrong.  These tests re-derive each verdict
+agrees with what the lesson printed, is new, is a measurement, is a claim that
+holds, or is an erratum that says why the lesson is wrong.  These tests re-derive each verdict
 from the recorded numbers instead of trusting the status field.
 """
 
 from __future__ import annotations
 
-import math
 import re
 
 import pytest
 import yaml
+from audit import verdict_errors
 
-from course.book.ledger import STATUSES, compare
 from course.paths import BOOK, HTML, ROOT
 
 GLUE_ROLE = re.compile(r"\{glue(?::text)?\}`([^`]+)`")
@@ -52,23 +51,13 @@ def test_no_unexplained_disagreement(ledgers):
 
 
 def test_each_verdict_follows_from_the_numbers(ledgers):
-    """'agrees' means within tolerance; 'erratum' means outside it, with a reason."""
+    """'agrees' means within tolerance, 'holds' that the claim's comparison holds,
+    'erratum' that it does not, with a reason; re-derived from the JSON."""
+    bad = []
     for cid, e in _entries(ledgers):
-        assert e["status"] in STATUSES, e
-        assert math.isfinite(e["computed"]), e
-        if e["status"] in ("new", "measured"):
-            assert e["printed"] is None or e["status"] == "measured", e
-            continue
-        if e["status"] == "erratum" and e.get("claim"):
-            # a statement the lesson makes in words, refuted by the computed value
-            assert e["printed"] is None and len(e["note"].strip()) >= 10, e
-            continue
-        within = compare(e["computed"], e["printed_value"], e["tolerance"], e["tolerance_basis"])
-        if e["status"] == "agrees":
-            assert within, f"{cid}:{e['key']} marked agrees but is outside tolerance"
-        elif e["status"] == "erratum":
-            assert not within, f"{cid}:{e['key']} is an erratum but agrees with the lesson"
-            assert len(e["note"].strip()) >= 10, f"{cid}:{e['key']}: an erratum needs its reason"
+        if e["status"] != "DISAGREES":          # reported by the test above
+            bad += verdict_errors(f"{cid}:{e['key']}", e)
+    assert not bad, "\n".join(bad)
 
 
 def test_monte_carlo_tolerances_are_stated(ledgers):

@@ -1,4 +1,4 @@
-"""The book build fails on a failing cell, stray stderr output, or a missing glue key.
+"""The book build fails on a failing cell, stray stderr, a missing glue key, or a false claim.
 
 Each case builds a one-page book with the course's own _config.yml and the
 same flags as `make book` (-W -n --keep-going), and checks the exit status.
@@ -30,9 +30,15 @@ kernelspec:
 
 """
 
+LEDGER = ("```{code-cell} ipython3\nfrom course.book.ledger import Ledger\n"
+          "led = Ledger('gate', 'Gate')\n"
+          "led.claim('nis_mean', VALUE, '<', 1.0, says='correlated noise pulls NIS below m')\n"
+          "led.publish()\n```\n\nMean NIS {glue:text}`nis_mean:.2f`.\n")
+
 CASES = {
-    "good": ("```{code-cell} ipython3\nfrom myst_nb import glue\nglue('x', 2.0, display=False)\n```\n\n"
-             "x is {glue:text}`x:.1f`.\n", None),
+    # a glued number and a claim that holds: the build passes
+    "good": ("```{code-cell} ipython3\nfrom myst_nb import glue\nglue('x', 2.0, display=False)\n"
+             "```\n\nx is {glue:text}`x:.1f`.\n\n" + LEDGER.replace("VALUE", "0.42"), None),
     "failing_cell": ("```{code-cell} ipython3\nraise RuntimeError('boom')\n```\n",
                      "Executing notebook failed"),
     "stderr_output": ("```{code-cell} ipython3\nimport warnings\n"
@@ -40,6 +46,8 @@ CASES = {
     "missing_glue_key": ("```{code-cell} ipython3\nfrom myst_nb import glue\n"
                          "glue('x', 2.0, display=False)\n```\n\nx is {glue:text}`y:.1f`.\n",
                          "No key 'y' found in glue data"),
+    # the prose claims NIS falls; the computation says it rose: the build fails
+    "claim_fails": (LEDGER.replace("VALUE", "1.37"), "does not square with its number"),
 }
 
 
