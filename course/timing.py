@@ -14,6 +14,8 @@ from __future__ import annotations
 import time
 from collections.abc import Callable
 
+from course.validate import positive_int
+
 __all__ = ["best_time"]
 
 
@@ -39,10 +41,8 @@ def best_time(call: Callable[[], object], repeats: int = 5, number: int = 1) -> 
     >>> best_time(lambda: sum(range(1000)), repeats=3, number=10) > 0
     True
     """
-    if isinstance(repeats, bool) or not isinstance(repeats, int) or repeats < 1:
-        raise ValueError(f"repeats must be a positive integer; got {repeats!r}")
-    if isinstance(number, bool) or not isinstance(number, int) or number < 1:
-        raise ValueError(f"number must be a positive integer; got {number!r}")
+    repeats = positive_int(repeats, "repeats")
+    number = positive_int(number, "number")
     best = float("inf")
     for _ in range(repeats):
         t0 = time.perf_counter()

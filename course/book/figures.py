@@ -1,11 +1,23 @@
-"""Deterministic figures: one registry, one command.
+"""Deterministic figures: one registry, one renderer, rendered once per build.
 
-A figure is a zero-argument function registered under a stable name; it
-computes what it draws from the shared models with fixed seeds.  Chapters
-call :func:`glue_figure` (build, save, glue for ``{glue:figure}``); ``make
-figures`` calls every registered function.  PNGs are written with the
-matplotlib version stripped from their metadata, so two builds on the same
-stack produce byte-identical files.
+A figure is a zero-argument function in ``course/figs/<chapter>.py``,
+registered under a stable name that starts with its module's name
+(``@register("ch0-meter")`` in ``course/figs/ch0.py``); it computes what it
+draws from the shared models with fixed seeds.
+
+There is one path from a builder to a PNG, :func:`build`, and two callers:
+
+* the chapter that shows the figure calls :func:`glue_figure` (render, save
+  into ``_build/figures``, glue for ``{glue:figure}``) -- during ``make book``
+  this is the only place a figure is rendered, once, by the page that shows
+  it, and the execution cache keeps it until the code changes;
+* ``make figures`` (``python -m course.book.figures``) renders every
+  registered figure without building the book.
+
+PNGs are written with the matplotlib version stripped from their metadata,
+so two renderings on the same stack are byte-identical.  Looking a figure up
+imports only its own chapter's module, so a chapter does not pay for the
+imports of every other chapter's figures.
 
 Usage::
 
@@ -18,24 +30,48 @@ import argparse
 import importlib
 import pkgutil
 import sys
+from collections.abc import Callable
 from pathlib import Path
-from typing import Callable
 
 from course.paths import FIGURES
+
+__all__ = ["register", "builder", "load_all", "render_png", "build", "glue_figure", "main"]
 
 REGISTRY: dict[str, Callable] = {}
 FIGURE_MODULES = "course.figs"
 
 
 def register(name: str):
-    """Decorator: register a zero-argument figure builder under ``name``."""
+    """Decorator: register a zero-argument figure builder under ``name``.
+
+    ``name`` starts with the short name of the module that defines it
+    (``"ch0-meter"`` lives in ``course.figs.ch0``), which is how
+    :func:`builder` finds it without importing every figure module.
+    """
     def deco(fn):
+        module = fn.__module__.rsplit(".", 1)[-1]
+        if fn.__module__.startswith(FIGURE_MODULES + ".") and not name.startswith(module + "-"):
+            raise ValueError(f"figure {name!r} defined in {fn.__module__} must be named "
+                             f"'{module}-...'")
         if name in REGISTRY and REGISTRY[name] is not fn:
             raise KeyError(f"figure {name!r} registered twice")
         REGISTRY[name] = fn
         fn.figure_name = name
         return fn
     return deco
+
+
+def builder(name: str) -> Callable:
+    """The registered builder of figure ``name`` (imports only its module)."""
+    if name not in REGISTRY:
+        module = name.split("-", 1)[0]
+        try:
+            importlib.import_module(f"{FIGURE_MODULES}.{module}")
+        except ModuleNotFoundError:
+            pass
+    if name not in REGISTRY:
+        raise KeyError(f"no figure named {name!r}; known: {sorted(load_all())}")
+    return REGISTRY[name]
 
 
 def load_all() -> dict[str, Callable]:
@@ -46,25 +82,23 @@ def load_all() -> dict[str, Callable]:
     return REGISTRY
 
 
-def save(fig, name: str, out: Path = FIGURES) -> Path:
+def render_png(fig, path: Path) -> Path:
+    """Save ``fig`` as a PNG without volatile metadata, and close it."""
     import matplotlib.pyplot as plt
 
-    out.mkdir(parents=True, exist_ok=True)
-    path = out / f"{name}.png"
+    path.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(path, format="png", metadata={"Software": None}, bbox_inches="tight")
     plt.close(fig)
     return path
 
 
 def build(name: str, out: Path = FIGURES) -> Path:
-    load_all()
-    if name not in REGISTRY:
-        raise KeyError(f"no figure named {name!r}; known: {sorted(REGISTRY)}")
-    return save(REGISTRY[name](), name, out)
+    """Render figure ``name`` into ``out/<name>.png``; returns the path."""
+    return render_png(builder(name)(), Path(out) / f"{name}.png")
 
 
 def glue_figure(name: str) -> None:
-    """Build figure ``name``, save it, and glue it for ``{glue:figure} name``.
+    """Render figure ``name``, save it, and glue it for ``{glue:figure} name``.
 
     Returns nothing, so a cell that ends with this call shows no output.
     """
@@ -76,7 +110,7 @@ def glue_figure(name: str) -> None:
 
 
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(description="Regenerate every course figure.")
+    ap = argparse.ArgumentParser(description="Render every course figure (no book build).")
     ap.add_argument("--out", type=Path, default=FIGURES)
     ap.add_argument("--only", nargs="*", default=None)
     args = ap.parse_args(argv)

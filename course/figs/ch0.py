@@ -1,4 +1,4 @@
-"""Chapter 0 figures: the lying filter, whitening, bands, whiteness, the meter."""
+"""Chapter 0 figures: the lying filter, whitening, bands, the meter, the clearance."""
 
 from __future__ import annotations
 
@@ -9,8 +9,8 @@ from scipy.stats import norm
 
 from course import plots
 from course.book.figures import register
+from course.numerics.random_walk import random_walk_filter
 from course.sims import overconfidence as meter
-from course.sims.innovations import ar1
 from nis_lab import nis_band, nis_band_wh, whiten
 
 # The settings the lesson's "what to notice" list walks through.
@@ -35,20 +35,12 @@ def lying_filter():
     K = 600
     q_true, r = 1.0e-4, 4.0e-4             # m^2 per step, m^2
     q_model = q_true / 400.0
-    x = x_hat = 0.0
-    P = 4.0e-4
-    err, sig = [], []
-    for _ in range(K):
-        x += rng.standard_normal() * math.sqrt(q_true)
-        z = x + rng.standard_normal() * math.sqrt(r)
-        P_prior = P + q_model
-        Kg = P_prior / (P_prior + r)
-        x_hat += Kg * (z - x_hat)
-        P = (1 - Kg) * P_prior
-        err.append(x - x_hat)
-        sig.append(math.sqrt(P))
+    noise = rng.standard_normal((K, 2))    # per step: process noise, then measurement noise
+    x = np.cumsum(noise[:, 0] * math.sqrt(q_true))
+    z = x + noise[:, 1] * math.sqrt(r)
+    run = random_walk_filter(z, q_model, r, P0=4.0e-4, x0=0.0)
     t = np.arange(K) / 10.0
-    err, sig = 100 * np.abs(err), 100 * np.array(sig)
+    err, sig = 100 * np.abs(x - run.x_hat), 100 * np.sqrt(run.P)      # cm
     fig, ax = plots.new_figure(width=7.0, height=2.6)
     ax.fill_between(t, 0, sig, color=plots.CLAIM, alpha=0.35, lw=0, label="reported 1σ")
     ax.plot(t, err, color=plots.TRUTH, label="|actual error| (survey truth)")
@@ -96,7 +88,7 @@ def bands():
     """Acceptance band on the mean NIS against window length, m = 1, 2, 6."""
     Ns = np.unique(np.round(np.logspace(1, 3, 60)).astype(int))
     fig, axes = plots.new_figure(ncols=3, width=7.5, height=2.7, sharex=True)
-    for ax, m in zip(axes, (1, 2, 6)):
+    for ax, m in zip(axes, (1, 2, 6), strict=True):
         lo, hi = np.array([nis_band(N, m) for N in Ns]).T
         wl, wh = np.array([nis_band_wh(N, m) for N in Ns]).T
         ax.fill_between(Ns, lo / m, hi / m, color=plots.GOOD, alpha=0.2, lw=0, label="χ² band")
@@ -108,25 +100,6 @@ def bands():
         ax.set_xlabel("window N (updates)")
     axes[0].set_ylabel("band on mean NIS / m")
     axes[0].legend(loc="upper right")
-    return fig
-
-
-@register("ch0-whiteness")
-def whiteness_figure():
-    """Eight hand-worked innovations, and 200 from a correlated vs a white source."""
-    y_scan = np.array([0.31, 0.28, 0.33, 0.25, -0.30, -0.27, -0.31, -0.29])
-    rng = np.random.default_rng(0)
-    correlated = ar1(0.64, 200, rng, 0.30)
-    white = rng.standard_normal(200)
-    fig, axes = plots.new_figure(ncols=3, width=7.6, height=2.5)
-    axes[0].stem(np.arange(8), y_scan, basefmt=" ")
-    axes[0].set_title("the eight innovations (m)")
-    axes[1].plot(correlated, color=plots.BAD, lw=0.9)
-    axes[1].set_title("AR(1), φ = 0.64")
-    axes[2].plot(white, color=plots.GOOD, lw=0.9)
-    axes[2].set_title("white")
-    for ax in axes:
-        ax.set_xlabel("update k")
     return fig
 
 

@@ -19,8 +19,7 @@ from __future__ import annotations
 import numpy as np
 
 from course.numerics.propagation import kalman_gain, update_joseph, update_naive
-
-DEFAULTS = dict(steps=400, dt=0.1, p0=1.0e4, r=1.0e-6, q=1.0e-6)
+from course.validate import one_of, positive_float, positive_int
 
 
 def run(form: str = "naive", dtype: str = "float32", steps: int = 400, dt: float = 0.1,
@@ -52,16 +51,18 @@ def run(form: str = "naive", dtype: str = "float32", steps: int = 400, dt: float
         (``S`` not positive definite: the filter stops), or ``None``;
         ``final_P`` (2, 2).
     """
-    if form not in ("naive", "joseph"):
-        raise ValueError(f"form must be 'naive' or 'joseph'; got {form!r}")
-    dt_ = np.dtype(dtype)
+    one_of(form, "form", ("naive", "joseph"))
+    dt_ = np.dtype(one_of(dtype, "dtype", ("float32", "float64")))
+    steps = positive_int(steps, "steps")
+    dt, p0, r, q = (positive_float(v, name) for v, name in
+                    ((dt, "dt"), (p0, "p0"), (r, "r"), (q, "q")))
     F = np.array([[1.0, dt], [0.0, 1.0]], dtype=dt_)
     Q = np.diag([q * 1e-2, q]).astype(dt_)
     H = np.array([[1.0, 0.0]], dtype=dt_)
     R = np.array([[r]], dtype=dt_)
     P = np.diag([p0, p0]).astype(dt_)
     min_eig, asym, chol_fail, crashed = [], [], 0, None
-    for _ in range(int(steps)):
+    for _ in range(steps):
         P = F @ P @ F.T + Q
         try:
             K = kalman_gain(P, H, R)
@@ -77,7 +78,7 @@ def run(form: str = "naive", dtype: str = "float32", steps: int = 400, dt: float
         except np.linalg.LinAlgError:
             chol_fail += 1
     bad = [i for i, e in enumerate(min_eig) if e <= 0.0]
-    return {"form": form, "dtype": dt_.name, "steps": int(steps), "dt": dt, "p0": p0, "r": r, "q": q,
+    return {"form": form, "dtype": dt_.name, "steps": steps, "dt": dt, "p0": p0, "r": r, "q": q,
             "min_eig": min_eig, "asym": asym, "n_bad": len(bad),
             "first_bad": bad[0] if bad else None, "cholesky_fails": chol_fail,
             "crashed_at": crashed, "max_asym": float(max(asym)), "final_P": P.astype(np.float64).tolist()}

@@ -22,6 +22,7 @@ import math
 
 import numpy as np
 
+from course.validate import one_of, positive_float
 from wls_lab import wls
 
 READINGS = (10.20, 9.80, 12.00)          # laser A, laser B, ultrasonic (m)
@@ -49,10 +50,9 @@ def run(sigma_ultrasonic: float = 1.00, prior_mean: float = 9.50, prior_sigma: f
         (1/m^2 per source, prior last, 0 where a source is not used),
         ``shares`` (fractions summing to 1), ``total_information``.
     """
-    if estimator not in ESTIMATORS:
-        raise ValueError(f"estimator must be one of {ESTIMATORS}; got {estimator!r}")
-    if sigma_ultrasonic <= 0 or prior_sigma <= 0:
-        raise ValueError("standard deviations must be positive")
+    one_of(estimator, "estimator", ESTIMATORS)
+    sigma_ultrasonic = positive_float(sigma_ultrasonic, "sigma_ultrasonic")
+    prior_sigma = positive_float(prior_sigma, "prior_sigma")
     H = np.ones((3, 1))
     z = np.array(READINGS)
     sig = np.array([LASER_SIGMA, LASER_SIGMA, float(sigma_ultrasonic)])

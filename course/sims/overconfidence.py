@@ -16,10 +16,12 @@ the two lies the knobs control:
 
 It starts in its own steady state -- covariance ``P0`` and an initial error
 drawn from ``N(0, P0)`` -- so at ``q_ratio = 1, rho = 0`` every one of its
-innovations is exactly ``N(0, S)`` and the meter reads honest from step one.  The lesson does not say what
-``q`` and ``r`` its widget used; this model fixes ``r = 1`` and ``q = 0.1``
-(process noise per step a tenth of the measurement variance) and Chapter 0
-shows how the claims move when that ratio changes.
+innovations is exactly ``N(0, S)`` and the meter reads honest from step one.
+The lesson does not say what ``q`` and ``r`` its widget used; this model
+fixes ``r = 1`` and ``q = 0.1`` (process noise per step a tenth of the
+measurement variance) and Chapter 0 shows how the claims move when that
+ratio changes.  The filter itself is
+:func:`course.numerics.random_walk.random_walk_filter`.
 
 Inputs and outputs are plain floats and lists, so a browser front end can
 drive the same model.  :func:`run` is one draw (what the widget shows);
@@ -34,6 +36,12 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
+from course.numerics.random_walk import (
+    RandomWalkRun,
+    random_walk_filter,
+    steady_state_posterior,
+)
+from course.validate import in_range, positive_float, positive_int
 from nis_lab import nis, nis_band_wh, whiteness
 
 Q_TRUE = 0.1    # true process-noise variance per step (state units^2)
@@ -64,60 +72,64 @@ class Draw:
         return asdict(self)
 
 
-def steady_state_posterior(Qf: float, R: float) -> float:
-    """Posterior variance of the scalar random-walk filter in steady state.
+@dataclass(frozen=True)
+class _Simulation:
+    """Truth ``x`` and measurements ``z``, shape (draws, N), and the filter's run on ``z``."""
+    x: np.ndarray
+    z: np.ndarray
+    run: RandomWalkRun
 
-    The prior variance solves ``Pm = Pm R / (Pm + R) + Qf``, i.e.
-    ``Pm^2 - Qf Pm - Qf R = 0``; the posterior is ``Pm R / (Pm + R)``.
+
+def _simulate(q_ratio, rho, N, draws, rng, q=Q_TRUE, r=R_MEAS) -> _Simulation:
+    """Truth, measurements and the filter's run, vectorised over draws: shapes (draws, N).
+
+    The draws are taken in the order a step-by-step simulation takes them
+    (the initial error and AR(1) state, then per step the process noise and
+    the measurement noise), so the sequence does not depend on how the
+    arithmetic is arranged.
     """
-    Pm = 0.5 * (Qf + math.sqrt(Qf * Qf + 4.0 * Qf * R))
-    return Pm * R / (Pm + R)
-
-
-def _simulate(q_ratio, rho, N, draws, rng, q=Q_TRUE, r=R_MEAS):
-    """Vectorised over draws: returns arrays of shape (draws, N)."""
-    if not 0.0 <= rho < 1.0:
-        raise ValueError(f"measurement correlation rho must lie in [0, 1); got {rho!r}")
-    if q_ratio <= 0:
-        raise ValueError(f"q_ratio must be positive; got {q_ratio!r}")
+    q_ratio = positive_float(q_ratio, "q_ratio")
+    rho = in_range(rho, "measurement correlation rho", 0.0, 1.0)
+    q, r = positive_float(q, "q"), positive_float(r, "r")
     Qf = q_ratio * q
     P = steady_state_posterior(Qf, r)
-    x = np.zeros(draws)
-    x_hat = x - rng.standard_normal(draws) * math.sqrt(P)   # error ~ N(0, P): honest start
-    v = rng.standard_normal(draws) * math.sqrt(r)          # stationary AR(1) start
-    out = {k: np.empty((draws, N)) for k in ("x", "x_hat", "y", "z")}
-    sig = np.empty(N)
-    S_k = np.empty(N)
+    x_hat0 = -rng.standard_normal(draws) * math.sqrt(P)      # error ~ N(0, P): honest start
+    v = rng.standard_normal(draws) * math.sqrt(r)            # stationary AR(1) start
+    w, e = np.empty((draws, N)), np.empty((draws, N))
     for k in range(N):
-        x = x + rng.standard_normal(draws) * math.sqrt(q)
-        v = rho * v + math.sqrt(1.0 - rho * rho) * math.sqrt(r) * rng.standard_normal(draws)
-        z = x + v
-        P_prior = P + Qf                     # the filter's covariance does not see the data,
-        S = P_prior + r                      # so it is the same for every draw
-        K = P_prior / S
-        y = z - x_hat
-        x_hat = x_hat + K * y
-        P = (1.0 - K) * P_prior
-        out["x"][:, k], out["x_hat"][:, k], out["y"][:, k], out["z"][:, k] = x, x_hat, y, z
-        sig[k], S_k[k] = math.sqrt(P), S
-    return out, sig, S_k
+        w[:, k] = rng.standard_normal(draws)
+        e[:, k] = rng.standard_normal(draws)
+    x = np.cumsum(w * math.sqrt(q), axis=1)                  # the random walk, from 0
+    vs = np.empty((draws, N))
+    drive = math.sqrt(1.0 - rho * rho) * math.sqrt(r)     # AR(1) driving-noise sd
+    for k in range(N):
+        v = rho * v + drive * e[:, k]
+        vs[:, k] = v
+    z = x + vs
+    # the filter believes Q = q_ratio q and white noise of variance r
+    return _Simulation(x=x, z=z, run=random_walk_filter(z, Qf, r, P, x0=x_hat0))
 
 
-def _statistics(y, x, x_hat, sig, S):
-    """Mean NIS, fraction outside 3 sigma, lag-1 autocorrelation of one draw."""
-    N = y.size
-    values = nis(y.reshape(N, 1), S.reshape(N, 1, 1))
-    rho1, thr, _ = whiteness(y)
-    outside = float(np.mean(np.abs(x - x_hat) > 3.0 * sig))
-    return values, float(values.mean()), outside, rho1, thr
+def _statistics(sim: _Simulation):
+    """Per draw: NIS values, their mean, the share outside 3 sigma, lag-1 autocorrelation."""
+    x, run_ = sim.x, sim.run
+    draws, N = x.shape
+    S = np.broadcast_to(run_.S, (draws, N)).reshape(-1, 1, 1)
+    values = nis(run_.y.reshape(-1, 1), S).reshape(draws, N)     # one batched whitening
+    outside = np.mean(np.abs(x - run_.x_hat) > 3.0 * np.sqrt(run_.P), axis=1)
+    rho1 = np.array([whiteness(y)[0] for y in run_.y])
+    return values, values.mean(axis=1), outside, rho1
 
 
 def run(q_ratio: float = 1.0, rho: float = 0.0, N: int = 50, seed: int = 0) -> Draw:
     """One draw of the meter at the given knob settings."""
-    rng = np.random.default_rng(seed)
-    out, sig, S = _simulate(q_ratio, rho, N, 1, rng)
-    x, x_hat, y = out["x"][0], out["x_hat"][0], out["y"][0]
-    values, mean, outside, rho1, thr = _statistics(y, x, x_hat, sig, S)
+    N = positive_int(N, "N", minimum=2)
+    rng = np.random.default_rng(positive_int(seed, "seed", minimum=0))
+    sim = _simulate(q_ratio, rho, N, 1, rng)
+    x, run_ = sim.x, sim.run
+    values, mean, outside, rho1 = _statistics(sim)
+    mean, outside, rho1 = float(mean[0]), float(outside[0]), float(rho1[0])
+    thr = whiteness(run_.y[0])[1]
     lo, hi = nis_band_wh(N, 1)
     parts = []
     if mean > hi:
@@ -127,10 +139,11 @@ def run(q_ratio: float = 1.0, rho: float = 0.0, N: int = 50, seed: int = 0) -> D
     else:
         parts.append("NIS inside its band")
     parts.append("innovations white" if abs(rho1) < thr else "innovations correlated")
-    return Draw(q_ratio=q_ratio, rho=rho, N=N, seed=seed, truth=x.tolist(),
-                estimate=x_hat.tolist(), sigma=sig.tolist(), innovation=y.tolist(),
-                S=S.tolist(), nis=values.tolist(), mean_nis=mean, band=(lo, hi),
-                outside_3sigma=outside, rho1=rho1, bartlett=thr, verdict="; ".join(parts))
+    return Draw(q_ratio=q_ratio, rho=rho, N=N, seed=seed, truth=x[0].tolist(),
+                estimate=run_.x_hat[0].tolist(), sigma=np.sqrt(run_.P).tolist(),
+                innovation=run_.y[0].tolist(), S=run_.S.tolist(), nis=values[0].tolist(),
+                mean_nis=mean, band=(lo, hi), outside_3sigma=outside, rho1=rho1, bartlett=thr,
+                verdict="; ".join(parts))
 
 
 def ensemble(q_ratio: float = 1.0, rho: float = 0.0, N: int = 50,
@@ -144,14 +157,10 @@ def ensemble(q_ratio: float = 1.0, rho: float = 0.0, N: int = 50,
     plain floats.  With ``keep_draws`` the per-draw statistics are included
     as lists (``draws_mean_nis``, ``draws_outside_3sigma``, ``draws_rho1``).
     """
-    rng = np.random.default_rng(seed)
-    out, sig, S = _simulate(q_ratio, rho, N, draws, rng, q=q)
-    means = np.empty(draws)
-    outs = np.empty(draws)
-    rhos = np.empty(draws)
-    for i in range(draws):
-        _, means[i], outs[i], rhos[i], thr = _statistics(
-            out["y"][i], out["x"][i], out["x_hat"][i], sig, S)
+    N = positive_int(N, "N", minimum=2)
+    draws = positive_int(draws, "draws", minimum=2)
+    rng = np.random.default_rng(positive_int(seed, "seed", minimum=0))
+    _, means, outs, rhos = _statistics(_simulate(q_ratio, rho, N, draws, rng, q=q))
     lo, hi = nis_band_wh(N, 1)
     convict = (means > hi) | (means < lo)
 

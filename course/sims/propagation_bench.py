@@ -22,6 +22,7 @@ import math
 import numpy as np
 
 from course.numerics import propagation as pr
+from course.validate import positive_float, positive_int
 
 BEARING_DEG = 30.0        # the lesson's worked example
 P_ELLIPSE = 0.95
@@ -57,10 +58,11 @@ def run(r_range: float = 10.0, sigma_range: float = 0.10, sigma_bearing_deg: flo
         ``inside_95`` (fraction of the cloud inside the linearised 95 % ellipse),
         ``cross_range_sigma`` (m) and ``shift_over_cross`` (exact shift / r sigma).
     """
-    if r_range <= 0 or sigma_range <= 0 or sigma_bearing_deg <= 0:
-        raise ValueError("range and both standard deviations must be positive")
-    if int(n) != n or n < 2:
-        raise ValueError(f"n must be an integer >= 2; got {n!r}")
+    r_range = positive_float(r_range, "r_range")
+    sigma_range = positive_float(sigma_range, "sigma_range")
+    sigma_bearing_deg = positive_float(sigma_bearing_deg, "sigma_bearing_deg")
+    n = positive_int(n, "n", minimum=2)
+    seed = positive_int(seed, "seed", minimum=0)
     b = math.radians(bearing_deg)
     sb = math.radians(sigma_bearing_deg)
     mean_lin = pr.polar_to_xy(r_range, b)
@@ -71,7 +73,7 @@ def run(r_range: float = 10.0, sigma_range: float = 0.10, sigma_bearing_deg: flo
     ca, sa = math.cos(angle), math.sin(angle)
     ex = mean_lin[0] + axes[0] * np.cos(t) * ca - axes[1] * np.sin(t) * sa
     ey = mean_lin[1] + axes[0] * np.cos(t) * sa + axes[1] * np.sin(t) * ca
-    cloud = pr.push_through(r_range, b, sigma_range, sb, int(n), seed)
+    cloud = pr.push_through(r_range, b, sigma_range, sb, n, seed)
     mean_mc, cov_mc = pr.sample_moments(cloud)
     mean_ex = pr.exact_mean_polar(r_range, b, sb)
     cov_ex = pr.exact_cov_polar(r_range, b, sigma_range, sb)
@@ -82,7 +84,7 @@ def run(r_range: float = 10.0, sigma_range: float = 0.10, sigma_bearing_deg: flo
     return {
         "r_range": float(r_range), "sigma_range": float(sigma_range),
         "sigma_bearing_deg": float(sigma_bearing_deg), "bearing_deg": float(bearing_deg),
-        "n": int(n), "seed": int(seed),
+        "n": n, "seed": seed,
         "mean_linear": mean_lin.tolist(), "cov_linear": cov_lin.tolist(),
         "ellipse": {"p": P_ELLIPSE, "k": k, "axes": axes.tolist(),
                     "angle_deg": math.degrees(angle), "x": ex.tolist(), "y": ey.tolist()},

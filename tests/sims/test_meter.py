@@ -2,27 +2,11 @@
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 import pytest
 
+from course.numerics.random_walk import steady_state_posterior
 from course.sims import overconfidence as meter
-
-
-def riccati_posterior(Qf, R, steps=20_000):
-    """Posterior variance by iterating the scalar Riccati recursion."""
-    P = 1.0
-    for _ in range(steps):
-        Pm = P + Qf
-        P = Pm * R / (Pm + R)
-    return P
-
-
-@pytest.mark.parametrize("Qf", [0.001, 0.1 * 0.06, 0.1, 10.0])
-def test_steady_state_is_the_riccati_fixed_point(Qf):
-    assert math.isclose(meter.steady_state_posterior(Qf, 1.0), riccati_posterior(Qf, 1.0),
-                        rel_tol=1e-9)
 
 
 def expected_mean_nis(q_ratio, N, q=meter.Q_TRUE, r=meter.R_MEAS):
@@ -33,7 +17,7 @@ def expected_mean_nis(q_ratio, N, q=meter.Q_TRUE, r=meter.R_MEAS):
     y = e- + v, posterior error e+ = (1 - K) e- - K v.
     """
     Qf = q_ratio * q
-    P = meter.steady_state_posterior(Qf, r)
+    P = steady_state_posterior(Qf, r)
     V = P                                   # true posterior error variance at the start
     total = 0.0
     for _ in range(N):
@@ -58,8 +42,8 @@ def test_mean_nis_matches_the_variance_recursion(q_ratio):
 
 def test_measurement_noise_is_ar1_with_variance_r():
     rng = np.random.default_rng(5)
-    out, _, _ = meter._simulate(1.0, 0.8, 400, 400, rng)
-    v = out["z"] - out["x"]
+    sim = meter._simulate(1.0, 0.8, 400, 400, rng)
+    v = sim.z - sim.x
     assert v.var() == pytest.approx(meter.R_MEAS, rel=0.03)
     lag1 = np.mean(v[:, 1:] * v[:, :-1]) / np.mean(v * v)
     assert lag1 == pytest.approx(0.8, abs=0.01)
