@@ -14,6 +14,8 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
+from course.validate import symmetric  # noqa: E402
+
 CLAIM = "#138a8a"      # what the filter says (teal)
 TRUTH = "#e07b00"      # what actually happened (orange)
 BAD = "#c0392b"        # a verdict of failure / least squares
@@ -58,7 +60,7 @@ def ellipse_xy(P, centre=(0.0, 0.0), k=1.0, n=200):
     Uses the Cholesky factor: the unit circle mapped through ``L`` is the
     1-sigma contour, so no inverse and no eigen-decomposition is needed.
     """
-    L = np.linalg.cholesky(np.asarray(P, dtype=float))
+    L = np.linalg.cholesky(symmetric(P, "P"))
     t = np.linspace(0.0, 2.0 * np.pi, n)
     circle = np.vstack([np.cos(t), np.sin(t)])
     pts = k * (L @ circle)

@@ -38,6 +38,8 @@ import math
 import numpy as np
 from scipy.linalg import cho_factor, cho_solve
 
+from course.validate import symmetric
+
 __all__ = [
     "polar_to_xy", "jacobian_polar", "propagate", "polar_covariance",
     "rotated_covariance", "ellipse_axes", "chi2_radius", "mass_inside",
@@ -106,7 +108,8 @@ def propagate(Sigma, J):
     Parameters
     ----------
     Sigma : array_like, shape (n, n)
-        Covariance of the input (input units squared).
+        Covariance of the input (input units squared); symmetric to
+        :data:`course.validate.SYMMETRY_RTOL`.
     J : array_like, shape (m, n)
         Jacobian of the map at the input mean (output / input units).
 
@@ -123,10 +126,8 @@ def propagate(Sigma, J):
     array([[ 0.037962, -0.048431],
            [-0.048431,  0.093885]])
     """
-    Sigma = np.asarray(Sigma, dtype=float)
+    Sigma = symmetric(Sigma, "Sigma")
     J = np.asarray(J, dtype=float)
-    if Sigma.ndim != 2 or Sigma.shape[0] != Sigma.shape[1]:
-        raise ValueError(f"Sigma must be square (n, n); got {Sigma.shape}")
     if J.ndim != 2 or J.shape[1] != Sigma.shape[0]:
         raise ValueError(f"J must have shape (m, {Sigma.shape[0]}); got {J.shape}")
     out = J @ Sigma @ J.T
@@ -189,7 +190,7 @@ def ellipse_axes(Sigma, k=1.0):
     >>> axes.round(3), round(math.degrees(angle), 1)
     (array([4.754, 0.631]), 48.9)
     """
-    Sigma = np.asarray(Sigma, dtype=float)
+    Sigma = symmetric(Sigma, "Sigma")
     if Sigma.shape != (2, 2):
         raise ValueError(f"ellipse_axes takes a 2x2 covariance; got {Sigma.shape}")
     vals, vecs = np.linalg.eigh(0.5 * (Sigma + Sigma.T))    # ascending
