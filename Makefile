@@ -25,7 +25,6 @@ $(STAMP): requirements.lock pyproject.toml
 	@touch $(STAMP)
 
 book: venv
-	$(BIN)/python -m course.book.figures --out _build/figures
 	$(BIN)/python -m course.book.build
 
 figures: venv

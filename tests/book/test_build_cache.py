@@ -1,8 +1,18 @@
-"""The execution cache cannot serve stale numbers when shared code changes."""
+"""The execution cache cannot serve stale numbers when shared code changes, and the
+parallel executor fills it under the keys myst-nb reads."""
 
 import shutil
 
-from course.book.build import DEPENDENCIES, code_hash, invalidate_stale_cache
+import pytest
+
+from course.book.build import (
+    CACHE,
+    DEPENDENCIES,
+    code_hash,
+    invalidate_stale_cache,
+    notebook_pages,
+    read_notebook,
+)
 from course.paths import ROOT
 
 
@@ -47,3 +57,27 @@ def test_the_hash_sees_content_and_names(tmp_path):
     shutil.move(root / "course" / "model.py", root / "course" / "renamed.py")
     h2 = code_hash(root)
     assert len({h0, h1, h2}) == 3
+
+
+def test_the_pages_executed_are_the_toc_notebooks():
+    pages = {p.relative_to(ROOT).as_posix() for p in notebook_pages()}
+    assert {"book/ch0_lying_filter.md", "book/ch1_covariance.md",
+            "book/ch2_least_squares.md", "book/drills.md"} <= pages
+    assert "book/errata.md" not in pages and "book/intro.md" not in pages
+
+
+@pytest.mark.book
+def test_the_parallel_executor_and_myst_nb_share_cache_keys():
+    """After `make book`, every notebook page is answered by the cache under the key
+    the executor computes: had myst-nb keyed a page differently, it would have executed
+    it again itself and this lookup would miss."""
+    from jupyter_cache import get_cache
+
+    cache = get_cache(str(CACHE))
+    missing = []
+    for page in notebook_pages():
+        try:
+            cache.match_cache_notebook(read_notebook(page))
+        except KeyError:
+            missing.append(page.name)
+    assert not missing, f"pages the build's cache cannot answer: {missing}"
