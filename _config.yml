@@ -15,8 +15,15 @@ execute:
   stderr_output: warn               # a stray warning in cell output is a build warning (-W: failure)
 
 parse:
+  # amsmath + dollarmath: numbered, labelled display maths ($$ ... $$ (label), referenced
+  # with {eq}`label`); colon_fence for ::: directives; see DEVELOPING.md "Cross-references".
   myst_enable_extensions: [amsmath, colon_fence, deflist, dollarmath, substitution]
   myst_dmath_double_inline: true
+
+# The bibliography: sphinxcontrib-bibtex (installed with jupyter-book) reads this file;
+# {cite:p}`key` / {cite:t}`key` work on every page and book/bibliography.md lists it all.
+bibtex_bibfiles:
+  - book/references.bib
 
 html:
   use_multitoc_numbering: true
@@ -38,11 +45,17 @@ sphinx:
   recursive_update: true
   extra_extensions:
     - course.book.sphinxext
+    - sphinx_exercise                 # {exercise} / {solution} with solutions in dropdowns
   config:
+    bibtex_reference_style: author_year
+    bibtex_default_style: plain
+    numfig: true                      # figures, tables and equations numbered for {numref}/{eq}
+    math_numfig: true
     nb_merge_streams: true
     nb_execution_show_tb: true
     html_show_sourcelink: true
-    html_last_updated_fmt: ""        # no build date on the page: two builds, identical HTML
+    # html_last_updated_fmt stays unset (None): no build date on any page, so two
+    # builds write identical HTML (an empty string would print today's date).
     mathjax3_config:
       tex:
         macros:

@@ -22,3 +22,4 @@ parts:
     chapters:
       - file: book/errata
       - file: book/ledger
+      - file: book/bibliography

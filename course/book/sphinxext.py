@@ -9,7 +9,8 @@
 * ``{ledger-errata}`` and ``{ledger-table}`` directives render the Errata page
   and the full ledger from those files, so the pages cannot drift from the
   numbers.
-* Every notebook page offers its executed ``.ipynb`` in the download menu.
+* Every notebook page offers its executed ``.ipynb`` (outputs merged back from the
+  execution cache) in the download menu.
 """
 
 from __future__ import annotations
@@ -262,7 +263,32 @@ def _render(app, doctree, docname):
 
 
 # ------------------------------------------------------- notebook download
+def _with_outputs(app, nb):
+    """``nb`` with its outputs: myst-nb writes a cache-served page's notebook without them.
+
+    When a page is answered by the execution cache (every page, since
+    ``course.book.build`` executes them in parallel first), myst-nb renders
+    the cached outputs but saves the notebook it read, with empty code cells.
+    The cached, executed cells are merged back under the same key.
+    """
+    if all(c.get("execution_count") for c in nb.cells if c.cell_type == "code"):
+        return nb
+    from jupyter_cache import get_cache
+
+    path = (app.env.mystnb_config.execution_cache_path
+            or Path(app.outdir).parent / ".jupyter_cache")
+    try:
+        return get_cache(str(path)).merge_match_into_notebook(nb)[1]
+    except KeyError:
+        logger.warning(f"no executed copy of {nb.metadata.get('title', 'a notebook')} in the "
+                       "execution cache; its download has no outputs")
+        return nb
+
+
 def _offer_ipynb(app, pagename, templatename, context, doctree):
+    """Offer the page's executed notebook in the download menu (``_sources/<page>.ipynb``)."""
+    import nbformat
+
     meta = app.env.metadata.get(pagename, {})
     if "kernelspec" not in meta:
         return
@@ -271,7 +297,8 @@ def _offer_ipynb(app, pagename, templatename, context, doctree):
         return
     target = Path(app.outdir) / "_sources" / f"{pagename}.ipynb"
     target.parent.mkdir(parents=True, exist_ok=True)
-    shutil.copy2(executed, target)
+    nb = _with_outputs(app, nbformat.read(executed, as_version=4))
+    nbformat.write(nb, target)
     context["ipynb_source"] = f"{pagename}.ipynb"
 
 

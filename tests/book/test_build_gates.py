@@ -55,6 +55,8 @@ def _build(tmp_path: Path, body: str) -> subprocess.CompletedProcess:
     book = tmp_path / "book"
     book.mkdir()
     shutil.copy(ROOT / "_config.yml", book / "_config.yml")
+    (book / "book").mkdir()                              # the config names the bibliography
+    shutil.copy(ROOT / "book" / "references.bib", book / "book" / "references.bib")
     (book / "_toc.yml").write_text("format: jb-book\nroot: page\n")
     (book / "page.md").write_text(HEADER + body)
     jb = Path(sys.executable).parent / "jb"
