@@ -1,9 +1,10 @@
 # Uncertainty, Least Squares & Robust Costs -- build and test entry points.
 #
-#   make book    bootstrap .venv if needed, execute every chapter, build _build/html
+#   make book    bootstrap .venv if needed, execute every chapter (in parallel), build _build/html
 #   make test    bootstrap .venv if needed, build the book, run the whole suite
+#   make lint    ruff over the repository (configuration in pyproject.toml)
 #   make venv    only the bootstrap: .venv from the pinned, hashed requirements.lock
-#   make figures regenerate every figure into _build/figures
+#   make figures render every figure into _build/figures without building the book
 #   make lock    re-resolve requirements.in into requirements.lock (needs network)
 #   make bench   time the grader against nbgrader autograde (prints, asserts nothing)
 
@@ -13,7 +14,7 @@ BIN     := $(VENV)/bin
 STAMP   := $(VENV)/.stamp
 SHELL   := /bin/bash
 
-.PHONY: venv book test figures lock clean clean-cache stubs bench
+.PHONY: venv book test lint figures lock clean clean-cache stubs bench
 
 venv: $(STAMP)
 
@@ -24,6 +25,8 @@ $(STAMP): requirements.lock pyproject.toml
 	$(BIN)/python -m pip check
 	@touch $(STAMP)
 
+# Figures are rendered by the chapters that show them, once per build (see
+# course/book/figures.py); `make figures` runs the same builders without the book.
 book: venv
 	$(BIN)/python -m course.book.build
 
@@ -32,6 +35,9 @@ figures: venv
 
 test: venv book
 	$(BIN)/python -m pytest
+
+lint: venv
+	$(BIN)/ruff check .
 
 stubs: venv
 	$(BIN)/python -m course.labs.stubs

@@ -65,6 +65,8 @@ sphinx:
       - book/ch1_covariance
       - book/ch2_least_squares
       - book/drills
+    html_context:
+      default_mode: auto             # pydata theme: else a first visit logs a console error
     html_theme_options:
       use_download_button: true
       use_fullscreen_button: false

@@ -1,15 +1,60 @@
-"""Shared fixtures for the project's own test suite."""
+"""Shared fixtures for the project's own test suite, and a loud summary of what was skipped.
+
+Tests that need a system tool the machine lacks skip rather than fail (the
+grader's tests without bubblewrap, the browser tests without Chromium).  A
+green run that skipped them has not tested the sandbox or the pages, so the
+summary says so in capitals, with the command that installs the tool.
+"""
 
 from __future__ import annotations
 
 import json
 import os
+import re
 
 import pytest
 
 os.environ.setdefault("MPLBACKEND", "Agg")
 
-from course.paths import BOOK, BUILD, LEDGER_DIR, ROOT  # noqa: E402
+from course.paths import LEDGER_DIR, ROOT  # noqa: E402
+
+# (tool, pattern in a skip reason, what is then untested, how to install it)
+SYSTEM_TOOLS = (
+    ("bubblewrap", re.compile(r"bubblewrap|\bbwrap\b|no sandbox", re.I),
+     "the grader's sandbox was NOT tested", "apt-get install -y bubblewrap"),
+    ("chromium", re.compile(r"chromium|playwright browser", re.I),
+     "the built pages were NOT checked in a browser", "apt-get install -y chromium"),
+)
+
+
+def _skip_reason(report) -> str:
+    longrepr = report.longrepr
+    if isinstance(longrepr, tuple) and len(longrepr) == 3:
+        return str(longrepr[2])
+    return str(longrepr)
+
+
+def skipped_for_tools(skipped_reports) -> dict[str, int]:
+    """How many skipped tests each missing system tool accounts for."""
+    counts = {}
+    for report in skipped_reports:
+        reason = _skip_reason(report)
+        for tool, pattern, _, _ in SYSTEM_TOOLS:
+            if pattern.search(reason):
+                counts[tool] = counts.get(tool, 0) + 1
+                break
+    return counts
+
+
+def pytest_terminal_summary(terminalreporter, exitstatus, config):
+    counts = skipped_for_tools(terminalreporter.stats.get("skipped", []))
+    for tool, _, untested, install in SYSTEM_TOOLS:
+        n = counts.get(tool, 0)
+        if n:
+            terminalreporter.write_sep("!", f"{n} TESTS SKIPPED: {tool.upper()} IS MISSING",
+                                       red=True, bold=True)
+            terminalreporter.write_line(f"{untested}; install it with `{install}` "
+                                        "(.ci/run does) and run the tests again.", red=True)
 
 
 def _load_ledgers():

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import ast
+import re
 
 import jupytext
 import pytest
@@ -51,4 +52,42 @@ def test_a_ledgered_notebook_publishes_its_ledger(path):
     src = path.read_text()
     if "Ledger(" in src:
         last_code = [c for c in jupytext.read(path).cells if c.cell_type == "code"][-1]
-        assert "publish()" in last_code.source, f"{path.name}: the last cell must publish the ledger"
+        assert "publish()" in last_code.source, \
+            f"{path.name}: the last cell must publish the ledger"
+
+
+BOOKKEEPING = re.compile(r"\b(led\.(record|claim|at|publish)|rec\(|glue_md\(|glue_figure\(|glue\()")
+
+
+@pytest.mark.parametrize("path", NOTEBOOKS, ids=lambda p: p.name)
+def test_bookkeeping_cells_are_removed_from_the_page(path):
+    """Only teaching code is shown: a cell that records, glues or publishes is removed."""
+    shown = [i for i, cell in enumerate(jupytext.read(path).cells)
+             if cell.cell_type == "code" and BOOKKEEPING.search(cell.source)
+             and "remove-cell" not in cell.metadata.get("tags", [])]
+    assert not shown, f"{path.name}: bookkeeping cells {shown} are not tagged remove-cell"
+
+
+LATEX_MARKUP = re.compile(r"\\\\?begin\{[bp]?matrix\}|\\\\?frac")
+
+
+@pytest.mark.parametrize("path", NOTEBOOKS, ids=lambda p: p.name)
+def test_chapters_build_latex_with_the_shared_helpers(path):
+    """No chapter defines its own LaTeX formatter: course.book.mdmath is the one set."""
+    local = []
+    for i, cell in enumerate(jupytext.read(path).cells):
+        if cell.cell_type != "code":
+            continue
+        try:
+            tree = ast.parse(cell.source)
+        except SyntaxError:
+            continue
+        for node in ast.walk(tree):
+            body = None
+            if isinstance(node, ast.Assign) and isinstance(node.value, ast.Lambda):
+                body = node.value
+            elif isinstance(node, ast.FunctionDef):
+                body = node
+            if body is not None and LATEX_MARKUP.search(ast.unparse(body)):
+                local.append(f"cell {i}: {ast.unparse(node).splitlines()[0][:60]}")
+    assert not local, f"{path.name} defines LaTeX helpers locally: {local}"
