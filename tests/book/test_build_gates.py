@@ -1,4 +1,6 @@
-"""The book build fails on a failing cell, stray stderr, a missing glue key, or a false claim.
+"""The book build fails on a failing cell, stray stderr, a missing glue key, or a false claim;
+and the apparatus the chapters use (numbered equations, figure references, citations,
+exercises) renders.
 
 Each case builds a one-page book with the course's own _config.yml and the
 same flags as `make book` (-W -n --keep-going), and checks the exit status.
@@ -35,10 +37,52 @@ LEDGER = ("```{code-cell} ipython3\nfrom course.book.ledger import Ledger\n"
           "led.claim('nis_mean', VALUE, '<', 1.0, says='correlated noise pulls NIS below m')\n"
           "led.publish()\n```\n\nMean NIS {glue:text}`nis_mean:.2f`.\n")
 
+# The apparatus a chapter uses, as DEVELOPING.md shows it: a labelled display equation
+# referenced with {eq}, a {math} block with a label, a named figure referenced with
+# {numref}, a citation, an exercise with its solution in a dropdown.
+APPARATUS = """
+$$
+S = H P H^\\mathsf{T} + R
+$$ (eq-gate-s)
+
+```{math}
+:label: eq-gate-nis
+\\mathrm{NIS} = y^\\mathsf{T} S^{-1} y
+```
+
+By {eq}`eq-gate-s` and {eq}`eq-gate-nis`, as {numref}`fig-gate-dot` shows {cite:p}`kalman1960`.
+
+```{figure} dot.png
+:name: fig-gate-dot
+
+A single dot.
+```
+
+```{exercise} A gate exercise
+:label: ex-gate
+
+Compute it.
+```
+
+```{solution} ex-gate
+:class: dropdown
+
+It is computed.
+```
+
+```{bibliography}
+```
+"""
+# a 1 x 1 PNG for the figure
+DOT = bytes.fromhex("89504e470d0a1a0a0000000d4948445200000001000000010806000000"
+                    "1f15c4890000000d49444154789c6360606060000000050001a5f645400000"
+                    "000049454e44ae426082")
+
 CASES = {
-    # a glued number and a claim that holds: the build passes
+    # a glued number, a claim that holds and the apparatus: the build passes
     "good": ("```{code-cell} ipython3\nfrom myst_nb import glue\nglue('x', 2.0, display=False)\n"
-             "```\n\nx is {glue:text}`x:.1f`.\n\n" + LEDGER.replace("VALUE", "0.42"), None),
+             "```\n\nx is {glue:text}`x:.1f`.\n\n" + LEDGER.replace("VALUE", "0.42") + APPARATUS,
+             None),
     "failing_cell": ("```{code-cell} ipython3\nraise RuntimeError('boom')\n```\n",
                      "Executing notebook failed"),
     "stderr_output": ("```{code-cell} ipython3\nimport warnings\n"
@@ -59,6 +103,7 @@ def _build(tmp_path: Path, body: str) -> subprocess.CompletedProcess:
     shutil.copy(ROOT / "book" / "references.bib", book / "book" / "references.bib")
     (book / "_toc.yml").write_text("format: jb-book\nroot: page\n")
     (book / "page.md").write_text(HEADER + body)
+    (book / "dot.png").write_bytes(DOT)
     jb = Path(sys.executable).parent / "jb"
     return subprocess.run([str(jb), "build", str(book), "-W", "-n", "--keep-going"],
                           capture_output=True, text=True, timeout=600)
@@ -74,3 +119,10 @@ def test_build_gate(tmp_path, case):
         assert reason in proc.stdout + proc.stderr, f"{case}: failed, but not because of it"
     else:
         assert proc.returncode == 0, proc.stdout[-3000:] + proc.stderr[-3000:]
+        html = (tmp_path / "book" / "_build" / "html" / "page.html").read_text()
+        for needle in ('id="equation-eq-gate-s"', 'id="equation-eq-gate-nis"',
+                       'href="#equation-eq-gate-s"', "(1)", "(2)",   # numbered, referenced
+                       'href="#fig-gate-dot"', "Fig. 1",             # {numref}
+                       'class="solution dropdown',                   # hidden solution
+                       "Kalman"):                                    # the citation
+            assert needle in html, f"the good page lacks {needle!r}"

@@ -1,0 +1,75 @@
+"""Benchmarks of the book build: a clean build, a no-change rebuild, each chapter's execution.
+
+* **Clean build** -- ``_build/`` removed, the venv present, ``python -m
+  course.book.build`` as ``make book`` runs it (every notebook executed, on one
+  worker per core, then one Sphinx pass).  Anchor: the same run's notebooks
+  executed one after another (the sum of their execution times), which is
+  what a serial build spends before Sphinx starts.
+* **No-change rebuild** -- the same command again: every page from the cache.
+* **Each chapter** -- its execution time in the clean build (kernel start to
+  last cell), from ``_build/execution.json``.  Anchor: its share of the
+  serial sum.
+
+The clean build *replaces* ``_build/`` (with an equivalent one).  ``--quick``
+skips it and reports the no-change rebuild and the last recorded execution
+times.  Prints through ``bench/run.py`` (``make bench``); asserts nothing.
+Alone: ``.venv/bin/python bench/run.py --only book``.
+"""
+
+from __future__ import annotations
+
+import json
+import shutil
+import subprocess
+import sys
+import time
+
+from common import Row, fmt_seconds  # bench/run.py puts bench/ on the path
+
+from course.book.build import TIMES
+from course.paths import BUILD, ROOT
+
+CLEAN_GOAL = 45.0      # seconds, issue 9
+REBUILD_GOAL = 8.0
+
+
+def _build() -> float:
+    t0 = time.perf_counter()
+    proc = subprocess.run([sys.executable, "-m", "course.book.build"], cwd=ROOT,
+                          capture_output=True, text=True)
+    elapsed = time.perf_counter() - t0
+    if proc.returncode != 0:
+        raise RuntimeError("the book build failed:\n" + proc.stdout[-2000:] + proc.stderr[-2000:])
+    return elapsed
+
+
+def _times() -> dict[str, float]:
+    return json.loads(TIMES.read_text()) if TIMES.exists() else {}
+
+
+def rows(quick: bool = False) -> list[Row]:
+    out = []
+    clean = None
+    if not quick:
+        shutil.rmtree(BUILD, ignore_errors=True)
+        clean = _build()
+        serial = sum(_times().values())
+        out.append(Row(figure="clean make book (venv present, _build removed)",
+                       now=fmt_seconds(clean), goal=f"<= {CLEAN_GOAL:.0f} s",
+                       anchor=f"the notebooks one after another: {fmt_seconds(serial)} "
+                              "of execution alone",
+                       met=clean <= CLEAN_GOAL))
+    rebuild = _build()
+    out.append(Row(figure="no-change rebuild (every page from the cache)",
+                   now=fmt_seconds(rebuild), goal=f"<= {REBUILD_GOAL:.0f} s",
+                   anchor=(f"clean build in the same run: {fmt_seconds(clean)}" if clean
+                           else "clean build not run (--quick)"),
+                   met=rebuild <= REBUILD_GOAL))
+    times = _times()
+    serial = sum(times.values()) or 1.0
+    for page, seconds in sorted(times.items(), key=lambda kv: -kv[1]):
+        out.append(Row(figure=f"execute {page}", now=fmt_seconds(seconds), goal="-",
+                       anchor=f"{100 * seconds / serial:.0f} % of the serial execution "
+                              f"({fmt_seconds(serial)})" + ("" if clean else ", last build"),
+                       met=None))
+    return out
