@@ -1,4 +1,5 @@
-"""The worked examples in the reference packages' docstrings run and hold."""
+"""The worked examples in the docstrings of the reference packages and the course's own
+machinery run and hold."""
 
 import doctest
 import importlib
@@ -6,7 +7,10 @@ import pkgutil
 
 import pytest
 
-MODULES = ["nis_lab", "wls_lab", "irls_lab"]
+LABS = ["nis_lab", "wls_lab", "irls_lab"]
+# course modules whose docstrings carry examples (the book machinery, numerics, checks)
+COURSE = ["course.book.ledger", "course.book.mdmath", "course.validate", "course.timing",
+          "course.numerics.random_walk", "course.numerics.propagation"]
 
 
 def _modules(name):
@@ -17,11 +21,12 @@ def _modules(name):
         yield importlib.import_module(f"{name}.{info.name}")
 
 
-@pytest.mark.parametrize("name", MODULES)
+@pytest.mark.parametrize("name", LABS + COURSE)
 def test_docstring_examples(name):
     attempted = failed = 0
     for module in _modules(name):
-        result = doctest.testmod(module, optionflags=doctest.ELLIPSIS | doctest.NORMALIZE_WHITESPACE)
+        result = doctest.testmod(module,
+                                 optionflags=doctest.ELLIPSIS | doctest.NORMALIZE_WHITESPACE)
         attempted += result.attempted
         failed += result.failed
     assert attempted > 0, f"{name} has no docstring examples"
