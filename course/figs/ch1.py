@@ -6,8 +6,8 @@ import math
 
 import numpy as np
 
-from course.numerics import propagation as pr
 from course.book.figures import register
+from course.numerics import propagation as pr
 from course.plots import BAD, CLAIM, GOOD, GREY, TRUTH, ellipse_xy, new_figure
 
 SAMPLES = np.array([[2, 3], [4, 7], [6, 7], [8, 11], [10, 12]], dtype=float)
@@ -31,7 +31,8 @@ def samples_ellipse():
     ax.set_aspect("equal")
     ax.set_xlabel("x (m)")
     ax.set_ylabel("y (m)")
-    ax.set_title(f"semi-axes {axes[0]:.3f} m and {axes[1]:.3f} m, major axis at {math.degrees(angle):.1f}°")
+    ax.set_title(f"semi-axes {axes[0]:.3f} m and {axes[1]:.3f} m, "
+                 f"major axis at {math.degrees(angle):.1f}°")
     ax.legend(loc="upper left")
     return fig
 
@@ -61,8 +62,10 @@ def chi2_ellipses():
 
 def _bench_panel(ax, res, show_legend=False):
     cloud = np.asarray(res["cloud"])
-    ax.scatter(cloud[:, 0], cloud[:, 1], s=3, color=TRUTH, alpha=0.5, lw=0, label="samples (exact map)")
-    ax.plot(res["ellipse"]["x"], res["ellipse"]["y"], color=CLAIM, lw=1.6, label="linearised 95 % ellipse")
+    ax.scatter(cloud[:, 0], cloud[:, 1], s=3, color=TRUTH, alpha=0.5, lw=0,
+               label="samples (exact map)")
+    ax.plot(res["ellipse"]["x"], res["ellipse"]["y"], color=CLAIM, lw=1.6,
+            label="linearised 95 % ellipse")
     ax.plot(*res["mean_linear"], "o", color=CLAIM, ms=5, label="linearised mean")
     ax.plot(*res["mean_exact"], "x", color=BAD, ms=7, mew=2, label="exact mean")
     ax.plot([0], [0], "s", color="k", ms=4)
@@ -75,10 +78,10 @@ def _bench_panel(ax, res, show_legend=False):
 
 @register("ch1-bench")
 def bench():
-    """The Propagation Bench at the lesson's settings: r = 10 m, 0.10 m, bearing sigma 2, 10, 25 degrees."""
+    """The Propagation Bench at the lesson's settings: r = 10 m, 0.10 m, bearing 2, 10, 25°."""
     from course.sims import propagation_bench as pb
     fig, axes = new_figure(ncols=3, width=10.5, height=3.8)
-    for ax, s in zip(axes, (2.0, 10.0, 25.0)):
+    for ax, s in zip(axes, (2.0, 10.0, 25.0), strict=True):
         _bench_panel(ax, pb.run(sigma_bearing_deg=s, seed=0), show_legend=(s == 25.0))
         ax.set_xlabel("x (m)")
     axes[0].set_ylabel("y (m)")
@@ -87,15 +90,17 @@ def bench():
 
 @register("ch1-banana")
 def banana():
-    """Where linearisation stops: 25 degrees of bearing noise, 20,000 samples, the arc and the ellipse."""
+    """Where linearisation stops: 25° of bearing noise, 20,000 samples, the arc and the ellipse."""
     from course.sims import propagation_bench as pb
     res = pb.run(sigma_bearing_deg=25.0, n=20_000, seed=1)
     fig, ax = new_figure(width=5.6, height=4.6)
     cloud = np.asarray(res["cloud"])
-    ax.scatter(cloud[:, 0], cloud[:, 1], s=1.5, color=TRUTH, alpha=0.25, lw=0, label="20,000 samples")
+    ax.scatter(cloud[:, 0], cloud[:, 1], s=1.5, color=TRUTH, alpha=0.25, lw=0,
+               label="20,000 samples")
     t = np.linspace(math.radians(30 - 75), math.radians(30 + 75), 200)
     ax.plot(10 * np.cos(t), 10 * np.sin(t), color=GREY, lw=0.8, ls=":", label="the arc r = 10 m")
-    ax.plot(res["ellipse"]["x"], res["ellipse"]["y"], color=CLAIM, lw=1.8, label="linearised 95 % ellipse")
+    ax.plot(res["ellipse"]["x"], res["ellipse"]["y"], color=CLAIM, lw=1.8,
+            label="linearised 95 % ellipse")
     ax.plot(*res["mean_linear"], "o", color=CLAIM, ms=6, label="linearised mean")
     ax.plot(*res["mean_exact"], "x", color=BAD, ms=8, mew=2, label="exact mean")
     ax.plot([0], [0], "s", color="k", ms=4, label="sensor")
@@ -146,17 +151,23 @@ def joseph():
     ax1.semilogy(steps, ref["min_eig"], color=GREY, lw=3, alpha=0.5, label="float64 reference")
     ax1.semilogy(steps, jos["min_eig"], color=GOOD, label="Joseph, float32")
     nv = np.asarray(naive["min_eig"])
-    ax1.semilogy(np.arange(1, nv.size + 1)[nv > 0], nv[nv > 0], "o", color=BAD, label="naive, float32 (positive)")
+    ax1.semilogy(np.arange(1, nv.size + 1)[nv > 0], nv[nv > 0], "o", color=BAD,
+                 label="naive, float32 (positive)")
     for i in np.flatnonzero(nv <= 0):
         ax1.axvline(i + 1, color=BAD, ls="--", lw=1)
     ax1.set_xlabel("update")
     ax1.set_ylabel("smallest eigenvalue of P")
     ax1.set_xscale("log")
     ax1.legend(fontsize=7.5)
-    ax1.set_title(f"naive: eigenvalue ≤ 0 at update(s) {', '.join(str(i + 1) for i in np.flatnonzero(nv <= 0))}; "
-                  f"stops at {naive['crashed_at'] + 1}" if naive["crashed_at"] is not None else "naive")
-    ax2.plot(np.arange(1, len(naive["asym"]) + 1), naive["asym"], "o-", color=BAD, label="naive, float32")
-    ax2.axhline(1e-16, color=GOOD, ls="--", label="Joseph, float32: exactly 0 at every update\n(symmetrised; line drawn at 1e-16)")
+    bad_updates = ", ".join(str(i + 1) for i in np.flatnonzero(nv <= 0))
+    ax1.set_title(f"naive: eigenvalue ≤ 0 at update(s) {bad_updates}; "
+                  f"stops at {naive['crashed_at'] + 1}" if naive["crashed_at"] is not None
+                  else "naive")
+    ax2.plot(np.arange(1, len(naive["asym"]) + 1), naive["asym"], "o-", color=BAD,
+             label="naive, float32")
+    ax2.axhline(1e-16, color=GOOD, ls="--",
+                label="Joseph, float32: exactly 0 at every update\n"
+                      "(symmetrised; line drawn at 1e-16)")
     ax2.set_yscale("log")
     ax2.set_xscale("log")
     ax2.set_xlabel("update")

@@ -20,7 +20,7 @@ def information_stack():
     for row, est in enumerate(("OLS", "WLS", "MAP")):
         res = ib.run(estimator=est)
         left = 0.0
-        for name, share, c in zip(res["names"], res["shares"], SOURCE_COLOURS):
+        for name, share, c in zip(res["names"], res["shares"], SOURCE_COLOURS, strict=True):
             if share > 0:
                 ax.barh(row, share, left=left, color=c, height=0.6,
                         label=name if row == 2 else None)
@@ -40,7 +40,7 @@ def information_stack():
 
 @register("ch2-line-fit")
 def line_fit():
-    """Worked example 2: the three-point line, fitted with equal weights and with the third point down-weighted."""
+    """Worked example 2: the three-point line, equal weights and the third point down-weighted."""
     from wls_lab import wls
     x = np.array([0.0, 1.0, 2.0])
     z = np.array([1.0, 3.0, 4.0])
@@ -49,11 +49,12 @@ def line_fit():
     th_w, _ = wls(H, z, R=1.0 / np.array([1.0, 1.0, 0.01]))
     fig, ax = new_figure(width=5.0, height=3.4)
     xx = np.linspace(-0.3, 2.3, 50)
-    ax.plot(xx, th_ols[0] + th_ols[1] * xx, color=BAD, label=f"equal weights: a = {th_ols[0]:.4f}, b = {th_ols[1]:.4f}")
+    ax.plot(xx, th_ols[0] + th_ols[1] * xx, color=BAD,
+            label=f"equal weights: a = {th_ols[0]:.4f}, b = {th_ols[1]:.4f}")
     ax.plot(xx, th_w[0] + th_w[1] * xx, color=GOOD, ls="--",
             label=f"w = (1, 1, 0.01): a = {th_w[0]:.4f}, b = {th_w[1]:.4f}")
     ax.scatter(x, z, color="k", zorder=3)
-    for xi, zi, yi in zip(x, z, th_ols[0] + th_ols[1] * x):
+    for xi, zi, yi in zip(x, z, th_ols[0] + th_ols[1] * x, strict=True):
         ax.plot([xi, xi], [zi, yi], color=GREY, lw=0.8)
     ax.set_xlabel("x")
     ax.set_ylabel("y")
@@ -63,7 +64,7 @@ def line_fit():
 
 @register("ch2-projection")
 def projection():
-    """Two measurements of one scalar: OLS projects orthogonally, WLS orthogonally in the R^-1 inner product."""
+    """Two measurements of one scalar: OLS projects orthogonally, WLS in the R^-1 inner product."""
     from wls_lab import wls
     z = np.array([3.0, 1.0])
     H = np.array([[1.0], [1.0]])
@@ -77,9 +78,11 @@ def projection():
     ax.plot(*z, "ko")
     ax.text(z[0] + 0.08, z[1], "z", fontsize=10)
     ax.plot(*p_ols, "o", color=BAD)
-    ax.plot([z[0], p_ols[0]], [z[1], p_ols[1]], color=BAD, label=f"OLS: x̂ = {x_ols[0]:.3f} (residual orthogonal)")
+    ax.plot([z[0], p_ols[0]], [z[1], p_ols[1]], color=BAD,
+            label=f"OLS: x̂ = {x_ols[0]:.3f} (residual orthogonal)")
     ax.plot(*p_wls, "o", color=GOOD)
-    ax.plot([z[0], p_wls[0]], [z[1], p_wls[1]], color=GOOD, label=f"WLS: x̂ = {x_wls[0]:.3f} (orthogonal in the R⁻¹ metric)")
+    ax.plot([z[0], p_wls[0]], [z[1], p_wls[1]], color=GOOD,
+            label=f"WLS: x̂ = {x_wls[0]:.3f} (orthogonal in the R⁻¹ metric)")
     d2 = float((z - p_wls) @ np.linalg.solve(R, z - p_wls))
     ax.plot(*ellipse_xy(R, centre=z, k=math.sqrt(d2)), color=CLAIM, ls=":",
             label="contour of R around z, tangent at the WLS point")
@@ -97,9 +100,9 @@ def conditioning():
     """Certified digits kept on NIST Longley and Wampler1 by three solvers in two precisions."""
     from course.numerics import strd
     fig, axes = new_figure(ncols=2, width=9.0, height=3.2, sharey=True)
-    for ax, name in zip(axes, ("Longley", "Wampler1")):
+    for ax, name in zip(axes, ("Longley", "Wampler1"), strict=True):
         d = strd.load(name)
-        for i, (sname, fn) in enumerate(strd.SOLVERS.items()):
+        for i, fn in enumerate(strd.SOLVERS.values()):
             for j, (dt, c) in enumerate(((np.float64, CLAIM), (np.float32, TRUTH))):
                 v = strd.digits_kept(fn(d["H"], d["z"], dt), d["theta_cert"])
                 ax.bar(i + 0.38 * (j - 0.5), v, width=0.36, color=c,

@@ -6,8 +6,8 @@ very precise sensor, started from a vague prior.  Each step predicts
 (``F P F^T + Q``) and updates with the optimal gain; only the covariance
 update differs:
 
-``"naive"``   ``(I - K H) P``                      (:func:`course.numerics.propagation.update_naive`)
-``"joseph"``  ``(I-KH) P (I-KH)^T + K R K^T``      (:func:`course.numerics.propagation.update_joseph`)
+``"naive"``   ``(I - K H) P``                    (``course.numerics.propagation.update_naive``)
+``"joseph"``  ``(I-KH) P (I-KH)^T + K R K^T``    (``course.numerics.propagation.update_joseph``)
 
 Everything runs in ``dtype`` (float32 is what an embedded filter uses).
 The covariance does not depend on the data, so no measurements are drawn:
@@ -81,4 +81,5 @@ def run(form: str = "naive", dtype: str = "float32", steps: int = 400, dt: float
     return {"form": form, "dtype": dt_.name, "steps": steps, "dt": dt, "p0": p0, "r": r, "q": q,
             "min_eig": min_eig, "asym": asym, "n_bad": len(bad),
             "first_bad": bad[0] if bad else None, "cholesky_fails": chol_fail,
-            "crashed_at": crashed, "max_asym": float(max(asym)), "final_P": P.astype(np.float64).tolist()}
+            "crashed_at": crashed, "max_asym": float(max(asym)),
+            "final_P": P.astype(np.float64).tolist()}

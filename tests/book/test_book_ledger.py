@@ -14,7 +14,8 @@ import pytest
 import yaml
 from audit import verdict_errors
 
-from course.paths import BOOK, HTML, ROOT
+from course.book.ledger import parse_printed
+from course.paths import HTML, ROOT
 
 GLUE_ROLE = re.compile(r"\{glue(?::text)?\}`([^`]+)`")
 
@@ -62,9 +63,15 @@ def test_each_verdict_follows_from_the_numbers(ledgers):
 
 def test_monte_carlo_tolerances_are_stated(ledgers):
     """A tolerance wider than the printed precision says where it comes from."""
+    unstated = []
     for cid, e in _entries(ledgers):
-        if e["tolerance_basis"] not in (None, "half a unit in the last printed digit", "log10"):
-            assert e["tolerance_basis"], e
+        if e["printed"] is None or e["tolerance"] is None or e["tolerance_basis"] == "log10":
+            continue
+        _, half_unit, _ = parse_printed(e["printed"])
+        if e["tolerance"] > half_unit * (1 + 1e-9) and e["tolerance_basis"] in (
+                None, "", "half a unit in the last printed digit"):
+            unstated.append(f"{cid}:{e['key']}")
+    assert not unstated, f"tolerances wider than the printed digits, with no reason: {unstated}"
 
 
 def _glue_keys(md_text):
@@ -96,4 +103,5 @@ def test_errata_page_lists_every_erratum(ledgers):
     for cid, e in _entries(ledgers):
         if e["status"] == "erratum":
             reason = re.sub(r"\s+", " ", e["note"]).replace("&", "&amp;").replace("<", "&lt;")
-            assert reason[:60].replace('"', "&quot;") in html or reason[:60] in html, (cid, e["key"])
+            assert reason[:60].replace('"', "&quot;") in html or reason[:60] in html, \
+                (cid, e["key"])

@@ -56,5 +56,5 @@ def test_no_computed_number_is_typed(path):
     for cell in nb.cells:
         if cell.cell_type == "markdown":
             typed += [n for n in prose_numbers(cell.source) if n not in allowed]
-    assert not typed, (f"{path.name} types numbers that are not declared inputs "
-                       f"(glue them, or list genuine inputs under course.inputs): {sorted(set(typed))}")
+    assert not typed, (f"{path.name} types numbers that are not declared inputs (glue them, "
+                       f"or list genuine inputs under course.inputs): {sorted(set(typed))}")

@@ -1,4 +1,5 @@
-"""The committed StRD files reproduce their certified values; the solvers are the labs' in float64."""
+"""The committed StRD files reproduce their certified values; the solvers are the labs'
+in float64."""
 
 from __future__ import annotations
 

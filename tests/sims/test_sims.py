@@ -28,15 +28,17 @@ def test_linearised_mean_and_ellipse_do_not_depend_on_the_seed():
 def test_exact_shift_grows_with_bearing_noise_and_is_range_times_shrinkage():
     res = pb.sweep([1.0, 2.0, 5.0, 10.0, 25.0, 40.0])
     shifts = [r["shift_exact"] for r in res]
-    assert all(x < y for x, y in zip(shifts, shifts[1:]))
+    assert all(x < y for x, y in zip(shifts, shifts[1:], strict=False))
     for r in res:
         sb = math.radians(r["sigma_bearing_deg"])
-        assert math.isclose(r["shift_exact"], r["r_range"] * (1 - math.exp(-sb * sb / 2)), rel_tol=1e-12)
+        assert math.isclose(r["shift_exact"], r["r_range"] * (1 - math.exp(-sb * sb / 2)),
+                            rel_tol=1e-12)
 
 
 def test_shift_over_cross_range_sigma_does_not_depend_on_range():
     """(r (1 - e^{-s^2/2})) / (r s) depends on s only: coarse bearing, not long range, breaks it."""
-    vals = [pb.run(r_range=r, sigma_bearing_deg=5.0, n=2)["shift_over_cross"] for r in (2.0, 10.0, 60.0)]
+    vals = [pb.run(r_range=r, sigma_bearing_deg=5.0, n=2)["shift_over_cross"]
+            for r in (2.0, 10.0, 60.0)]
     assert max(vals) - min(vals) < 1e-12
 
 
@@ -53,7 +55,8 @@ def test_large_noise_cloud_escapes_the_ellipse():
 def test_trace_ratio_exact_is_below_one_and_tends_to_one():
     res = pb.sweep([0.1, 10.0, 25.0], n=2)
     assert abs(res[0]["trace_ratio_exact"] - 1) < 1e-4
-    assert res[1]["trace_ratio_exact"] < 1 and res[2]["trace_ratio_exact"] < res[1]["trace_ratio_exact"]
+    assert res[1]["trace_ratio_exact"] < 1
+    assert res[2]["trace_ratio_exact"] < res[1]["trace_ratio_exact"]
 
 
 @pytest.mark.parametrize("bad", [dict(r_range=0.0), dict(sigma_range=-1.0),
@@ -81,10 +84,12 @@ def test_wls_is_the_information_weighted_mean():
     for s in (0.1, 0.3, 1.0):
         w = np.array([1 / 0.01, 1 / 0.01, 1 / s ** 2])
         r = ib.run(s, estimator="WLS")
-        assert math.isclose(r["estimate"], float(w @ np.array(ib.READINGS) / w.sum()), rel_tol=1e-12)
+        assert math.isclose(r["estimate"], float(w @ np.array(ib.READINGS) / w.sum()),
+                            rel_tol=1e-12)
         assert math.isclose(r["sigma"], 1 / math.sqrt(w.sum()), rel_tol=1e-12)
     # equal sigmas: WLS is OLS
-    assert math.isclose(ib.run(0.1, estimator="WLS")["estimate"], sum(ib.READINGS) / 3, rel_tol=1e-12)
+    assert math.isclose(ib.run(0.1, estimator="WLS")["estimate"], sum(ib.READINGS) / 3,
+                        rel_tol=1e-12)
 
 
 def test_map_sigma_below_every_source_and_prior_share():
