@@ -46,6 +46,7 @@ sphinx:
   extra_extensions:
     - course.book.sphinxext
     - sphinx_exercise                 # {exercise} / {solution} with solutions in dropdowns
+    - course.book.simsext            # the simulations' loader and front ends
   config:
     bibtex_reference_style: author_year
     bibtex_default_style: plain

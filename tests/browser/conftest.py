@@ -1,3 +1,8 @@
-"""Fixtures for the browser tests (Playwright driving Debian's Chromium); see browsing.py."""
+"""Fixtures for the browser tests (Playwright driving Debian's Chromium).
+
+The shared machinery (served site, browser, watched pages) is in browsing.py; the
+simulations' DOM-contract harness in simharness.py builds on it.
+"""
 
 from browsing import browser, site_url, watched  # noqa: F401
+from simharness import sim_page  # noqa: F401
