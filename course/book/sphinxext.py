@@ -202,7 +202,9 @@ def _note(e) -> str:
 
 
 def _table(header, rows, widths):
-    table = nodes.table(classes=["ledger-table"])
+    # colwidths-given: the HTML writer emits the widths, which the fixed layout of
+    # course.css honours (long keys wrap inside their column instead of widening it)
+    table = nodes.table(classes=["ledger-table", "colwidths-given"])
     group = nodes.tgroup(cols=len(header))
     table += group
     for w in widths:

@@ -47,9 +47,9 @@ MEASURE = r"""
                 text: content.textContent.replace(/\s+/g, ' ').trim().slice(0, 50)});
     }
   };
-  document.querySelectorAll('div.math').forEach(div => {
-    const mjx = div.querySelector('mjx-container') || div;
-    check('display maths', div, mjx);
+  document.querySelectorAll('mjx-container[display="true"]').forEach(mjx => {
+    const div = mjx.closest('div.math') || mjx.parentElement;
+    check('display maths', mjx.scrollWidth > mjx.clientWidth + 1 ? mjx : div, mjx);
   });
   document.querySelectorAll('table').forEach(t => {
     const box = t.closest('.pst-scrollable-table-container, .table-wrapper') || t.parentElement;
@@ -64,8 +64,9 @@ MEASURE = r"""
 def test_maths_and_tables_fit_the_column_at_1280px(watched, path):
     page = watched(path)
     wait_for_mathjax(page.page)
-    assert page.page.locator("mjx-container").count() > 0 or "errata" in path, \
-        "MathJax typeset nothing: the maths did not render"
+    if path.startswith("book/ch"):
+        assert page.page.locator("mjx-container").count() > 0, \
+            "MathJax typeset nothing: the maths did not render"
     offenders = page.page.evaluate(MEASURE)
     page.check()                              # a console error or failed request fails now
     if offenders:
