@@ -42,6 +42,9 @@ from course.paths import BUILD, HTML, LEDGER_DIR, ROOT
 DEPENDENCIES = ("course", "labsolutions", "drills", "requirements.lock", "_config.yml")
 CACHE = BUILD / ".jupyter_cache"
 TIMES = BUILD / "execution.json"
+# The page sources the cache answered last time; when none has changed (and the cache
+# is still there) the executor is skipped without even importing jupyter-cache.
+SOURCES = BUILD / ".executed-sources.json"
 # What the chapters' kernels inherit: a headless backend, a fixed hash seed and
 # one BLAS thread per kernel (the kernels already run side by side).
 KERNEL_ENV = {"MPLBACKEND": "Agg", "PYTHONHASHSEED": "0", "OMP_NUM_THREADS": "1",
@@ -73,8 +76,10 @@ def invalidate_stale_cache(root: Path = ROOT, build: Path = BUILD) -> bool:
         # Sphinx keeps its own record of which pages are up to date (.doctrees);
         # a page whose source did not change is not re-read, so its notebook is
         # not re-executed.  Forget all three, or the stale numbers survive.
-        for name in (".jupyter_cache", ".doctrees", "jupyter_execute", "ledger"):
-            shutil.rmtree(build / name, ignore_errors=True)
+        for name in (".jupyter_cache", ".doctrees", "jupyter_execute", "ledger",
+                     ".executed-sources.json"):
+            path = build / name
+            path.unlink() if path.is_file() else shutil.rmtree(path, ignore_errors=True)
     build.mkdir(exist_ok=True)
     stamp.write_text(current + "\n")
     return stale
@@ -125,11 +130,16 @@ def _execute(path: str, timeout: int) -> tuple[str, object, float, str | None]:
 
 
 def execute_pages(pages: list[Path], jobs: int, timeout: int = 600,
-                  cache_path: Path = CACHE) -> dict[str, float]:
+                  cache_path: Path = CACHE, sources_path: Path | None = None) -> dict[str, float]:
     """Execute the pages the cache cannot answer, ``jobs`` at a time; cache the results.
 
     Returns the execution time of every page executed here, in seconds.
     """
+    sources_path = sources_path or SOURCES
+    sources = {str(p): hashlib.sha256(p.read_bytes()).hexdigest() for p in pages}
+    if (cache_path.exists() and sources_path.exists()
+            and json.loads(sources_path.read_text()) == sources):
+        return {}                      # nothing changed since every page was last executed
     from jupyter_cache import get_cache
     from jupyter_cache.base import CacheBundleIn
 
@@ -143,9 +153,10 @@ def execute_pages(pages: list[Path], jobs: int, timeout: int = 600,
         else:
             known[str(page)] = record.data.get("execution_seconds") or 0.0
     if not todo:
+        sources_path.write_text(json.dumps(sources, indent=1, sort_keys=True) + "\n")
         return {}
     previous = json.loads(TIMES.read_text()) if TIMES.exists() else {}
-    todo.sort(key=lambda p: previous.get(str(p.relative_to(ROOT)), p.stat().st_size / 1e4),
+    todo.sort(key=lambda p: previous.get(_rel(p), p.stat().st_size / 1e4),
               reverse=True)                                   # longest first
     print(f"[book] executing {len(todo)} notebook(s) on {jobs} worker(s)", flush=True)
     os.environ.update(KERNEL_ENV)
@@ -154,7 +165,7 @@ def execute_pages(pages: list[Path], jobs: int, timeout: int = 600,
         futures = [pool.submit(_execute, str(p), timeout) for p in todo]
         for fut in as_completed(futures):
             path, nb, seconds, error = fut.result()
-            rel = str(Path(path).relative_to(ROOT))
+            rel = _rel(Path(path))
             if error:
                 # leave it uncached: the Sphinx pass runs it again and reports it
                 print(f"[book] {rel} FAILED after {seconds:.1f} s (reported below)", flush=True)
@@ -163,7 +174,16 @@ def execute_pages(pages: list[Path], jobs: int, timeout: int = 600,
             cache.cache_notebook_bundle(bundle, check_validity=False, overwrite=True)
             times[rel] = seconds
             print(f"[book] {rel} executed in {seconds:.1f} s", flush=True)
+    if len(times) == len(todo):                   # every page is in the cache now
+        sources_path.write_text(json.dumps(sources, indent=1, sort_keys=True) + "\n")
     return times
+
+
+def _rel(path: Path) -> str:
+    try:
+        return str(path.relative_to(ROOT))
+    except ValueError:
+        return str(path)
 
 
 def _default_jobs() -> int:

@@ -9,6 +9,7 @@ from course.book.build import (
     CACHE,
     DEPENDENCIES,
     code_hash,
+    execute_pages,
     invalidate_stale_cache,
     notebook_pages,
     read_notebook,
@@ -81,3 +82,37 @@ def test_the_parallel_executor_and_myst_nb_share_cache_keys():
         except KeyError:
             missing.append(page.name)
     assert not missing, f"pages the build's cache cannot answer: {missing}"
+
+
+PAGE = """---
+jupytext:
+  text_representation:
+    extension: .md
+    format_name: myst
+kernelspec:
+  display_name: Python 3
+  language: python
+  name: python3
+---
+
+# A page
+
+```{code-cell} ipython3
+print(6 * 7)
+```
+"""
+
+
+@pytest.mark.slow
+def test_the_executor_runs_a_page_once_and_then_skips_it_until_it_changes(tmp_path):
+    page = tmp_path / "page.md"
+    page.write_text(PAGE)
+    cache, sources = tmp_path / "cache", tmp_path / "sources.json"
+    first = execute_pages([page], jobs=1, cache_path=cache, sources_path=sources)
+    assert list(first) == [str(page)]                          # executed and cached
+    assert execute_pages([page], jobs=1, cache_path=cache, sources_path=sources) == {}
+    page.write_text(PAGE + "\nA new paragraph; the code is the same.\n")
+    assert execute_pages([page], jobs=1, cache_path=cache, sources_path=sources) == {}
+    page.write_text(PAGE.replace("6 * 7", "6 * 9"))            # new code: executed again
+    assert list(execute_pages([page], jobs=1, cache_path=cache, sources_path=sources)) == \
+        [str(page)]
