@@ -10,5 +10,6 @@ The estimation code a lab asks for lives in the reference lab packages
 ``course.numerics``  chapter-only numerics (no lab asks for them)
 ``course.labs``      lab tooling: the lab registry and the stub generator
 ``course.timing``    the one timing helper (fastest of several runs)
+``course.validate``  one input check per idea (counts, positive reals, ranges, symmetry)
 ``course.paths``     where things are
 """

@@ -27,9 +27,10 @@ DEFAULT_DRAW = 0
 def lying_filter():
     """The opening plot: a 2 cm claim against an error that walks to 40 cm.
 
-    Drawn from the meter's model with the process noise under-modelled by a
-    factor of 400 in variance, scaled to centimetres: the filter's own
-    sigma settles while the error wanders.
+    The meter's model and filter (a random walk observed directly,
+    :func:`course.numerics.random_walk.random_walk_filter`) with the process
+    noise under-modelled by a factor of 400 in variance, in centimetres: the
+    filter's own sigma settles while the error wanders.
     """
     rng = np.random.default_rng(11)
     K = 600
