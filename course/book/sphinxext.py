@@ -258,7 +258,7 @@ def _render(app, doctree, docname):
                          "\u2014" if e["tolerance"] is None else f"{e['tolerance']:.3g}",
                          e["status"], _note(e)] for e in entries]
                 out += [_table(["Key", "Quantity", "Printed", "Computed", "Tolerance",
-                                "Status", "Note"], rows, [14, 24, 9, 11, 8, 8, 26])]
+                                "Status", "Note"], rows, [14, 20, 10, 12, 11, 9, 24])]
         if not out:
             out = [nodes.paragraph(text="No entries.")]
         node.replace_self(out)
