@@ -2,8 +2,9 @@
 and the apparatus the chapters use (numbered equations, figure references, citations,
 exercises) renders.
 
-Each case builds a one-page book with the course's own _config.yml and the
-same flags as `make book` (-W -n --keep-going), and checks the exit status.
+Each case builds a small book with the course's own _config.yml and the same
+flags as `make book` (-W -n --keep-going), and checks the exit status and the
+warning that explains it.
 """
 
 from __future__ import annotations
@@ -95,14 +96,20 @@ CASES = {
 }
 
 
-def _build(tmp_path: Path, body: str) -> subprocess.CompletedProcess:
+def _build(tmp_path: Path, pages: dict[str, str]) -> subprocess.CompletedProcess:
+    """Build a book of ``pages`` (name -> body; the first is the root) as `make book` does."""
     book = tmp_path / "book"
     book.mkdir()
     shutil.copy(ROOT / "_config.yml", book / "_config.yml")
     (book / "book").mkdir()                              # the config names the bibliography
     shutil.copy(ROOT / "book" / "references.bib", book / "book" / "references.bib")
-    (book / "_toc.yml").write_text("format: jb-book\nroot: page\n")
-    (book / "page.md").write_text(HEADER + body)
+    names = list(pages)
+    toc = f"format: jb-book\nroot: {names[0]}\n"
+    if names[1:]:
+        toc += "chapters:\n" + "".join(f"  - file: {n}\n" for n in names[1:])
+    (book / "_toc.yml").write_text(toc)
+    for name, body in pages.items():
+        (book / f"{name}.md").write_text(HEADER + body)
     (book / "dot.png").write_bytes(DOT)
     jb = Path(sys.executable).parent / "jb"
     return subprocess.run([str(jb), "build", str(book), "-W", "-n", "--keep-going"],
@@ -110,19 +117,39 @@ def _build(tmp_path: Path, body: str) -> subprocess.CompletedProcess:
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("case", list(CASES))
-def test_build_gate(tmp_path, case):
-    body, reason = CASES[case]
-    proc = _build(tmp_path, body)
-    if reason:
-        assert proc.returncode != 0, f"{case}: the build passed but must fail"
-        assert reason in proc.stdout + proc.stderr, f"{case}: failed, but not because of it"
-    else:
-        assert proc.returncode == 0, proc.stdout[-3000:] + proc.stderr[-3000:]
-        html = (tmp_path / "book" / "_build" / "html" / "page.html").read_text()
-        for needle in ('id="equation-eq-gate-s"', 'id="equation-eq-gate-nis"',
-                       'href="#equation-eq-gate-s"', "(1)", "(2)",   # numbered, referenced
-                       'href="#fig-gate-dot"', "Fig. 1",             # {numref}
-                       'class="solution dropdown',                   # hidden solution
-                       "Kalman"):                                    # the citation
-            assert needle in html, f"the good page lacks {needle!r}"
+def test_a_good_page_builds_and_shows_the_apparatus(tmp_path):
+    body, _ = CASES["good"]
+    proc = _build(tmp_path, {"page": body})
+    assert proc.returncode == 0, proc.stdout[-3000:] + proc.stderr[-3000:]
+    html = (tmp_path / "book" / "_build" / "html" / "page.html").read_text()
+    for needle in ('id="equation-eq-gate-s"', 'id="equation-eq-gate-nis"',
+                   'href="#equation-eq-gate-s"', "(1)", "(2)",   # numbered, referenced
+                   'href="#fig-gate-dot"', "Fig. 1",             # {numref}
+                   'class="solution dropdown',                   # hidden solution
+                   "Kalman"):                                    # the citation
+        assert needle in html, f"the good page lacks {needle!r}"
+
+
+def _fails_for(proc, case):
+    """The build failed, and a warning line names both the defect and its page."""
+    reason = CASES[case][1]
+    lines = [ln for ln in (proc.stdout + proc.stderr).splitlines() if reason in ln]
+    return proc.returncode != 0 and any(f"{case}.md" in ln for ln in lines)
+
+
+@pytest.mark.slow
+def test_a_failing_cell_fails_the_build(tmp_path):
+    # on its own: a failing cell stops the build (raise_on_error), hiding later warnings
+    proc = _build(tmp_path, {"failing_cell": CASES["failing_cell"][0]})
+    assert _fails_for(proc, "failing_cell"), proc.stdout[-3000:] + proc.stderr[-3000:]
+
+
+@pytest.mark.slow
+def test_each_silent_defect_fails_the_build(tmp_path):
+    """Stray stderr, a missing glue key and a false claim: one book, a page each (-W
+    --keep-going reports them all), each warning on its own page."""
+    cases = ["stderr_output", "missing_glue_key", "claim_fails"]
+    proc = _build(tmp_path, {"index": "Three pages, one defect each.\n"}
+                  | {case: CASES[case][0] for case in cases})
+    missed = [case for case in cases if not _fails_for(proc, case)]
+    assert not missed, f"not reported: {missed}\n" + proc.stdout[-3000:] + proc.stderr[-3000:]
