@@ -103,11 +103,32 @@ def toc_documents(root: Path = ROOT) -> list[Path]:
     return [root / f"{f}.md" for f in files if (root / f"{f}.md").exists()]
 
 
+def is_notebook_page(text: str) -> bool:
+    """myst-nb's test for a MyST notebook (``file_format: mystnb``, or a jupytext
+    header with ``format_name: myst``), without importing nbformat for it."""
+    lines = text.splitlines()
+    if not lines or not lines[0].startswith("---"):
+        return False
+    top = []
+    for line in lines[1:]:
+        if line.startswith(("---", "...")):
+            break
+        top.append(line)
+    try:
+        meta = yaml.safe_load("\n".join(top))
+    except yaml.YAMLError:
+        return False
+    if not isinstance(meta, dict):
+        return False
+    if meta.get("file_format") == "mystnb":
+        return True
+    fmt = ((meta.get("jupytext") or {}).get("text_representation") or {}).get("format_name")
+    return fmt == "myst"
+
+
 def notebook_pages(root: Path = ROOT) -> list[Path]:
     """The pages myst-nb treats as notebooks (MyST Markdown with a jupytext header)."""
-    from myst_nb.core.read import is_myst_markdown_notebook
-
-    return [p for p in toc_documents(root) if is_myst_markdown_notebook(p.read_text())]
+    return [p for p in toc_documents(root) if is_notebook_page(p.read_text())]
 
 
 def read_notebook(path: Path):

@@ -116,3 +116,18 @@ def test_the_executor_runs_a_page_once_and_then_skips_it_until_it_changes(tmp_pa
     page.write_text(PAGE.replace("6 * 7", "6 * 9"))            # new code: executed again
     assert list(execute_pages([page], jobs=1, cache_path=cache, sources_path=sources)) == \
         [str(page)]
+
+
+def test_the_notebook_test_agrees_with_myst_nb():
+    """Our quick test and myst-nb's own classify every page of the book the same way."""
+    from myst_nb.core.read import is_myst_markdown_notebook
+
+    from course.book.build import is_notebook_page
+
+    pages = sorted((ROOT / "book").rglob("*.md"))
+    assert [is_notebook_page(p.read_text()) for p in pages] == \
+        [is_myst_markdown_notebook(p.read_text()) for p in pages]
+    assert is_notebook_page("---\nfile_format: mystnb\n---\n# x\n")
+    assert not is_notebook_page("# no front matter\n")
+    assert not is_notebook_page("---\njupytext:\n  text_representation:\n"
+                                "    format_name: percent\n---\n")
