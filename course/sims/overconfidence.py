@@ -125,7 +125,7 @@ def _statistics(sim: _Simulation):
     S = np.broadcast_to(run_.S, (draws, N)).reshape(-1, 1, 1)
     values = nis(run_.y.reshape(-1, 1), S).reshape(draws, N)     # one batched whitening
     outside = np.mean(np.abs(x - run_.x_hat) > 3.0 * np.sqrt(run_.P), axis=1)
-    rho1 = np.array([whiteness(y)[0] for y in run_.y])
+    rho1 = np.array([whiteness(y).rho1 for y in run_.y])
     return values, values.mean(axis=1), outside, rho1
 
 
@@ -144,7 +144,7 @@ def run(q_ratio: float = 1.0, rho: float = 0.0, N: int = 50, seed: int = 0,
     x, run_ = sim.x, sim.run
     values, mean, outside, rho1 = _statistics(sim)
     mean, outside, rho1 = float(mean[0]), float(outside[0]), float(rho1[0])
-    thr = whiteness(run_.y[0])[1]
+    thr = whiteness(run_.y[0]).threshold
     lo, hi = nis_band_wh(N, 1)
     parts = []
     if mean > hi:

@@ -11,8 +11,9 @@ the answer deterministic: the same data always give the same start.
 from __future__ import annotations
 
 import numpy as np
+from numpy.typing import ArrayLike, NDArray
 
-from ._checks import as_line_data
+from ._checks import as_finite, as_line_data
 
 __all__ = ["line_design", "two_point_line", "lmeds_line"]
 
@@ -21,8 +22,11 @@ __all__ = ["line_design", "two_point_line", "lmeds_line"]
 _BLOCK = 1 << 20
 
 
-def line_design(x):
+def line_design(x: ArrayLike) -> NDArray[np.float64]:
     """Design matrix of the line ``z = a + b x``: rows ``(1, x_i)`` (given).
+
+    Every line fit of the lab uses it, so the parameters are always
+    ``theta = (a, b)``, intercept first.
 
     Parameters
     ----------
@@ -31,13 +35,13 @@ def line_design(x):
 
     Returns
     -------
-    H : ndarray, shape (N, 2), float64
+    ndarray, shape (N, 2), float64
         Column 0 multiplies the intercept ``a``, column 1 the slope ``b``.
 
     Raises
     ------
     ValueError
-        If ``x`` is not one-dimensional.
+        If ``x`` is not one-dimensional and finite.
 
     Examples
     --------
@@ -46,13 +50,11 @@ def line_design(x):
            [1., 1.],
            [1., 2.]])
     """
-    x = np.asarray(x, dtype=float)
-    if x.ndim != 1:
-        raise ValueError(f"x must have shape (N,); got {x.shape}")
+    x = as_finite(x, "x", (None,))
     return np.column_stack([np.ones_like(x), x])
 
 
-def two_point_line(x, z, i, j):
+def two_point_line(x: ArrayLike, z: ArrayLike, i: int, j: int) -> NDArray[np.float64]:
     """The exact line through points ``i`` and ``j``: ``theta = (a, b)``.
 
     The minimal sample of a line fit -- what RANSAC draws, and, aimed at an
@@ -68,7 +70,7 @@ def two_point_line(x, z, i, j):
 
     Returns
     -------
-    theta : ndarray, shape (2,), float64
+    ndarray, shape (2,), float64
         Intercept and slope.
 
     Raises
@@ -86,7 +88,7 @@ def two_point_line(x, z, i, j):
     x, z = as_line_data(x, z)
     N = x.size
     for name, k in (("i", i), ("j", j)):
-        if not (isinstance(k, (int, np.integer)) and 0 <= k < N):
+        if isinstance(k, bool) or not (isinstance(k, (int, np.integer)) and 0 <= k < N):
             raise ValueError(f"index {name} must be an integer in [0, {N}); got {k!r}")
     if x[i] == x[j]:
         raise ValueError(f"points {i} and {j} share x = {x[i]}: no line through them has a slope")
@@ -95,8 +97,8 @@ def two_point_line(x, z, i, j):
     ### END SOLUTION
 
 
-def lmeds_line(x, z):
-    """Least-median-of-squares line over all pairs of points (deterministic).
+def lmeds_line(x: ArrayLike, z: ArrayLike) -> NDArray[np.float64]:
+    """Fit the least-median-of-squares line over all pairs of points (deterministic).
 
     For every pair ``i < j`` with ``x[i] != x[j]`` the exact line through the
     two points is scored by the ``h``-th smallest squared residual over all N
@@ -112,7 +114,7 @@ def lmeds_line(x, z):
 
     Returns
     -------
-    theta : ndarray, shape (2,), float64
+    ndarray, shape (2,), float64
         Intercept and slope of the winning line.
 
     Raises
