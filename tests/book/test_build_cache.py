@@ -4,6 +4,7 @@ parallel executor fills it under the keys myst-nb reads."""
 import shutil
 
 import pytest
+from notebook_page import HEADER
 
 from course.book.build import (
     CACHE,
@@ -84,18 +85,7 @@ def test_the_parallel_executor_and_myst_nb_share_cache_keys():
     assert not missing, f"pages the build's cache cannot answer: {missing}"
 
 
-PAGE = """---
-jupytext:
-  text_representation:
-    extension: .md
-    format_name: myst
-kernelspec:
-  display_name: Python 3
-  language: python
-  name: python3
----
-
-# A page
+PAGE = HEADER + """# A page
 
 ```{code-cell} ipython3
 print(6 * 7)

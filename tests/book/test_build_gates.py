@@ -15,23 +15,11 @@ import sys
 from pathlib import Path
 
 import pytest
+from notebook_page import HEADER as NOTEBOOK_HEADER
 
 from course.paths import ROOT
 
-HEADER = """---
-jupytext:
-  text_representation:
-    extension: .md
-    format_name: myst
-kernelspec:
-  display_name: Python 3
-  language: python
-  name: python3
----
-
-# Gate test
-
-"""
+HEADER = NOTEBOOK_HEADER + "# Gate test\n\n"
 
 LEDGER = ("```{code-cell} ipython3\nfrom course.book.ledger import Ledger\n"
           "led = Ledger('gate', 'Gate')\n"

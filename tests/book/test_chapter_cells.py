@@ -12,6 +12,11 @@ from course.paths import ROOT
 
 NOTEBOOKS = [p for p in sorted((ROOT / "book").rglob("*.md"))
              if p.read_text().startswith("---\njupytext:")]
+def code_cells(path):
+    """(index, cell) of every code cell of the notebook page at ``path``."""
+    return [(i, c) for i, c in enumerate(jupytext.read(path).cells) if c.cell_type == "code"]
+
+
 PLUMBING = {"rec", "led.record", "glue_figure", "glue_md", "led.at", "led.publish"}
 
 
@@ -30,9 +35,7 @@ def test_header_is_diffable(path):
 def test_plumbing_cells_show_no_output(path):
     """A visible cell must not end with a bare ledger/figure call (its value would print)."""
     bad = []
-    for i, cell in enumerate(jupytext.read(path).cells):
-        if cell.cell_type != "code":
-            continue
+    for i, cell in code_cells(path):
         tags = cell.metadata.get("tags", [])
         if "remove-cell" in tags or "remove-output" in tags:
             continue
@@ -62,8 +65,7 @@ BOOKKEEPING = re.compile(r"\b(led\.(record|claim|at|publish)|rec\(|glue_md\(|glu
 @pytest.mark.parametrize("path", NOTEBOOKS, ids=lambda p: p.name)
 def test_bookkeeping_cells_are_removed_from_the_page(path):
     """Only teaching code is shown: a cell that records, glues or publishes is removed."""
-    shown = [i for i, cell in enumerate(jupytext.read(path).cells)
-             if cell.cell_type == "code" and BOOKKEEPING.search(cell.source)
+    shown = [i for i, cell in code_cells(path) if BOOKKEEPING.search(cell.source)
              and "remove-cell" not in cell.metadata.get("tags", [])]
     assert not shown, f"{path.name}: bookkeeping cells {shown} are not tagged remove-cell"
 
@@ -75,9 +77,7 @@ LATEX_MARKUP = re.compile(r"\\\\?begin\{[bp]?matrix\}|\\\\?frac")
 def test_chapters_build_latex_with_the_shared_helpers(path):
     """No chapter defines its own LaTeX formatter: course.book.mdmath is the one set."""
     local = []
-    for i, cell in enumerate(jupytext.read(path).cells):
-        if cell.cell_type != "code":
-            continue
+    for i, cell in code_cells(path):
         try:
             tree = ast.parse(cell.source)
         except SyntaxError:

@@ -5,9 +5,9 @@ Fixtures (registered by ``tests/browser/conftest.py``, usable by every test in t
 
 ``site_url``   base URL of ``_build/html`` served by a thread on 127.0.0.1 (session)
 ``browser``    headless ``/usr/bin/chromium`` (session); skips, loudly, if it is missing
-``watched``    ``watched(path)`` opens ``site_url/path`` in a fresh 1280 x 900 context and
-               returns a :class:`Watched`; every console error, page error, failed request
-               and HTTP error fails the test at teardown
+``watched``    ``watched(path)`` opens ``site_url/path`` (or a full URL) in a fresh
+               1280 x 900 context and returns a :class:`Watched`; every console error,
+               page error, failed request and HTTP error fails the test at teardown
 
 Helpers: :func:`wait_for_mathjax` (the page's maths is typeset), ``SCREENSHOTS``.
 """
@@ -100,7 +100,8 @@ def watched(browser, site_url):
         context = browser.new_context(viewport=VIEWPORT)
         w = Watched(context.new_page())
         opened.append((context, w))
-        w.page.goto(f"{site_url}/{path.lstrip('/')}", wait_until=wait_until)
+        url = path if "://" in path else f"{site_url}/{path.lstrip('/')}"
+        w.page.goto(url, wait_until=wait_until)
         return w
 
     yield open_

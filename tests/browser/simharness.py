@@ -18,7 +18,7 @@ import subprocess
 import sys
 
 import pytest
-from browsing import SCREENSHOTS, VIEWPORT, Watched  # noqa: F401  (SCREENSHOTS: for the tests)
+from browsing import SCREENSHOTS, Watched  # noqa: F401  (SCREENSHOTS: for the tests)
 
 from course.paths import ROOT
 from course.sims.registry import SIMS
@@ -30,31 +30,28 @@ def page_url(base: str, name: str) -> str:
     return f"{base}/{SIMS[name].chapter}.html"
 
 
-def open_sim(watched: Watched, url: str, name: str):
-    """Load ``url`` and wait for simulation ``name`` to be mounted; returns its root locator."""
-    watched.page.goto(url, wait_until="load")
+def mounted(watched: Watched, name: str):
+    """Wait for simulation ``name`` to be mounted on the loaded page; returns its root locator."""
     root = watched.page.locator(f'[data-sim="{name}"]')
     root.and_(watched.page.locator('[data-sim-state="ready"]')).wait_for(timeout=15_000)
     return root
 
 
+def open_sim(watched: Watched, url: str, name: str):
+    """Load ``url`` and wait for simulation ``name`` to be mounted; returns its root locator."""
+    watched.page.goto(url, wait_until="load")
+    return mounted(watched, name)
+
+
 @pytest.fixture
-def sim_page(browser, site_url):
-    """``sim_page(name)`` -> (Watched, root locator) on the chapter page; checked at teardown."""
-    opened = []
-
+def sim_page(watched, site_url):
+    """``sim_page(name)`` -> (Watched, root locator) on the chapter page; checked at teardown
+    (by the shared ``watched`` fixture)."""
     def open_(name, url=None):
-        context = browser.new_context(viewport=VIEWPORT)
-        w = Watched(context.new_page())
-        opened.append((context, w))
-        return w, open_sim(w, url or page_url(site_url, name), name)
+        w = watched(url or page_url(site_url, name))
+        return w, mounted(w, name)
 
-    yield open_
-    for context, w in opened:
-        try:
-            w.check()
-        finally:
-            context.close()
+    return open_
 
 
 # ------------------------------------------------------------ the DOM contract
