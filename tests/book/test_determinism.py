@@ -58,7 +58,7 @@ def test_every_registered_figure_is_shown_by_a_chapter():
     assert not orphans, f"figures no chapter shows: {orphans}"
 
 
-def test_the_build_rendered_each_figure_once_and_a_second_rendering_is_identical(tmp_path):
+def test_each_figure_a_chapter_glued_equals_a_second_rendering(tmp_path):
     """The PNG a chapter glued equals a fresh `make figures` rendering, byte for byte."""
     glued = _glued_images()
     shown = _shown_figures()
