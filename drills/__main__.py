@@ -33,16 +33,20 @@ def _parser() -> argparse.ArgumentParser:
     q.add_argument("--set", default="numbers", choices=SETS,
                    help="which rows: the numbers drill (default), constants, practice, "
                         "rehearsal, or all")
-    q.add_argument("--only", nargs="+", metavar="ROW", help="only these rows (ids, prefixes, sets)")
+    q.add_argument("--only", nargs="+", metavar="ROW",
+                   help="only these rows (ids, prefixes, sets)")
     q.add_argument("--variants", action="store_true", help="fresh parameters for every row")
     q.add_argument("--shuffle", action="store_true", help="ask the rows in random order")
-    q.add_argument("--seed", type=int, help="seed for --variants and --shuffle (printed if omitted)")
+    q.add_argument("--seed", type=int,
+                   help="seed for --variants and --shuffle (printed if omitted)")
     q.add_argument("--time-limit", type=float, metavar="SECONDS",
                    help="time target per row for 'known' (default: 5 s for the numbers drill, the "
                         "ten-minute budget shared out for the practice set)")
-    q.add_argument("--answers", metavar="FILE", help="read answers from FILE, one per line ('-' = stdin)")
+    q.add_argument("--answers", metavar="FILE",
+                   help="read answers from FILE, one per line ('-' = stdin)")
     q.add_argument("--history", metavar="PATH", help="history file (default: see above)")
-    q.add_argument("--no-save", action="store_true", help="do not append this session to the history")
+    q.add_argument("--no-save", action="store_true",
+                   help="do not append this session to the history")
 
     ls = sub.add_parser("list", help="list the rows of the bank")
     ls.add_argument("--set", default="all", choices=SETS)
@@ -71,7 +75,7 @@ def _io(answers):
     try:
         return TerminalIO(inp=open(answers, encoding="utf-8"))
     except OSError as exc:
-        raise SystemExit(f"drills: cannot read answers from {answers}: {exc.strerror}")
+        raise SystemExit(f"drills: cannot read answers from {answers}: {exc.strerror}") from None
 
 
 def _quiz(args) -> int:
@@ -85,7 +89,7 @@ def _quiz(args) -> int:
     try:
         rows = select(sources, args.only)
     except KeyError as exc:
-        raise SystemExit(f"drills: {exc.args[0]}")
+        raise SystemExit(f"drills: {exc.args[0]}") from None
     seed = args.seed if args.seed is not None else secrets.randbelow(10 ** 6)
     rng = np.random.default_rng(seed)
     if args.shuffle:

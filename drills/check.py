@@ -31,7 +31,7 @@ from __future__ import annotations
 
 import math
 import re
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 __all__ = ["Unreadable", "Reading", "Rule", "Verdict", "Unit", "UNITS",
            "read_answer", "judge", "round_sig", "fmt_sig"]

@@ -111,7 +111,7 @@ class Session:
         n = len(self.items)
         try:
             for i, item in enumerate(self.items, 1):
-                item.solution                              # computed before the clock starts
+                _ = item.solution                          # computed before the clock starts
                 if not self._ask_one(i, n, item):
                     self.aborted = True
                     break

@@ -19,7 +19,10 @@ GATE_6 = float(chi2.ppf(0.95, 6))              # lesson prints 12.59
 RANSAC = math.log(0.01) / math.log(1 - 0.5 ** 4)   # lesson prints 71.4 -> 72
 
 
-def ok(text, value, unit="number", rule=Rule()):
+DEFAULT_RULE = Rule()
+
+
+def ok(text, value, unit="number", rule=DEFAULT_RULE):
     return judge(read_answer(text, unit), value, rule).correct
 
 

@@ -15,7 +15,6 @@ import sys
 from pathlib import Path
 
 import pexpect
-import pytest
 
 from course.paths import ROOT
 
@@ -56,7 +55,8 @@ def test_session_answers_then_end_of_input(tmp_path):
     assert child.exitstatus == 0
     (rec,) = history(tmp_path)
     assert rec["aborted"] is True
-    assert [(r["id"], r["correct"]) for r in rec["rows"]] == [("gate-2d", True), ("bytes-ins", True)]
+    assert [(r["id"], r["correct"]) for r in rec["rows"]] == \
+        [("gate-2d", True), ("bytes-ins", True)]
 
 
 def test_ctrl_c_saves_the_partial_summary(tmp_path):
