@@ -9,7 +9,8 @@
 * ``{ledger-errata}`` and ``{ledger-table}`` directives render the Errata page
   and the full ledger from those files, so the pages cannot drift from the
   numbers.
-* Every notebook page offers its executed ``.ipynb`` in the download menu.
+* Every notebook page offers its executed ``.ipynb`` (outputs merged back from the
+  execution cache) in the download menu.
 """
 
 from __future__ import annotations
@@ -93,6 +94,15 @@ def _read_ledger(path: Path):
     return json.loads(ast.literal_eval(text))
 
 
+def _disagreement(chapter: str, e: dict) -> str:
+    """The build warning for an entry the ledger refuses."""
+    if e.get("claim_op"):
+        return (f"ledger {chapter}:{e['key']}: the claim \u201c{e['claim']}\u201d does not "
+                f"square with its number ({e['note']})")
+    return (f"ledger {chapter}:{e['key']}: computed {e['computed']!r} but the lesson printed "
+            f"{e['printed']!r} and no erratum explains it ({e['note']})")
+
+
 def _collect_ledgers(app, env):
     ledgers = {}
     for docname in sorted(env.found_docs):
@@ -110,10 +120,7 @@ def _collect_ledgers(app, env):
         (out / f"{chapter}.json").write_text(json.dumps(ledger, indent=1), encoding="utf8")
         for e in ledger["entries"]:
             if e["status"] == "DISAGREES":
-                logger.warning(
-                    f"ledger {chapter}:{e['key']}: computed {e['computed']!r} but the "
-                    f"lesson printed {e['printed']!r} and no erratum explains it ({e['note']})",
-                    location=ledger["docname"])
+                logger.warning(_disagreement(chapter, e), location=ledger["docname"])
     for docname in app.config.course_ledger_docs:
         if docname in env.found_docs and docname not in {l["docname"] for l in ledgers.values()}:
             logger.warning(f"chapter {docname!r} published no ledger (Ledger.publish())",
@@ -178,8 +185,26 @@ def _why(e) -> str:
     return text
 
 
+def _printed_or_test(e) -> str:
+    """The Printed column: the lesson's value, or a claim's comparison (``< 1``)."""
+    if e["printed"]:
+        return e["printed"]
+    if e.get("claim_op"):
+        return f"{e['claim_op']} {e['claim_ref']:.6g}".replace("-", "\u2212")
+    return "\u2014"
+
+
+def _note(e) -> str:
+    """The Note column: a claim's words first, then any note."""
+    if e.get("claim_op"):
+        return f"\u201c{e['claim']}\u201d {e['note']}".strip()
+    return e["note"]
+
+
 def _table(header, rows, widths):
-    table = nodes.table(classes=["ledger-table"])
+    # colwidths-given: the HTML writer emits the widths, which the fixed layout of
+    # course.css honours (long keys wrap inside their column instead of widening it)
+    table = nodes.table(classes=["ledger-table", "colwidths-given"])
     group = nodes.tgroup(cols=len(header))
     table += group
     for w in widths:
@@ -214,7 +239,8 @@ def _render(app, doctree, docname):
                     continue
                 section = nodes.rubric(text=f"{ledger['title'] or chapter}")
                 rows = [[e["section"], e["what"] or e["key"],
-                         e["printed"] or (f"\u201c{e['claim']}\u201d" if e.get("claim") else "\u2014"),
+                         e["printed"] or (f"\u201c{e['claim']}\u201d" if e.get("claim")
+                                          else "\u2014"),
                          _fmt(e["computed"], e["fmt"], e["unit"]), _why(e)]
                         for e in entries]
                 out += [section, _table(["Where", "Quantity", "The lesson printed",
@@ -227,19 +253,44 @@ def _render(app, doctree, docname):
                 summary = ", ".join(f"{n} {s}" for s, n in sorted(counts.items()))
                 out += [nodes.rubric(text=f"{ledger['title'] or chapter} "
                                           f"({len(entries)} entries: {summary})")]
-                rows = [[e["key"], e["what"], e["printed"] or "\u2014",
+                rows = [[e["key"], e["what"], _printed_or_test(e),
                          _fmt(e["computed"], e["fmt"], e["unit"]),
                          "\u2014" if e["tolerance"] is None else f"{e['tolerance']:.3g}",
-                         e["status"], e["note"]] for e in entries]
+                         e["status"], _note(e)] for e in entries]
                 out += [_table(["Key", "Quantity", "Printed", "Computed", "Tolerance",
-                                "Status", "Note"], rows, [14, 24, 9, 11, 8, 8, 26])]
+                                "Status", "Note"], rows, [14, 20, 10, 12, 11, 9, 24])]
         if not out:
             out = [nodes.paragraph(text="No entries.")]
         node.replace_self(out)
 
 
 # ------------------------------------------------------- notebook download
+def _with_outputs(app, nb):
+    """``nb`` with its outputs: myst-nb writes a cache-served page's notebook without them.
+
+    When a page is answered by the execution cache (every page, since
+    ``course.book.build`` executes them in parallel first), myst-nb renders
+    the cached outputs but saves the notebook it read, with empty code cells.
+    The cached, executed cells are merged back under the same key.
+    """
+    if all(c.get("execution_count") for c in nb.cells if c.cell_type == "code"):
+        return nb
+    from jupyter_cache import get_cache
+
+    path = (app.env.mystnb_config.execution_cache_path
+            or Path(app.outdir).parent / ".jupyter_cache")
+    try:
+        return get_cache(str(path)).merge_match_into_notebook(nb)[1]
+    except KeyError:
+        logger.warning(f"no executed copy of {nb.metadata.get('title', 'a notebook')} in the "
+                       "execution cache; its download has no outputs")
+        return nb
+
+
 def _offer_ipynb(app, pagename, templatename, context, doctree):
+    """Offer the page's executed notebook in the download menu (``_sources/<page>.ipynb``)."""
+    import nbformat
+
     meta = app.env.metadata.get(pagename, {})
     if "kernelspec" not in meta:
         return
@@ -248,7 +299,8 @@ def _offer_ipynb(app, pagename, templatename, context, doctree):
         return
     target = Path(app.outdir) / "_sources" / f"{pagename}.ipynb"
     target.parent.mkdir(parents=True, exist_ok=True)
-    shutil.copy2(executed, target)
+    nb = _with_outputs(app, nbformat.read(executed, as_version=4))
+    nbformat.write(nb, target)
     context["ipynb_source"] = f"{pagename}.ipynb"
 
 

@@ -1,7 +1,10 @@
-"""The book build fails on a failing cell, stray stderr output, or a missing glue key.
+"""The book build fails on a failing cell, stray stderr, a missing glue key, or a false claim;
+and the apparatus the chapters use (numbered equations, figure references, citations,
+exercises) renders.
 
-Each case builds a one-page book with the course's own _config.yml and the
-same flags as `make book` (-W -n --keep-going), and checks the exit status.
+Each case builds a small book with the course's own _config.yml and the same
+flags as `make book` (-W -n --keep-going), and checks the exit status and the
+warning that explains it.
 """
 
 from __future__ import annotations
@@ -12,27 +15,63 @@ import sys
 from pathlib import Path
 
 import pytest
+from notebook_page import HEADER as NOTEBOOK_HEADER
 
 from course.paths import ROOT
 
-HEADER = """---
-jupytext:
-  text_representation:
-    extension: .md
-    format_name: myst
-kernelspec:
-  display_name: Python 3
-  language: python
-  name: python3
----
+HEADER = NOTEBOOK_HEADER + "# Gate test\n\n"
 
-# Gate test
+LEDGER = ("```{code-cell} ipython3\nfrom course.book.ledger import Ledger\n"
+          "led = Ledger('gate', 'Gate')\n"
+          "led.claim('nis_mean', VALUE, '<', 1.0, says='correlated noise pulls NIS below m')\n"
+          "led.publish()\n```\n\nMean NIS {glue:text}`nis_mean:.2f`.\n")
 
+# The apparatus a chapter uses, as DEVELOPING.md shows it: a labelled display equation
+# referenced with {eq}, a {math} block with a label, a named figure referenced with
+# {numref}, a citation, an exercise with its solution in a dropdown.
+APPARATUS = """
+$$
+S = H P H^\\mathsf{T} + R
+$$ (eq-gate-s)
+
+```{math}
+:label: eq-gate-nis
+\\mathrm{NIS} = y^\\mathsf{T} S^{-1} y
+```
+
+By {eq}`eq-gate-s` and {eq}`eq-gate-nis`, as {numref}`fig-gate-dot` shows {cite:p}`kalman1960`.
+
+```{figure} dot.png
+:name: fig-gate-dot
+
+A single dot.
+```
+
+```{exercise} A gate exercise
+:label: ex-gate
+
+Compute it.
+```
+
+```{solution} ex-gate
+:class: dropdown
+
+It is computed.
+```
+
+```{bibliography}
+```
 """
+# a 1 x 1 PNG for the figure
+DOT = bytes.fromhex("89504e470d0a1a0a0000000d4948445200000001000000010806000000"
+                    "1f15c4890000000d49444154789c6360606060000000050001a5f645400000"
+                    "000049454e44ae426082")
 
 CASES = {
-    "good": ("```{code-cell} ipython3\nfrom myst_nb import glue\nglue('x', 2.0, display=False)\n```\n\n"
-             "x is {glue:text}`x:.1f`.\n", None),
+    # a glued number, a claim that holds and the apparatus: the build passes
+    "good": ("```{code-cell} ipython3\nfrom myst_nb import glue\nglue('x', 2.0, display=False)\n"
+             "```\n\nx is {glue:text}`x:.1f`.\n\n" + LEDGER.replace("VALUE", "0.42") + APPARATUS,
+             None),
     "failing_cell": ("```{code-cell} ipython3\nraise RuntimeError('boom')\n```\n",
                      "Executing notebook failed"),
     "stderr_output": ("```{code-cell} ipython3\nimport warnings\n"
@@ -40,27 +79,65 @@ CASES = {
     "missing_glue_key": ("```{code-cell} ipython3\nfrom myst_nb import glue\n"
                          "glue('x', 2.0, display=False)\n```\n\nx is {glue:text}`y:.1f`.\n",
                          "No key 'y' found in glue data"),
+    # the prose claims NIS falls; the computation says it rose: the build fails
+    "claim_fails": (LEDGER.replace("VALUE", "1.37"), "does not square with its number"),
 }
 
 
-def _build(tmp_path: Path, body: str) -> subprocess.CompletedProcess:
+def _build(tmp_path: Path, pages: dict[str, str]) -> subprocess.CompletedProcess:
+    """Build a book of ``pages`` (name -> body; the first is the root) as `make book` does."""
     book = tmp_path / "book"
     book.mkdir()
     shutil.copy(ROOT / "_config.yml", book / "_config.yml")
-    (book / "_toc.yml").write_text("format: jb-book\nroot: page\n")
-    (book / "page.md").write_text(HEADER + body)
+    (book / "book").mkdir()                              # the config names the bibliography
+    shutil.copy(ROOT / "book" / "references.bib", book / "book" / "references.bib")
+    names = list(pages)
+    toc = f"format: jb-book\nroot: {names[0]}\n"
+    if names[1:]:
+        toc += "chapters:\n" + "".join(f"  - file: {n}\n" for n in names[1:])
+    (book / "_toc.yml").write_text(toc)
+    for name, body in pages.items():
+        (book / f"{name}.md").write_text(HEADER + body)
+    (book / "dot.png").write_bytes(DOT)
     jb = Path(sys.executable).parent / "jb"
     return subprocess.run([str(jb), "build", str(book), "-W", "-n", "--keep-going"],
                           capture_output=True, text=True, timeout=600)
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("case", list(CASES))
-def test_build_gate(tmp_path, case):
-    body, reason = CASES[case]
-    proc = _build(tmp_path, body)
-    if reason:
-        assert proc.returncode != 0, f"{case}: the build passed but must fail"
-        assert reason in proc.stdout + proc.stderr, f"{case}: failed, but not because of it"
-    else:
-        assert proc.returncode == 0, proc.stdout[-3000:] + proc.stderr[-3000:]
+def test_a_good_page_builds_and_shows_the_apparatus(tmp_path):
+    body, _ = CASES["good"]
+    proc = _build(tmp_path, {"page": body})
+    assert proc.returncode == 0, proc.stdout[-3000:] + proc.stderr[-3000:]
+    html = (tmp_path / "book" / "_build" / "html" / "page.html").read_text()
+    for needle in ('id="equation-eq-gate-s"', 'id="equation-eq-gate-nis"',
+                   'href="#equation-eq-gate-s"', "(1)", "(2)",   # numbered, referenced
+                   'href="#fig-gate-dot"', "Fig. 1",             # {numref}
+                   'class="solution dropdown',                   # hidden solution
+                   "Kalman"):                                    # the citation
+        assert needle in html, f"the good page lacks {needle!r}"
+
+
+def _fails_for(proc, case):
+    """The build failed, and a warning line names both the defect and its page."""
+    reason = CASES[case][1]
+    lines = [ln for ln in (proc.stdout + proc.stderr).splitlines() if reason in ln]
+    return proc.returncode != 0 and any(f"{case}.md" in ln for ln in lines)
+
+
+@pytest.mark.slow
+def test_a_failing_cell_fails_the_build(tmp_path):
+    # on its own: a failing cell stops the build (raise_on_error), hiding later warnings
+    proc = _build(tmp_path, {"failing_cell": CASES["failing_cell"][0]})
+    assert _fails_for(proc, "failing_cell"), proc.stdout[-3000:] + proc.stderr[-3000:]
+
+
+@pytest.mark.slow
+def test_each_silent_defect_fails_the_build(tmp_path):
+    """Stray stderr, a missing glue key and a false claim: one book, a page each (-W
+    --keep-going reports them all), each warning on its own page."""
+    cases = ["stderr_output", "missing_glue_key", "claim_fails"]
+    proc = _build(tmp_path, {"index": "Three pages, one defect each.\n"}
+                  | {case: CASES[case][0] for case in cases})
+    missed = [case for case in cases if not _fails_for(proc, case)]
+    assert not missed, f"not reported: {missed}\n" + proc.stdout[-3000:] + proc.stderr[-3000:]

@@ -1,8 +1,8 @@
-"""Browser-test harness for the simulations: a served site, Debian's Chromium, the DOM contract.
+"""Browser-test harness for the simulations: the DOM contract, on the shared machinery.
 
-Fixtures (imported by ``conftest.py``): ``site_url`` serves ``_build/html``
-on 127.0.0.1; ``browser`` is headless ``/usr/bin/chromium`` driven by
-Playwright; ``sim_page(name)`` opens the chapter page that mounts simulation
+The served site (``site_url``), the browser (``browser``) and the page
+watcher (:class:`Watched`) are the shared ones in ``browsing.py``.
+``sim_page(name)`` (imported by ``conftest.py``) opens the chapter page that mounts simulation
 ``name`` and fails the test on any console error, page error, failed request
 or HTTP error.  Helpers set parameters through the DOM, read every
 ``data-value`` back, and compare with ``python -m course.sims`` (the real
@@ -12,112 +12,46 @@ command line, run as a subprocess).
 from __future__ import annotations
 
 import functools
-import http.server
 import json
 import math
-import os
 import subprocess
 import sys
-import threading
 
 import pytest
+from browsing import SCREENSHOTS, Watched  # noqa: F401  (SCREENSHOTS: for the tests)
 
-from course.paths import BUILD, HTML, ROOT
+from course.paths import ROOT
 from course.sims.registry import SIMS
 
-CHROMIUM = os.environ.get("CHROMIUM", "/usr/bin/chromium")
-# Headless on a machine with no network: no GPU, no sandbox (we run as root in
-# CI), and none of Chromium's own background traffic (it would fail, noisily).
-CHROMIUM_ARGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
-                 "--disable-background-networking", "--disable-component-update",
-                 "--disable-sync"]
-SCREENSHOTS = BUILD / "screenshots"
 REL = 1e-9          # relative tolerance for real-valued readouts (both sides are deterministic)
-
-
-class _Quiet(http.server.SimpleHTTPRequestHandler):
-    def log_message(self, *args):
-        pass
-
-
-@pytest.fixture(scope="session")
-def site_url():
-    if not (HTML / "index.html").exists():
-        pytest.fail("no built site: run `make book` (make test does)")
-    handler = functools.partial(_Quiet, directory=str(HTML))
-    server = http.server.ThreadingHTTPServer(("127.0.0.1", 0), handler)
-    thread = threading.Thread(target=server.serve_forever, daemon=True)
-    thread.start()
-    yield f"http://127.0.0.1:{server.server_address[1]}"
-    server.shutdown()
-    server.server_close()
-
-
-@pytest.fixture(scope="session")
-def browser():
-    from playwright.sync_api import sync_playwright
-
-    if not os.path.exists(CHROMIUM):
-        pytest.fail(f"{CHROMIUM} not found: `apt-get install chromium` (.ci/run does)")
-    with sync_playwright() as pw:
-        b = pw.chromium.launch(executable_path=CHROMIUM, headless=True, args=CHROMIUM_ARGS)
-        yield b
-        b.close()
-
-
-class Watched:
-    """A page whose console errors, page errors and failed requests are recorded."""
-
-    def __init__(self, page):
-        self.page = page
-        self.problems = []
-        page.on("console", self._console)
-        page.on("pageerror", lambda e: self.problems.append(f"page error: {e}"))
-        page.on("requestfailed", lambda r: self.problems.append(
-            f"request failed: {r.url} ({r.failure})"))
-        page.on("response", lambda r: r.status >= 400 and self.problems.append(
-            f"HTTP {r.status}: {r.url}"))
-
-    def _console(self, msg):
-        # Chromium asks every origin for /favicon.ico by itself; the site links no
-        # icon, so that one 404 is the browser's guess, not a request the page made.
-        if msg.type == "error" and not msg.location.get("url", "").endswith("/favicon.ico"):
-            self.problems.append(f"console error: {msg.text} ({msg.location.get('url')})")
-
-    def check(self):
-        problems, self.problems = self.problems, []
-        assert not problems, "\n".join(problems)
 
 
 def page_url(base: str, name: str) -> str:
     return f"{base}/{SIMS[name].chapter}.html"
 
 
-def open_sim(watched: Watched, url: str, name: str):
-    """Load ``url`` and wait for simulation ``name`` to be mounted; returns its root locator."""
-    watched.page.goto(url, wait_until="load")
+def mounted(watched: Watched, name: str):
+    """Wait for simulation ``name`` to be mounted on the loaded page; returns its root locator."""
     root = watched.page.locator(f'[data-sim="{name}"]')
     root.and_(watched.page.locator('[data-sim-state="ready"]')).wait_for(timeout=15_000)
     return root
 
 
+def open_sim(watched: Watched, url: str, name: str):
+    """Load ``url`` and wait for simulation ``name`` to be mounted; returns its root locator."""
+    watched.page.goto(url, wait_until="load")
+    return mounted(watched, name)
+
+
 @pytest.fixture
-def sim_page(browser, site_url):
-    """``sim_page(name)`` -> (Watched, root locator) on the chapter page; checked at teardown."""
-    opened = []
-
+def sim_page(watched, site_url):
+    """``sim_page(name)`` -> (Watched, root locator) on the chapter page; checked at teardown
+    (by the shared ``watched`` fixture)."""
     def open_(name, url=None):
-        context = browser.new_context(viewport={"width": 1280, "height": 900})
-        w = Watched(context.new_page())
-        opened.append((context, w))
-        return w, open_sim(w, url or page_url(site_url, name), name)
+        w = watched(url or page_url(site_url, name))
+        return w, mounted(w, name)
 
-    yield open_
-    for context, w in opened:
-        try:
-            w.check()
-        finally:
-            context.close()
+    return open_
 
 
 # ------------------------------------------------------------ the DOM contract
