@@ -22,7 +22,12 @@ needs on top, each built on the lab's pieces rather than beside them:
     the polygon of parameters over which a Huber cost is exactly constant
     when every residual is in the linear branch and their signs balance;
 :func:`ransac_trials`
-    the Fischler--Bolles count of minimal samples for a confidence.
+    the Fischler--Bolles count of minimal samples for a confidence;
+:func:`contaminated_lines`, :func:`forty_points`
+    the seeded "forty points, 15 % outliers" data sets, with the outliers
+    in the middle of the x range or at its far end;
+:func:`leverage_sweep`
+    one bad point moved out along x, and what a Huber fit does about it.
 
 Residuals passed to a kernel are whitened: ``c`` is a count of standard
 deviations, as ``delta`` and ``c`` are in the lab.
@@ -32,12 +37,13 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from functools import lru_cache
 
 import numpy as np
 from scipy.integrate import quad
 from scipy.optimize import brentq
 
-from irls_lab import irls, weighted_lstsq
+from irls_lab import irls, line_design, lmeds_line, weighted_lstsq
 
 try:                                          # irls_lab API v2: the kernel record
     from irls_lab.kernels import Kernel, get_kernel
@@ -62,7 +68,8 @@ except ImportError:                           # v1 on main until the lab upgrade
 
 __all__ = ["TUKEY", "GEMAN_MCCLURE", "efficiency", "tuning_constant", "barron_rho",
            "BARRON_CASES", "gnc_tls", "GNCResult", "huber_flat_region", "FlatRegion",
-           "ransac_trials"]
+           "ransac_trials", "contaminated_lines", "ContaminatedLines", "forty_points",
+           "FORTY_B", "leverage_sweep", "LEVERAGE_X"]
 
 
 def _r(r):
@@ -231,6 +238,7 @@ def _normal_mean(f, kinks=()):
                      for lo, hi in zip(edges[:-1], edges[1:], strict=True))
 
 
+@lru_cache(maxsize=4096)            # the figures and the chapter ask for the same values
 def efficiency(kernel, tune):
     """Asymptotic efficiency of the M-estimator of location at the standard normal.
 
@@ -265,6 +273,7 @@ def efficiency(kernel, tune):
     return slope * slope / power
 
 
+@lru_cache(maxsize=256)
 def tuning_constant(kernel, target=0.95, lo=0.05, hi=50.0):
     """The constant at which ``efficiency(kernel, .)`` equals ``target`` (``brentq``).
 
@@ -560,3 +569,131 @@ def ransac_trials(p, w, s):
     if not (0.0 < p < 1.0 and 0.0 < w < 1.0) or int(s) != s or s < 1:
         raise ValueError("need 0 < p < 1, 0 < w < 1 and a positive integer s")
     return math.log1p(-p) / math.log1p(-w ** int(s))
+
+
+# --------------------------------------------------------------------------
+# The "forty points, 15 % outliers" experiment.
+# --------------------------------------------------------------------------
+
+@dataclass(frozen=True)
+class ContaminatedLines:
+    """What :func:`contaminated_lines` returns.
+
+    Attributes
+    ----------
+    x : ndarray, shape (N,)
+        The shared abscissae.
+    Z : ndarray, shape (B, N)
+        B data sets, measurement units.
+    bad : ndarray, shape (B, k) int
+        The indices of each data set's outliers.
+    theta_true : ndarray, shape (2,)
+        The line every inlier is drawn about.
+    sigma : float
+        The inliers' noise standard deviation.
+    """
+
+    x: np.ndarray
+    Z: np.ndarray
+    bad: np.ndarray
+    theta_true: np.ndarray
+    sigma: float
+
+
+def contaminated_lines(B, where, seed, N=40, n_bad=6, sigma=0.35, pull=(8.0, 16.0),
+                       theta_true=(1.0, 2.0), x_max=10.0):
+    """Seeded line-fit data sets with ``n_bad`` of ``N`` points pulled down (one-sided).
+
+    Inliers are ``a + b x + sigma * N(0, 1)`` at ``x = linspace(0, x_max, N)``.
+    Each data set then has ``n_bad`` points moved down by a uniform draw from
+    ``pull`` (one-sided, as a systematic wrong association is):
+
+    ``where="mid"``  the bad points are drawn, without replacement, from the
+                     middle half of the x range (indices ``N//4 .. 3N//4 - 1``):
+                     balanced leverage;
+    ``where="end"``  they are the ``n_bad`` largest x: the longest arms on the slope.
+
+    Parameters
+    ----------
+    B : int
+        Number of data sets.
+    where : {"mid", "end"}
+    seed : int
+        Seed of ``numpy.random.default_rng``.
+    N, n_bad, sigma, pull, theta_true, x_max
+        The construction above (defaults: 40 points, 6 outliers = 15 %, the
+        fitting bench's noise 0.35, pulls of 8 to 16 = 23 to 46 sigma, the
+        line z = 1 + 2x on [0, 10]).
+
+    Returns
+    -------
+    ContaminatedLines
+
+    Examples
+    --------
+    >>> d = contaminated_lines(3, "end", seed=1)
+    >>> d.Z.shape, d.bad[0].tolist()
+    ((3, 40), [34, 35, 36, 37, 38, 39])
+    """
+    if where not in ("mid", "end"):
+        raise ValueError(f'where must be "mid" or "end"; got {where!r}')
+    if isinstance(B, bool) or not isinstance(B, int) or B < 1:
+        raise ValueError(f"B must be a positive integer; got {B!r}")
+    rng = np.random.default_rng(seed)
+    x = np.linspace(0.0, float(x_max), N)
+    th = np.asarray(theta_true, dtype=float)
+    Z = th[0] + th[1] * x + sigma * rng.standard_normal((B, N))
+    if where == "mid":
+        lo, hi = N // 4, 3 * N // 4
+        bad = np.sort(np.argsort(rng.random((B, hi - lo)), axis=1)[:, :n_bad] + lo, axis=1)
+    else:
+        bad = np.tile(np.arange(N - n_bad, N), (B, 1))
+    rows = np.arange(B)[:, None]
+    Z[rows, bad] -= rng.uniform(pull[0], pull[1], (B, n_bad))
+    return ContaminatedLines(x, Z, bad, th, float(sigma))
+
+
+FORTY_B = 2000
+_FORTY_SEED = {"mid": 1301, "end": 1302}
+
+
+def forty_points(where):
+    """The chapter's two ensembles: ``FORTY_B`` seeded data sets of :func:`contaminated_lines`.
+
+    One seed per ``where`` (``"mid"`` or ``"end"``), fixed here so that the
+    chapter's numbers and its figure are the same draws.
+    """
+    return contaminated_lines(FORTY_B, where, seed=_FORTY_SEED[where])
+
+
+# --------------------------------------------------------------------------
+# Leverage: one bad point with a long arm.
+# --------------------------------------------------------------------------
+
+LEVERAGE_X = tuple(float(v) for v in np.geomspace(5.0, 1000.0, 61))
+
+
+def leverage_sweep(x_bad=LEVERAGE_X, seed=2, sigma=0.35):
+    """Twenty clean points on z = 1 + 2x over [0, 10] plus one bad point at (x_bad, 1).
+
+    Returns a dict of arrays over ``x_bad``: the Huber slope (delta = 1.345,
+    scale = sigma known), the bad point's whitened residual and weight, its
+    leverage (hat value, from the QR factor), and the LMedS slope.
+    """
+    rng = np.random.default_rng(seed)
+    x0 = np.linspace(0.0, 10.0, 20)
+    z0 = 1 + 2 * x0 + sigma * rng.standard_normal(20)
+    out = {k: [] for k in ("x_bad", "slope", "u_bad", "w_bad", "hat", "lmeds_slope")}
+    for xb in x_bad:
+        x = np.append(x0, xb)
+        z = np.append(z0, 1.0)
+        H = line_design(x)
+        res = irls(H, z, "huber", 1.345, scale=sigma, iters=10_000, tol=1e-12)
+        Q, _ = np.linalg.qr(H)
+        out["x_bad"].append(xb)
+        out["slope"].append(res.theta[1])
+        out["u_bad"].append((z[-1] - H[-1] @ res.theta) / sigma)
+        out["w_bad"].append(res.w[-1])
+        out["hat"].append(float(Q[-1] @ Q[-1]))
+        out["lmeds_slope"].append(lmeds_line(x, z)[1])
+    return {k: np.array(v) for k, v in out.items()}
