@@ -676,10 +676,23 @@ LEVERAGE_X = tuple(float(v) for v in np.geomspace(5.0, 1000.0, 61))
 def leverage_sweep(x_bad=LEVERAGE_X, seed=2, sigma=0.35):
     """Twenty clean points on z = 1 + 2x over [0, 10] plus one bad point at (x_bad, 1).
 
-    Returns a dict of arrays over ``x_bad``: the Huber slope (delta = 1.345,
-    scale = sigma known), the bad point's whitened residual and weight, its
-    leverage (hat value, from the QR factor), and the LMedS slope.
+    Returns a dict of arrays over ``x_bad`` (a tuple of floats): the Huber
+    slope (delta = 1.345, scale = sigma known), the bad point's whitened
+    residual and weight, its leverage (hat value, from the QR factor), and the
+    LMedS slope.  Fresh arrays on every call; the solves are cached.
+
+    Examples
+    --------
+    >>> s = leverage_sweep((5.0, 1000.0))
+    >>> s["w_bad"].round(3), s["slope"].round(2)
+    (array([0.047, 1.   ]), array([ 1.99, -0.01]))
     """
+    return {k: v.copy() for k, v in _leverage_sweep(tuple(float(v) for v in x_bad), int(seed),
+                                                     float(sigma)).items()}
+
+
+@lru_cache(maxsize=8)                 # the chapter and its figure run the same sweep
+def _leverage_sweep(x_bad, seed, sigma):
     rng = np.random.default_rng(seed)
     x0 = np.linspace(0.0, 10.0, 20)
     z0 = 1 + 2 * x0 + sigma * rng.standard_normal(20)
