@@ -134,7 +134,7 @@ def basins():
     x, z, H = _four()
     ols = weighted_lstsq(H, z, np.ones(4))
     cons = lmeds_line(x, z)
-    A, Bm = np.meshgrid(np.linspace(-0.5, 4.5, 251), np.linspace(-1.5, 2.6, 251))
+    A, Bm = np.meshgrid(np.linspace(-0.5, 4.5, 161), np.linspace(-1.5, 2.6, 161))
     fig, (ax, bx) = new_figure(ncols=2, width=10.0, height=4.0)
     J = _cost_grid("huber", 1.0, A, Bm)
     ax.contour(A, Bm, J, levels=np.linspace(5.0, 16.0, 23), colors=GREY, linewidths=0.6)
@@ -204,10 +204,10 @@ def efficiency_curves():
     """Asymptotic efficiency at the Gaussian against each kernel's constant, with the 95 % roots."""
     from course.numerics import robust as R
     fig, ax = new_figure(width=6.0, height=3.4)
-    rows = (("huber", HUBER, np.linspace(0.1, 3.0, 40)),
-            ("cauchy", CAUCHY, np.linspace(0.2, 6, 40)),
-            (R.TUKEY, TUKEY_C, np.linspace(1.0, 9.0, 40)),
-            (R.GEMAN_MCCLURE, GM_C, np.linspace(0.3, 7.0, 40)))
+    rows = (("huber", HUBER, np.linspace(0.1, 3.0, 24)),
+            ("cauchy", CAUCHY, np.linspace(0.2, 6, 24)),
+            (R.TUKEY, TUKEY_C, np.linspace(1.0, 9.0, 24)),
+            (R.GEMAN_MCCLURE, GM_C, np.linspace(0.3, 7.0, 24)))
     for k, colour, grid in rows:
         eff = [R.efficiency(k, t) for t in grid]
         root = R.tuning_constant(k)
@@ -252,15 +252,15 @@ def gate():
 @register("ch3-forty")
 def forty():
     """Forty points, 15 % outliers, twice: mid-range and far-end outliers, Huber from OLS."""
-    from course.numerics.robust import forty_points
-    from irls_lab import irls_batch, line_design, weighted_lstsq
+    from course.numerics.robust import forty_fits, forty_points
+    from irls_lab import line_design, weighted_lstsq
     fig, axes = new_figure(ncols=3, width=11.0, height=3.2)
     xx = np.linspace(0, 10, 10)
     hist_bins = np.linspace(1.0, 2.2, 61)
     for ax, where in ((axes[0], "mid"), (axes[1], "end")):
         d = forty_points(where)
         H = line_design(d.x)
-        fits = irls_batch(H, d.Z, "huber", 1.345, iters=5000)
+        fits = forty_fits(where)["Huber, least-squares start"]
         z = d.Z[0]
         ols = weighted_lstsq(H, z, np.ones(z.size))
         hub = fits.theta[0]

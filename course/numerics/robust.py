@@ -43,7 +43,7 @@ import numpy as np
 from scipy.integrate import quad
 from scipy.optimize import brentq
 
-from irls_lab import irls, line_design, lmeds_line, weighted_lstsq
+from irls_lab import irls, irls_batch, line_design, lmeds_line, weighted_lstsq
 
 try:                                          # irls_lab API v2: the kernel record
     from irls_lab.kernels import Kernel, get_kernel
@@ -69,7 +69,7 @@ except ImportError:                           # v1 on main until the lab upgrade
 __all__ = ["TUKEY", "GEMAN_MCCLURE", "efficiency", "tuning_constant", "barron_rho",
            "BARRON_CASES", "gnc_tls", "GNCResult", "huber_flat_region", "FlatRegion",
            "ransac_trials", "contaminated_lines", "ContaminatedLines", "forty_points",
-           "FORTY_B", "leverage_sweep", "LEVERAGE_X"]
+           "FORTY_B", "forty_fits", "leverage_sweep", "LEVERAGE_X"]
 
 
 def _r(r):
@@ -657,13 +657,41 @@ FORTY_B = 2000
 _FORTY_SEED = {"mid": 1301, "end": 1302}
 
 
+FORTY_CONSENSUS_B = 500            # the all-pairs LMedS start runs one data set at a time
+
+
+@lru_cache(maxsize=2)
+def _forty(where):
+    return contaminated_lines(FORTY_B, where, seed=_FORTY_SEED[where])
+
+
 def forty_points(where):
     """The chapter's two ensembles: ``FORTY_B`` seeded data sets of :func:`contaminated_lines`.
 
     One seed per ``where`` (``"mid"`` or ``"end"``), fixed here so that the
     chapter's numbers and its figure are the same draws.
     """
-    return contaminated_lines(FORTY_B, where, seed=_FORTY_SEED[where])
+    return _forty(where)
+
+
+@lru_cache(maxsize=2)                  # the chapter's table and its figure use the same fits
+def forty_fits(where, delta=1.345, c=2.3849):
+    """The three fits of every data set of :func:`forty_points` (``irls_batch``, MAD scale).
+
+    ``"least squares"``; ``"Huber, least-squares start"`` (delta x MAD, the
+    lesson's claim); ``"Cauchy, LMedS start"`` (c x MAD from
+    ``irls_lab.lmeds_line``, the consensus-then-refine recipe) on the first
+    ``FORTY_CONSENSUS_B`` data sets.  Returns a dict of ``IRLSBatch``.
+    """
+    d = forty_points(where)
+    H = line_design(d.x)
+    sub = d.Z[:FORTY_CONSENSUS_B]
+    starts = np.array([lmeds_line(d.x, zb) for zb in sub])
+    return {
+        "least squares": irls_batch(H, d.Z, "l2", 1.0, scale=1.0),
+        "Huber, least-squares start": irls_batch(H, d.Z, "huber", delta, iters=5000),
+        "Cauchy, LMedS start": irls_batch(H, sub, "cauchy", c, theta0=starts, iters=5000),
+    }
 
 
 # --------------------------------------------------------------------------
