@@ -43,28 +43,8 @@ import numpy as np
 from scipy.integrate import quad
 from scipy.optimize import brentq
 
-from irls_lab import irls, irls_batch, line_design, lmeds_line, weighted_lstsq
-
-try:                                          # irls_lab API v2: the kernel record
-    from irls_lab.kernels import Kernel, get_kernel
-except ImportError:                           # v1 on main until the lab upgrade lands
-    from collections.abc import Callable
-
-    @dataclass(frozen=True)
-    class Kernel:                             # the v2 record's fields, in its order
-        name: str
-        tune: str | None
-        rho: Callable
-        psi: Callable
-        weight: Callable
-        dpsi: Callable
-        convex: bool
-        bounded: bool
-        redescending: bool
-        about: str = ""
-
-    def get_kernel(kernel):
-        return kernel
+from course.numerics._irls_v2 import Kernel, get_kernel, irls, irls_batch  # v2 names (adapter)
+from irls_lab import line_design, lmeds_line, weighted_lstsq
 
 __all__ = ["TUKEY", "GEMAN_MCCLURE", "efficiency", "tuning_constant", "barron_rho",
            "BARRON_CASES", "gnc_tls", "GNCResult", "huber_flat_region", "FlatRegion",
@@ -389,8 +369,6 @@ def _tls_weight(mu):
 def _irls_fixed(H, z, weight, tune, theta0, iters, tol):
     """``irls_lab.irls`` on raw residuals (scale 1): (theta, w, sweeps)."""
     out = irls(H, z, weight, tune, theta0=theta0, scale=1.0, iters=iters, tol=tol)
-    if isinstance(out, tuple):                # irls_lab v1 (until the v2 upgrade lands)
-        return out[0], out[1], out[2]
     return out.theta, out.w, out.sweeps
 
 

@@ -19,6 +19,8 @@ version can be checked number for number against :func:`run` and
 ``readouts(params)``                        the nine values at ``r`` as one flat dict
 
 with ``kernel`` in :data:`KERNELS` and ``quantity`` in :data:`QUANTITIES`.
+``PARAMS`` holds the lesson's settings (the simulation registry's contract)
+and ``CONTROLS`` the ranges a front end offers.
 """
 
 from __future__ import annotations
@@ -27,7 +29,8 @@ import math
 
 import numpy as np
 
-from irls_lab.kernels import get_kernel
+from course.numerics._irls_v2 import get_kernel  # irls_lab.kernels (API v2) via the adapter
+from course.sims.registry import merge_params
 
 KERNELS = ("l2", "huber", "cauchy")
 QUANTITIES = ("rho", "psi", "w")
@@ -37,6 +40,7 @@ CONTROLS = {
     "c": {"label": "Cauchy c", "default": 1.0, "min": 0.1, "max": 5.0, "step": 0.05},
     "r": {"label": "residual r", "default": 3.0, "min": -10.0, "max": 10.0, "step": 0.1},
 }
+PARAMS = {name: spec["default"] for name, spec in CONTROLS.items()}
 R_MAX = 10.0           # the curves span [-R_MAX, R_MAX]: "drag the marker out to r = 10"
 N_CURVE = 401          # odd, so r = 0 is a sample
 
@@ -125,8 +129,8 @@ def readouts(params: dict | None = None) -> dict:
     Parameters
     ----------
     params : dict, optional
-        Any of ``delta``, ``c``, ``r``; the rest take the lesson's settings
-        (:data:`CONTROLS` defaults).
+        Any of ``PARAMS`` (``delta``, ``c``, ``r``); the rest take the
+        lesson's settings.
 
     Returns
     -------
@@ -138,11 +142,7 @@ def readouts(params: dict | None = None) -> dict:
     >>> readouts({"r": 2.0})["huber_w"]
     0.5
     """
-    p = {k: spec["default"] for k, spec in CONTROLS.items()}
-    unknown = set(params or {}) - set(p)
-    if unknown:
-        raise ValueError(f"unknown parameters {sorted(unknown)}; known: {sorted(p)}")
-    p.update(params or {})
+    p = merge_params(PARAMS, params)
     p = _check(p["delta"], p["c"], p["r"])
     tunes = _tunes(p)
     return {f"{k}_{q}": float(v) for k in KERNELS

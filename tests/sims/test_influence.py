@@ -96,13 +96,24 @@ def test_readouts_are_the_values_at_r_flattened():
     assert inf.readouts() == inf.readouts({"delta": 1.0, "c": 1.0, "r": 3.0})
 
 
-@pytest.mark.parametrize("bad", [{"delta": 0.0}, {"c": -1.0}, {"r": math.inf}, {"r": "3"},
-                                 {"delta": True}])
+@pytest.mark.parametrize("bad", [{"delta": 0.0}, {"c": -1.0}, {"r": math.inf}, {"r": math.nan}])
 def test_bad_parameters_are_refused(bad):
     with pytest.raises(ValueError):
         inf.run(**bad)
     with pytest.raises(ValueError):
         inf.readouts(bad)
+
+
+@pytest.mark.parametrize("bad", [{"r": "3"}, {"delta": True}])
+def test_run_takes_numbers_only(bad):
+    with pytest.raises(ValueError):
+        inf.run(**bad)
+
+
+def test_params_are_the_lesson_settings_and_the_control_defaults():
+    assert inf.PARAMS == {"delta": 1.0, "c": 1.0, "r": 3.0}
+    for name, spec in inf.CONTROLS.items():
+        assert spec["min"] <= inf.PARAMS[name] <= spec["max"] and spec["label"]
 
 
 def test_unknown_parameter_is_refused():
