@@ -78,6 +78,17 @@ def _out(value, r):
 def tukey_rho(r, c):
     """Biweight cost: ``(c^2/6) (1 - (1 - (r/c)^2)^3)`` inside ``|r| <= c``, ``c^2/6`` outside.
 
+    Parameters
+    ----------
+    r : float or array_like of float64, any shape
+        Whitened residual(s), in standard deviations.
+    c : float
+        The kernel's width, same units as ``r``; positive.
+
+    Returns
+    -------
+    float or ndarray of float64, same shape as ``r``
+
     Examples
     --------
     >>> round(tukey_rho(0.5, 1.0), 6), tukey_rho(2.0, 1.0) == 1 / 6
@@ -91,6 +102,17 @@ def tukey_rho(r, c):
 
 def tukey_psi(r, c):
     """Biweight influence ``r (1 - (r/c)^2)^2`` inside, exactly 0 outside.
+
+    Parameters
+    ----------
+    r : float or array_like of float64, any shape
+        Whitened residual(s), in standard deviations.
+    c : float
+        The kernel's width, same units as ``r``; positive.
+
+    Returns
+    -------
+    float or ndarray of float64, same shape as ``r``
 
     Examples
     --------
@@ -106,6 +128,17 @@ def tukey_psi(r, c):
 def tukey_weight(r, c):
     """Biweight IRLS weight ``(1 - (r/c)^2)^2`` inside, 0 outside; ``w(0) = 1``.
 
+    Parameters
+    ----------
+    r : float or array_like of float64, any shape
+        Whitened residual(s), in standard deviations.
+    c : float
+        The kernel's width, same units as ``r``; positive.
+
+    Returns
+    -------
+    float or ndarray of float64, same shape as ``r``
+
     Examples
     --------
     >>> tukey_weight([0.0, 0.5, 2.0], 1.0)
@@ -118,6 +151,17 @@ def tukey_weight(r, c):
 
 def tukey_dpsi(r, c):
     """Slope of the biweight influence, ``(1 - u^2)(1 - 5 u^2)`` with ``u = r/c``; 0 outside.
+
+    Parameters
+    ----------
+    r : float or array_like of float64, any shape
+        Whitened residual(s), in standard deviations.
+    c : float
+        The kernel's width, same units as ``r``; positive.
+
+    Returns
+    -------
+    float or ndarray of float64, same shape as ``r``
 
     Examples
     --------
@@ -143,6 +187,17 @@ TUKEY = Kernel(
 def geman_mcclure_rho(r, c):
     """Geman--McClure cost ``(c^2/2) r^2 / (c^2 + r^2)``, bounded by ``c^2/2``.
 
+    Parameters
+    ----------
+    r : float or array_like of float64, any shape
+        Whitened residual(s), in standard deviations.
+    c : float
+        The kernel's width, same units as ``r``; positive.
+
+    Returns
+    -------
+    float or ndarray of float64, same shape as ``r``
+
     Examples
     --------
     >>> geman_mcclure_rho([1.0, 3.0], 1.0)
@@ -155,6 +210,17 @@ def geman_mcclure_rho(r, c):
 
 def geman_mcclure_psi(r, c):
     """Geman--McClure influence ``r / (1 + (r/c)^2)^2``.
+
+    Parameters
+    ----------
+    r : float or array_like of float64, any shape
+        Whitened residual(s), in standard deviations.
+    c : float
+        The kernel's width, same units as ``r``; positive.
+
+    Returns
+    -------
+    float or ndarray of float64, same shape as ``r``
 
     Examples
     --------
@@ -169,6 +235,17 @@ def geman_mcclure_psi(r, c):
 def geman_mcclure_weight(r, c):
     """Geman--McClure IRLS weight ``1 / (1 + (r/c)^2)^2``; ``w(0) = 1``.
 
+    Parameters
+    ----------
+    r : float or array_like of float64, any shape
+        Whitened residual(s), in standard deviations.
+    c : float
+        The kernel's width, same units as ``r``; positive.
+
+    Returns
+    -------
+    float or ndarray of float64, same shape as ``r``
+
     Examples
     --------
     >>> geman_mcclure_weight([0.0, 1.0], 1.0)
@@ -180,6 +257,17 @@ def geman_mcclure_weight(r, c):
 
 def geman_mcclure_dpsi(r, c):
     """Slope of the Geman--McClure influence, ``(1 - 3 u^2) / (1 + u^2)^3`` with ``u = r/c``.
+
+    Parameters
+    ----------
+    r : float or array_like of float64, any shape
+        Whitened residual(s), in standard deviations.
+    c : float
+        The kernel's width, same units as ``r``; positive.
+
+    Returns
+    -------
+    float or ndarray of float64, same shape as ``r``
 
     Examples
     --------
@@ -299,6 +387,25 @@ def barron_rho(r, alpha, c):
     the family is dimensionless: ``b^2 barron_rho(r, 0, b)`` with
     ``b = c / sqrt 2`` is the Cauchy cost of width ``c``, and with ``b = c / 2``
     ``b^2 barron_rho(r, -2, b)`` is the Geman--McClure cost of width ``c``.
+
+    Parameters
+    ----------
+    r : float or array_like of float64, any shape
+        Whitened residual(s).
+    alpha : float
+        Shape: finite, or ``-math.inf`` (Welsch).
+    c : float
+        Barron's width (positive), same units as ``r``.
+
+    Returns
+    -------
+    float or ndarray of float64, same shape as ``r``
+        The dimensionless cost.
+
+    Raises
+    ------
+    ValueError
+        If ``c`` is not positive, ``r`` not finite, or ``alpha`` is ``+inf`` or NaN.
 
     Examples
     --------
@@ -537,6 +644,25 @@ def ransac_trials(p, w, s):
     ``k`` samples all fail with probability ``(1 - w^s)^k``; setting that to
     ``1 - p`` gives the count (Fischler and Bolles, 1981), unrounded: round
     it up for an iteration budget.
+
+    Parameters
+    ----------
+    p : float
+        Confidence wanted, in (0, 1).
+    w : float
+        Inlier ratio, in (0, 1).
+    s : int
+        Minimal-sample size (2 for a line, 4 for a homography).
+
+    Returns
+    -------
+    float
+        The number of samples, unrounded.
+
+    Raises
+    ------
+    ValueError
+        If ``p`` or ``w`` is outside (0, 1) or ``s`` is not a positive integer.
 
     Examples
     --------
