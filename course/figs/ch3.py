@@ -96,7 +96,7 @@ def influence_95():
 def tails():
     """|psi| of five kernels at their 95 % constants, log-log: how each treats a far residual."""
     from course.numerics import robust as R
-    from course.numerics._irls_v2 import get_kernel
+    from irls_lab.kernels import get_kernel
     r = np.geomspace(0.05, 1e3, 600)
     fig, ax = new_figure(width=6.0, height=3.6)
     rows = [("l2", get_kernel("l2"), 1.0, BAD), ("huber", get_kernel("huber"), None, HUBER),
@@ -119,7 +119,7 @@ def tails():
 
 
 def _cost_grid(kernel, tune, a, b):
-    from course.numerics._irls_v2 import get_kernel
+    from irls_lab.kernels import get_kernel
     x, z, _ = _four()
     k = get_kernel(kernel)
     R = z[None, None, :] - a[..., None] - b[..., None] * x[None, None, :]
@@ -129,9 +129,8 @@ def _cost_grid(kernel, tune, a, b):
 @register("ch3-basins")
 def basins():
     """Four-point costs over (a, b): Huber's flat triangle, Cauchy's three basins, IRLS paths."""
-    from course.numerics._irls_v2 import irls
     from course.numerics.robust import gnc_tls, huber_flat_region
-    from irls_lab import lmeds_line, weighted_lstsq
+    from irls_lab import irls, lmeds_line, weighted_lstsq
     x, z, H = _four()
     ols = weighted_lstsq(H, z, np.ones(4))
     cons = lmeds_line(x, z)
@@ -241,7 +240,7 @@ def gate():
     ax.set_ylabel("weight")
     ax.legend(fontsize=7.5)
     bx.plot(u, np.minimum(0.5 * u * u, 0.5 * tau * tau), color=BAD, label="truncated LS (the gate)")
-    from course.numerics._irls_v2 import get_kernel
+    from irls_lab.kernels import get_kernel
     bx.plot(u, get_kernel("huber").rho(u, d), color=HUBER, label="Huber")
     bx.plot(u, get_kernel("cauchy").rho(u, c), color=CAUCHY, label="Cauchy")
     bx.set_xlabel("whitened residual |u|")

@@ -43,8 +43,8 @@ import numpy as np
 from scipy.integrate import quad
 from scipy.optimize import brentq
 
-from course.numerics._irls_v2 import Kernel, get_kernel, irls, irls_batch  # v2 names (adapter)
-from irls_lab import line_design, lmeds_line, weighted_lstsq
+from irls_lab import irls, irls_batch, line_design, lmeds_line, weighted_lstsq
+from irls_lab.kernels import Kernel, get_kernel
 
 __all__ = ["TUKEY", "GEMAN_MCCLURE", "efficiency", "tuning_constant", "barron_rho",
            "BARRON_CASES", "gnc_tls", "GNCResult", "huber_flat_region", "FlatRegion",

@@ -29,8 +29,8 @@ import math
 
 import numpy as np
 
-from course.numerics._irls_v2 import get_kernel  # irls_lab.kernels (API v2) via the adapter
 from course.sims.registry import merge_params
+from irls_lab.kernels import get_kernel
 
 KERNELS = ("l2", "huber", "cauchy")
 QUANTITIES = ("rho", "psi", "w")

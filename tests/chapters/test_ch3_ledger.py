@@ -192,9 +192,8 @@ def test_tuning_constants_against_the_closed_form_and_the_literature(ch3):
 
 def test_the_forty_point_conclusion_holds_on_fresh_draws():
     """Other seeds, fewer draws: mid-range outliers are recovered, far-end ones are not."""
-    from course.numerics._irls_v2 import irls_batch
     from course.numerics.robust import contaminated_lines
-    from irls_lab import line_design
+    from irls_lab import irls_batch, line_design
     for where, seed, check in (("mid", 7, lambda p: p > 0.9), ("end", 8, lambda p: p < 0.2)):
         d = contaminated_lines(300, where, seed=seed)
         H = line_design(d.x)

@@ -9,8 +9,8 @@ import pytest
 from scipy.stats import norm
 
 from course.numerics import robust as R
-from course.numerics._irls_v2 import get_kernel, irls
-from irls_lab import line_design, robust_cost
+from irls_lab import irls, line_design, robust_cost
+from irls_lab.kernels import get_kernel
 
 EXTRA = (R.TUKEY, R.GEMAN_MCCLURE)
 GRID = np.concatenate([np.linspace(-9.7, -0.1, 97), np.linspace(0.1, 9.7, 97)])
