@@ -65,6 +65,7 @@ sphinx:
       - book/ch0_lying_filter
       - book/ch1_covariance
       - book/ch2_least_squares
+      - book/ch3_robust_costs
       - book/drills
     html_context:
       default_mode: auto             # pydata theme: else a first visit logs a console error
