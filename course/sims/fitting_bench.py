@@ -1,0 +1,306 @@
+"""The Robust Fitting Bench: fourteen points, three estimators, one point you move.
+
+The model behind Chapter 4.  A set of points near the line ``y = 1 + 2x`` is
+fitted three ways at once -- least squares (L2), Huber with threshold
+``delta`` and Cauchy with width ``c`` -- and the bench reads off, for the
+point you are moving, how hard it pulls on each fit.  The solves are chained
+as the lesson's bench chains them: the L2 fit seeds Huber, and the Huber fit
+seeds Cauchy (the *warm* start).  The *cold* Cauchy start is the exact line
+through the moved point and its neighbour, the worst start a contaminated
+two-point sample can hand you; the basin readout solves from both starts
+every time, whichever one the displayed Cauchy line uses.
+
+Every estimate comes from :mod:`irls_lab`, the course's one implementation
+of kernels, IRLS and the instruments; this module only says which data and
+which solve settings the bench uses, and arranges the readouts.
+
+The bench's settings (the lesson's, where it states them):
+
+* residuals are *not* whitened: ``delta`` and ``c`` act on raw residuals
+  (scale 1), and the points scatter with sigma ``NOISE_SIGMA`` = 0.35, so the
+  default ``delta = 1`` is about 2.9 sigma;
+* every solve runs to convergence (``SWEEPS``, ``TOL``); pass ``iters=40`` to
+  reproduce the lesson's 40-sweep cap;
+* a dragged point cannot go below ``DRAG_FLOOR`` (the canvas clamps it;
+  the lesson's console can set any value, ``clamp=False`` here);
+* the presets: ``"reset"`` (the clean points), ``"throw_one_outlier"``
+  (point 6 pulled down by 13.0: the lab's published points) and
+  ``"outlier_far_end"`` (point 13, at the largest x, pulled down by
+  ``FAR_END_PULL`` = 15.0 from its clean value -- a construction the
+  lesson does not list; Chapter 4 derives it from the lesson's own table).
+
+Inputs are plain numbers and strings; :func:`run` returns a dict of floats,
+ints, bools, strings and lists (JSON-serialisable, keys stable), which is
+what the browser version of the bench will consume.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+import irls_lab as il
+
+PRESETS = ("reset", "throw_one_outlier", "outlier_far_end")
+STARTS = ("warm", "cold")
+ESTIMATORS = ("l2", "huber", "cauchy")
+
+NOISE_SIGMA = 0.35            # sigma of the bench's clean scatter (Chapter 4, Experiment 5)
+TRUE_LINE = (1.0, 2.0)        # the points scatter about y = 1 + 2x
+DRAG_FLOOR = -8.5             # the canvas clamps a drag at y_lo + 0.5 with y_lo = -9
+MID_POINT = il.BENCH_OUTLIER  # index 6, x = 4.6154
+FAR_END_POINT = 13            # x = 10, the largest abscissa
+FAR_END_PULL = 15.0           # inferred from the lesson's far-end table (see Chapter 4)
+GAP_TOL = 1e-3                # basin gap above which the readout turns red
+SWEEPS, TOL = 10_000, 1e-12   # converged solves
+
+
+def preset_points(preset: str = "throw_one_outlier") -> tuple[np.ndarray, np.ndarray]:
+    """The abscissae and heights of one preset.
+
+    Parameters
+    ----------
+    preset : {"reset", "throw_one_outlier", "outlier_far_end"}
+
+    Returns
+    -------
+    x, y : ndarray, shape (14,), float64
+        Fresh arrays (the caller may edit them).
+
+    Examples
+    --------
+    >>> x, y = preset_points("outlier_far_end")
+    >>> round(float(y[FAR_END_POINT]), 4), round(float(y[MID_POINT]), 4)
+    (6.0286, 9.9757)
+    """
+    if preset not in PRESETS:
+        raise ValueError(f"preset must be one of {PRESETS}; got {preset!r}")
+    if preset == "throw_one_outlier":
+        return il.bench_points(clean=False)
+    x, y = il.bench_points(clean=True)
+    if preset == "outlier_far_end":
+        y[FAR_END_POINT] -= FAR_END_PULL
+    return x, y
+
+
+def marked_point(preset: str) -> int:
+    """The point a preset marks (the one its bars and its cold start refer to)."""
+    return FAR_END_POINT if preset == "outlier_far_end" else MID_POINT
+
+
+def neighbour(k: int, n: int) -> int:
+    """The neighbour the cold start pairs with point ``k``: the next one, or the
+    previous one for the last point."""
+    return k + 1 if k + 1 < n else k - 1
+
+
+def _irls(H, y, kernel, tune, theta0, iters, tol):
+    """``(theta, w, sweeps, converged)`` of one lab IRLS solve on raw residuals."""
+    out = il.irls(H, y, kernel, tune, theta0=theta0, scale=1.0, iters=iters, tol=tol)
+    if hasattr(out, "theta"):
+        return out.theta, out.w, int(out.sweeps), bool(out.converged)
+    theta, w, sweeps, trace = out
+    return theta, w, int(sweeps), bool(trace["converged"])
+
+
+def _readout(H, y, k, theta, kernel, tune, w, sweeps, converged) -> dict:
+    """What the bench prints for one estimator's fit."""
+    x = H[:, 1]
+    r = y - H @ theta
+    psi_all = np.asarray(_psi(kernel)(r, tune), dtype=float)
+    S = il.shares(H, y, theta, kernel, tune)
+    sum_psi = float(np.abs(psi_all).sum())
+    sum_xpsi = float(np.abs(x * psi_all).sum())
+    xbar = sum_xpsi / sum_psi
+    return {
+        "a": float(theta[0]), "b": float(theta[1]),
+        "residual": float(r[k]), "psi": float(psi_all[k]), "weight": float(w[k]),
+        "share_intercept": float(S[k, 0]), "share_slope": float(S[k, 1]),
+        "sum_abs_psi": sum_psi, "sum_abs_x_psi": sum_xpsi, "xbar_psi": xbar,
+        "leverage": float(abs(x[k]) / xbar),
+        "sum_w": float(np.sum(w)), "mean_weight": float(np.mean(w)),
+        "cost": il.robust_cost(H, y, theta, kernel, tune),
+        "sweeps": int(sweeps), "converged": bool(converged),
+    }
+
+
+def _psi(kernel):
+    return {"l2": lambda r, t: np.asarray(r, dtype=float),
+            "huber": il.huber_psi, "cauchy": il.cauchy_psi}[kernel]
+
+
+def run(preset: str = "throw_one_outlier", delta: float = 1.0, c: float = 1.0,
+        point: int | None = None, y: float | None = None, cauchy_start: str = "warm",
+        clamp: bool = False, iters: int = SWEEPS, tol: float = TOL) -> dict:
+    """One frame of the bench: the three fits and every readout under the canvas.
+
+    Parameters
+    ----------
+    preset : {"reset", "throw_one_outlier", "outlier_far_end"}
+        The data before any drag.
+    delta : float
+        Huber threshold, data units (> 0).
+    c : float
+        Cauchy width, data units (> 0).
+    point : int, optional
+        The point being moved (its bars, its cold start); default: the
+        preset's marked point.
+    y : float, optional
+        New height of that point, data units; default: leave it.
+    cauchy_start : {"warm", "cold"}
+        Which solve the displayed Cauchy fit is: from the Huber fit (warm) or
+        from the line through the point and its neighbour (cold).  The basin
+        readout always has both.
+    clamp : bool
+        Apply the canvas's drag floor (``y >= DRAG_FLOOR``).
+    iters, tol : int, float
+        IRLS sweep cap and step tolerance of every robust solve.
+
+    Returns
+    -------
+    dict
+        ``inputs`` (the normalised controls), ``x``, ``y`` (lists of 14
+        floats), ``point`` (int), ``fits`` (``"l2"``, ``"huber"``,
+        ``"cauchy"`` -> :func:`estimator readouts <_readout>`: ``a``, ``b``,
+        ``residual``, ``psi``, ``weight``, ``share_intercept``,
+        ``share_slope``, ``sum_abs_psi``, ``sum_abs_x_psi``, ``xbar_psi``,
+        ``leverage``, ``sum_w``, ``mean_weight``, ``cost``, ``sweeps``,
+        ``converged``; the L2 weight is 1 and its cost ``sum r^2 / 2``),
+        ``basin`` (``c``, ``start_line`` {a, b}, ``warm`` and ``cold``
+        {a, b, cost, sweeps, converged}, ``gap``, ``two_basins``,
+        ``gap_tol``).
+
+    Examples
+    --------
+    >>> out = run()
+    >>> round(out["fits"]["l2"]["share_intercept"], 4), round(out["fits"]["huber"]["a"], 4)
+    (0.5, 1.0642)
+    """
+    if cauchy_start not in STARTS:
+        raise ValueError(f"cauchy_start must be one of {STARTS}; got {cauchy_start!r}")
+    delta = float(delta)
+    c = float(c)
+    if not (math.isfinite(delta) and delta > 0 and math.isfinite(c) and c > 0):
+        raise ValueError("delta and c must be positive and finite")
+    x, ys = preset_points(preset)
+    n = x.size
+    k = marked_point(preset) if point is None else point
+    if isinstance(k, bool) or not isinstance(k, (int, np.integer)) or not 0 <= k < n:
+        raise ValueError(f"point must be an integer index in [0, {n}); got {point!r}")
+    k = int(k)
+    if y is not None:
+        yk = float(y)
+        if not math.isfinite(yk):
+            raise ValueError(f"y must be finite; got {y!r}")
+        ys[k] = max(yk, DRAG_FLOOR) if clamp else yk
+    H = il.line_design(x)
+    ones = np.ones(n)
+    th_l2 = il.weighted_lstsq(H, ys, ones)
+    th_h, w_h, sw_h, cv_h = _irls(H, ys, "huber", delta, th_l2, iters, tol)
+    warm = _irls(H, ys, "cauchy", c, th_h, iters, tol)
+    line = il.two_point_line(x, ys, k, neighbour(k, n))
+    cold = _irls(H, ys, "cauchy", c, line, iters, tol)
+    shown = warm if cauchy_start == "warm" else cold
+    fits = {
+        "l2": _readout(H, ys, k, th_l2, "l2", 1.0, ones, 1, True),
+        "huber": _readout(H, ys, k, th_h, "huber", delta, w_h, sw_h, cv_h),
+        "cauchy": _readout(H, ys, k, shown[0], "cauchy", c, *shown[1:]),
+    }
+    J = {}
+    for name, (th, _, sw, cv) in (("warm", warm), ("cold", cold)):
+        J[name] = {"a": float(th[0]), "b": float(th[1]),
+                   "cost": il.robust_cost(H, ys, th, "cauchy", c),
+                   "sweeps": int(sw), "converged": bool(cv)}
+    gap = abs(J["warm"]["cost"] - J["cold"]["cost"]) / min(J["warm"]["cost"], J["cold"]["cost"])
+    return {
+        "inputs": {"preset": preset, "delta": delta, "c": c, "point": k,
+                   "y": float(ys[k]), "cauchy_start": cauchy_start, "clamp": bool(clamp),
+                   "iters": int(iters), "tol": float(tol)},
+        "x": x.tolist(), "y": ys.tolist(), "point": k,
+        "fits": fits,
+        "basin": {"c": c, "start_line": {"a": float(line[0]), "b": float(line[1])},
+                  "warm": J["warm"], "cold": J["cold"], "gap": float(gap),
+                  "two_basins": bool(gap > GAP_TOL), "gap_tol": GAP_TOL},
+    }
+
+
+def clean_draws(draws: int, seed: int) -> np.ndarray:
+    """Fresh clean data sets from the bench's generator, one per row.
+
+    Each row is fourteen heights ``1 + 2 x_i + NOISE_SIGMA * e_i`` at the
+    bench's abscissae, ``e_i`` standard normal from
+    ``np.random.default_rng(seed)`` (one ``(draws, 14)`` draw, row by row).
+
+    Parameters
+    ----------
+    draws : int
+        Number of data sets (> 0).
+    seed : int
+        Seed of the generator.
+
+    Returns
+    -------
+    Z : ndarray, shape (draws, 14), float64
+
+    Examples
+    --------
+    >>> clean_draws(3, seed=1).shape
+    (3, 14)
+    """
+    if isinstance(draws, bool) or int(draws) != draws or draws < 1:
+        raise ValueError(f"draws must be a positive integer; got {draws!r}")
+    x, _ = il.bench_points(clean=True)
+    a, b = TRUE_LINE
+    rng = np.random.default_rng(seed)
+    return a + b * x + NOISE_SIGMA * rng.standard_normal((int(draws), x.size))
+
+
+def huber_batch(Z: np.ndarray, delta: float, iters: int = SWEEPS, tol: float = TOL) -> dict:
+    """Huber fits (raw residuals, least-squares start) of every row of ``Z``.
+
+    Parameters
+    ----------
+    Z : array_like, shape (B, 14), float64
+        Data sets at the bench's abscissae (e.g. :func:`clean_draws`).
+    delta : float
+        Huber threshold, data units.
+    iters, tol : int, float
+        Sweep cap and step tolerance.
+
+    Returns
+    -------
+    dict
+        ``theta`` (B, 2), ``w`` (B, 14), ``mean_weight`` (B,), ``sweeps``
+        (B,), ``converged`` (B,) -- NumPy arrays.
+
+    Raises
+    ------
+    RuntimeError
+        If any fit stops at the sweep cap.
+    """
+    Z = np.asarray(Z, dtype=float)
+    x, _ = il.bench_points(clean=True)
+    H = il.line_design(x)
+    if hasattr(il, "irls_batch"):
+        out = il.irls_batch(H, Z, "huber", delta, scale=1.0, iters=iters, tol=tol)
+        theta, w, sweeps, conv = out.theta, out.w, out.sweeps, out.converged
+    else:                                   # until irls_lab v2 lands on main
+        res = [_irls(H, z, "huber", delta, None, iters, tol) for z in Z]
+        theta = np.array([r[0] for r in res])
+        w = np.array([r[1] for r in res])
+        sweeps = np.array([r[2] for r in res])
+        conv = np.array([r[3] for r in res])
+    if not np.all(conv):
+        raise RuntimeError(f"{int(np.sum(~conv))} Huber fits did not converge in {iters} sweeps")
+    return {"theta": theta, "w": w, "mean_weight": w.mean(axis=1), "sweeps": sweeps,
+            "converged": conv}
+
+
+def ols_batch(Z: np.ndarray) -> np.ndarray:
+    """Least-squares fits of every row of ``Z`` at the bench's abscissae, shape (B, 2)."""
+    Z = np.asarray(Z, dtype=float)
+    x, _ = il.bench_points(clean=True)
+    H = il.line_design(x)
+    ones = np.ones(x.size)
+    return np.array([il.weighted_lstsq(H, z, ones) for z in Z])
