@@ -104,6 +104,17 @@ def _irls(H, y, kernel, tune, theta0, iters, tol):
     return theta, w, int(sweeps), bool(trace["converged"])
 
 
+def _batch(H, Z, kernel, tune, theta0, iters, tol):
+    """``(theta (B, p), w (B, N), sweeps (B,), converged (B,))`` of B lab IRLS solves."""
+    if hasattr(il, "irls_batch"):
+        out = il.irls_batch(H, Z, kernel, tune, theta0=theta0, scale=1.0, iters=iters, tol=tol)
+        return out.theta, out.w, out.sweeps, out.converged
+    T0 = [None] * len(Z) if theta0 is None else np.broadcast_to(theta0, (len(Z), H.shape[1]))
+    res = [_irls(H, z, kernel, tune, t0, iters, tol) for z, t0 in zip(Z, T0)]   # until v2 lands
+    return (np.array([r[0] for r in res]), np.array([r[1] for r in res]),
+            np.array([r[2] for r in res]), np.array([r[3] for r in res]))
+
+
 def _readout(H, y, k, theta, kernel, tune, w, sweeps, converged) -> dict:
     """What the bench prints for one estimator's fit."""
     x = H[:, 1]
@@ -225,6 +236,59 @@ def run(preset: str = "throw_one_outlier", delta: float = 1.0, c: float = 1.0,
     }
 
 
+def drag(ys, preset: str = "throw_one_outlier", point: int | None = None, delta: float = 1.0,
+         c: float = 1.0, iters: int = SWEEPS, tol: float = TOL) -> dict:
+    """The three warm-chained fits with one point moved to each height in ``ys``.
+
+    The batched form of dragging the point: one L2, Huber and Cauchy solve per
+    height, the Huber fits started from the L2 fits and the Cauchy fits from
+    the Huber fits, exactly as :func:`run` chains them.
+
+    Parameters
+    ----------
+    ys : array_like, shape (B,), float64
+        Heights of the moved point, data units.
+    preset, point, delta, c, iters, tol
+        As for :func:`run`.
+
+    Returns
+    -------
+    dict
+        ``y`` (B,) and, per estimator ``"l2"``, ``"huber"``, ``"cauchy"``, a
+        dict of arrays: ``theta`` (B, 2), ``residual`` (B,), the moved
+        point's residual, ``share_intercept`` and ``share_slope`` (B,).
+
+    Raises
+    ------
+    RuntimeError
+        If a robust solve stops at the sweep cap.
+
+    Examples
+    --------
+    >>> out = drag([-3.0243, -1000.0])
+    >>> out["l2"]["share_intercept"].round(4), out["huber"]["share_intercept"].round(4)
+    (array([0.5, 0.5]), array([0.1876, 0.1876]))
+    """
+    x, y0 = preset_points(preset)
+    k = marked_point(preset) if point is None else int(point)
+    ys = np.asarray(ys, dtype=float)
+    Z = np.repeat(y0[None, :], ys.size, axis=0)
+    Z[:, k] = ys
+    H = il.line_design(x)
+    ones = np.ones(x.size)
+    th_l2 = np.array([il.weighted_lstsq(H, z, ones) for z in Z])
+    th_h, _, _, cv_h = _batch(H, Z, "huber", delta, th_l2, iters, tol)
+    th_c, _, _, cv_c = _batch(H, Z, "cauchy", c, th_h, iters, tol)
+    if not (np.all(cv_h) and np.all(cv_c)):
+        raise RuntimeError(f"a robust solve did not converge in {iters} sweeps")
+    out = {"y": ys}
+    for name, th, tune in (("l2", th_l2, 1.0), ("huber", th_h, delta), ("cauchy", th_c, c)):
+        S = np.array([il.shares(H, z, t, name, tune)[k] for z, t in zip(Z, th)])
+        out[name] = {"theta": th, "residual": ys - H[k] @ th.T,
+                     "share_intercept": S[:, 0], "share_slope": S[:, 1]}
+    return out
+
+
 def clean_draws(draws: int, seed: int) -> np.ndarray:
     """Fresh clean data sets from the bench's generator, one per row.
 
@@ -281,16 +345,7 @@ def huber_batch(Z: np.ndarray, delta: float, iters: int = SWEEPS, tol: float = T
     """
     Z = np.asarray(Z, dtype=float)
     x, _ = il.bench_points(clean=True)
-    H = il.line_design(x)
-    if hasattr(il, "irls_batch"):
-        out = il.irls_batch(H, Z, "huber", delta, scale=1.0, iters=iters, tol=tol)
-        theta, w, sweeps, conv = out.theta, out.w, out.sweeps, out.converged
-    else:                                   # until irls_lab v2 lands on main
-        res = [_irls(H, z, "huber", delta, None, iters, tol) for z in Z]
-        theta = np.array([r[0] for r in res])
-        w = np.array([r[1] for r in res])
-        sweeps = np.array([r[2] for r in res])
-        conv = np.array([r[3] for r in res])
+    theta, w, sweeps, conv = _batch(il.line_design(x), Z, "huber", delta, None, iters, tol)
     if not np.all(conv):
         raise RuntimeError(f"{int(np.sum(~conv))} Huber fits did not converge in {iters} sweeps")
     return {"theta": theta, "w": w, "mean_weight": w.mean(axis=1), "sweeps": sweeps,
@@ -304,3 +359,61 @@ def ols_batch(Z: np.ndarray) -> np.ndarray:
     H = il.line_design(x)
     ones = np.ones(x.size)
     return np.array([il.weighted_lstsq(H, z, ones) for z in Z])
+
+
+def basin_starts(preset: str = "throw_one_outlier") -> tuple[np.ndarray, np.ndarray]:
+    """The two starts of the bench's basin check on a preset: the Huber fit
+    (``delta = 1``, converged) and the line through the marked point and its
+    neighbour."""
+    x, y = preset_points(preset)
+    H = il.line_design(x)
+    k = marked_point(preset)
+    huber = _irls(H, y, "huber", 1.0, None, SWEEPS, TOL)[0]
+    return huber, il.two_point_line(x, y, k, neighbour(k, x.size))
+
+
+def capped_boundary(sweeps: int = 40, tol: float = TOL, lo: float = 0.2, hi: float = 1.5,
+                    gap: float = GAP_TOL, xtol: float = 1e-6,
+                    preset: str = "throw_one_outlier") -> float:
+    """The lesson's basin-boundary procedure, with its solver settings exposed.
+
+    Bisect on ``c`` in ``[lo, hi]`` for the width below which the two starts of
+    :func:`basin_starts` end more than ``gap`` apart in relative cost, every
+    Cauchy solve stopped after ``sweeps`` sweeps or when its step falls below
+    ``tol``.  ``irls_lab.basin_boundary`` refuses an unconverged solve (its
+    gap is not trustworthy), so the capped procedure is spelled out here on
+    ``irls_lab.basin_gap``: it is how the lesson's 0.5364 arises.
+
+    Parameters
+    ----------
+    sweeps : int
+        IRLS sweep cap of every solve (the lesson's bench: 40).
+    tol : float
+        Step tolerance of every solve.
+    lo, hi : float
+        Bracket on ``c`` (two basins at ``lo``, one at ``hi``).
+    gap : float
+        Relative cost gap that counts as two basins.
+    xtol : float
+        Width of the final bracket.
+    preset : str
+        Which data (see :func:`preset_points`).
+
+    Returns
+    -------
+    float
+        Midpoint of the final bracket.
+
+    Examples
+    --------
+    >>> round(capped_boundary(40), 4)
+    0.5364
+    """
+    x, y = preset_points(preset)
+    H = il.line_design(x)
+    starts = basin_starts(preset)
+    while hi - lo > xtol:
+        mid = 0.5 * (lo + hi)
+        split = il.basin_gap(H, y, mid, *starts, iters=sweeps, tol=tol)["gap"] > gap
+        lo, hi = (mid, hi) if split else (lo, mid)
+    return 0.5 * (lo + hi)
