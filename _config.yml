@@ -51,6 +51,7 @@ sphinx:
       - book/ch0_lying_filter
       - book/ch1_covariance
       - book/ch2_least_squares
+      - book/ch4_fitting_bench
       - book/drills
     html_theme_options:
       use_download_button: true

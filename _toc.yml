@@ -10,6 +10,7 @@ parts:
       - file: book/ch0_lying_filter
       - file: book/ch1_covariance
       - file: book/ch2_least_squares
+      - file: book/ch4_fitting_bench
   - caption: Labs
     chapters:
       - file: book/labs/nis_lab

@@ -6,6 +6,8 @@ with :mod:`irls_lab`); nothing here estimates anything.
 
 from __future__ import annotations
 
+from types import SimpleNamespace
+
 import numpy as np
 
 import irls_lab as il
@@ -122,13 +124,56 @@ def basins():
     Ja, Jb = [], []
     for cc in cs:
         g = il.basin_gap(H, y, float(cc), huber, cold)
-        Ja.append(g["J_a"])
-        Jb.append(g["J_b"])
+        g = g if hasattr(g, "J_a") else SimpleNamespace(**g)     # irls_lab v1 returns a dict
+        Ja.append(g.J_a)
+        Jb.append(g.J_b)
     axc.plot(cs, Ja, color=GOOD, label="warm start (the Huber fit)")
     axc.plot(cs, Jb, color=BAD, ls="--", marker=".", ms=3,
              label="cold start (line through points 6 and 7)")
     axc.set_xlabel("Cauchy width c")
     axc.set_ylabel("converged cost J")
     axc.legend(fontsize=7.5)
+    fig.tight_layout()
+    return fig
+
+
+# The whiteboard sketch: six good dots on y = 1 + 2x and one bad dot far out to the
+# right and well below.  Far out matters: only a leverage point drags the line so far
+# that a good dot carries the largest residual (masking).
+WHITEBOARD_X = (0.0, 1.0, 2.0, 3.0, 4.0, 5.0, 12.0)
+WHITEBOARD_Y = (1.0, 3.0, 5.0, 7.0, 9.0, 11.0, 0.0)
+
+
+@register("ch4-whiteboard")
+def whiteboard():
+    """The six strokes: dots, the L2 line, the residual sticks, then psi for L2, Huber, Cauchy."""
+    x, y = np.array(WHITEBOARD_X), np.array(WHITEBOARD_Y)
+    H = il.line_design(x)
+    th = il.weighted_lstsq(H, y, np.ones(x.size))
+    r = y - H @ th
+    worst = int(np.argmax(np.abs(r)))
+    fig, (ax, axp) = new_figure(ncols=2, width=9.0, height=3.2)
+    xx = np.linspace(-0.5, 12.5, 10)
+    ax.plot(xx, 1 + 2 * xx, color=GREY, ls=":", lw=0.9, label="the truth")
+    ax.plot(xx, th[0] + th[1] * xx, color=BAD, label="least squares")
+    for i, (xi, yi, fi) in enumerate(zip(x, y, H @ th)):
+        ax.plot([xi, xi], [yi, fi], color=HUBER if i == worst else GREY, lw=2.2 if i == worst else 1)
+    ax.scatter(x[:-1], y[:-1], color="k", s=18, zorder=3)
+    ax.scatter(x[-1:], y[-1:], color=BAD, marker="x", s=40, zorder=3, label="the bad association")
+    ax.set_ylim(-2, 27)
+    ax.set_xlabel("x")
+    ax.set_ylabel("y")
+    ax.legend(fontsize=7, loc="upper left")
+    ax.set_title("strokes 1-3: the longest stick is on a good point", fontsize=9)
+    rr = np.linspace(-6, 6, 241)
+    axp.plot(rr, rr, color=BAD, label="L2: ψ = r, no ceiling")
+    axp.plot(rr, il.huber_psi(rr, 1.0), color=HUBER, label="Huber: capped at δ")
+    axp.plot(rr, il.cauchy_psi(rr, 1.0), color=CAUCHY, label="Cauchy: back towards 0")
+    axp.set_ylim(-3, 3)
+    axp.axhline(0, color=GREY, lw=0.6)
+    axp.set_xlabel("residual r")
+    axp.set_ylabel("pull ψ(r)")
+    axp.legend(fontsize=7, loc="upper left")
+    axp.set_title("strokes 4-6", fontsize=9)
     fig.tight_layout()
     return fig

@@ -414,6 +414,7 @@ def capped_boundary(sweeps: int = 40, tol: float = TOL, lo: float = 0.2, hi: flo
     starts = basin_starts(preset)
     while hi - lo > xtol:
         mid = 0.5 * (lo + hi)
-        split = il.basin_gap(H, y, mid, *starts, iters=sweeps, tol=tol)["gap"] > gap
+        out = il.basin_gap(H, y, mid, *starts, iters=sweeps, tol=tol)
+        split = (out.gap if hasattr(out, "gap") else out["gap"]) > gap
         lo, hi = (mid, hi) if split else (lo, mid)
     return 0.5 * (lo + hi)
