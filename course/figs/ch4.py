@@ -58,7 +58,7 @@ def bench():
     axs.bar(pos - 0.2, a, width=0.38, color=[COLOURS[n] for n in names], label="intercept arm")
     axs.bar(pos + 0.2, b, width=0.38, color=[COLOURS[n] for n in names], alpha=0.45,
             hatch="//", label="slope arm")
-    for p, v in zip(pos, a):
+    for p, v in zip(pos, a, strict=True):
         axs.text(p - 0.2, v + 0.01, f"{100 * v:.1f}%", ha="center", fontsize=7)
     axs.axhline(1 / len(x), color=GREY, ls=":", lw=0.9)
     axs.text(2.45, 1 / len(x) + 0.01, "1/14", fontsize=7, color=GREY, ha="right")
@@ -156,8 +156,9 @@ def whiteboard():
     xx = np.linspace(-0.5, 12.5, 10)
     ax.plot(xx, 1 + 2 * xx, color=GREY, ls=":", lw=0.9, label="the truth")
     ax.plot(xx, th[0] + th[1] * xx, color=BAD, label="least squares")
-    for i, (xi, yi, fi) in enumerate(zip(x, y, H @ th)):
-        ax.plot([xi, xi], [yi, fi], color=HUBER if i == worst else GREY, lw=2.2 if i == worst else 1)
+    for i, (xi, yi, fi) in enumerate(zip(x, y, H @ th, strict=True)):
+        ax.plot([xi, xi], [yi, fi], color=HUBER if i == worst else GREY,
+                lw=2.2 if i == worst else 1)
     ax.scatter(x[:-1], y[:-1], color="k", s=18, zorder=3)
     ax.scatter(x[-1:], y[-1:], color=BAD, marker="x", s=40, zorder=3, label="the bad association")
     ax.set_ylim(-2, 27)

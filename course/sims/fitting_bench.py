@@ -110,7 +110,7 @@ def _batch(H, Z, kernel, tune, theta0, iters, tol):
         out = il.irls_batch(H, Z, kernel, tune, theta0=theta0, scale=1.0, iters=iters, tol=tol)
         return out.theta, out.w, out.sweeps, out.converged
     T0 = [None] * len(Z) if theta0 is None else np.broadcast_to(theta0, (len(Z), H.shape[1]))
-    res = [_irls(H, z, kernel, tune, t0, iters, tol) for z, t0 in zip(Z, T0)]   # until v2 lands
+    res = [_irls(H, z, kernel, tune, t0, iters, tol) for z, t0 in zip(Z, T0, strict=True)]
     return (np.array([r[0] for r in res]), np.array([r[1] for r in res]),
             np.array([r[2] for r in res]), np.array([r[3] for r in res]))
 
@@ -283,7 +283,7 @@ def drag(ys, preset: str = "throw_one_outlier", point: int | None = None, delta:
         raise RuntimeError(f"a robust solve did not converge in {iters} sweeps")
     out = {"y": ys}
     for name, th, tune in (("l2", th_l2, 1.0), ("huber", th_h, delta), ("cauchy", th_c, c)):
-        S = np.array([il.shares(H, z, t, name, tune)[k] for z, t in zip(Z, th)])
+        S = np.array([il.shares(H, z, t, name, tune)[k] for z, t in zip(Z, th, strict=True)])
         out[name] = {"theta": th, "residual": ys - H[k] @ th.T,
                      "share_intercept": S[:, 0], "share_slope": S[:, 1]}
     return out
