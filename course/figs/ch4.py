@@ -6,8 +6,6 @@ with :mod:`irls_lab`); nothing here estimates anything.
 
 from __future__ import annotations
 
-from types import SimpleNamespace
-
 import numpy as np
 
 import irls_lab as il
@@ -118,15 +116,11 @@ def basins():
     ax.set_xlabel("slope b")
     ax.set_ylabel("min over a of J(a, b), c = 0.2")
     ax.set_title("three basins in one cost", fontsize=9)
-    huber, cold = fb.basin_starts()
     cs = np.concatenate([np.linspace(0.2, 0.5, 13), np.linspace(0.5025, 0.53, 12),
                          np.linspace(0.55, 1.0, 10)])
-    Ja, Jb = [], []
-    for cc in cs:
-        g = il.basin_gap(H, y, float(cc), huber, cold)
-        g = g if hasattr(g, "J_a") else SimpleNamespace(**g)     # irls_lab v1 returns a dict
-        Ja.append(g.J_a)
-        Jb.append(g.J_b)
+    pairs = [fb.basin_pair(float(cc)) for cc in cs]        # warm and cold Cauchy solves
+    Ja = [p["J_a"] for p in pairs]
+    Jb = [p["J_b"] for p in pairs]
     axc.plot(cs, Ja, color=GOOD, label="warm start (the Huber fit)")
     axc.plot(cs, Jb, color=BAD, ls="--", marker=".", ms=3,
              label="cold start (line through points 6 and 7)")

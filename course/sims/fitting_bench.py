@@ -36,6 +36,7 @@ what the browser version of the bench will consume.
 
 from __future__ import annotations
 
+import functools
 import math
 
 import numpy as np
@@ -364,12 +365,84 @@ def ols_batch(Z: np.ndarray) -> np.ndarray:
 def basin_starts(preset: str = "throw_one_outlier") -> tuple[np.ndarray, np.ndarray]:
     """The two starts of the bench's basin check on a preset: the Huber fit
     (``delta = 1``, converged) and the line through the marked point and its
-    neighbour."""
+    neighbour.  Fresh arrays on every call."""
+    huber, cold = _basin_starts(preset)
+    return huber.copy(), cold.copy()
+
+
+@functools.lru_cache(maxsize=None)
+def _basin_starts(preset):
     x, y = preset_points(preset)
     H = il.line_design(x)
     k = marked_point(preset)
     huber = _irls(H, y, "huber", 1.0, None, SWEEPS, TOL)[0]
     return huber, il.two_point_line(x, y, k, neighbour(k, x.size))
+
+
+@functools.lru_cache(maxsize=4096)
+def _cauchy_path(preset: str, c: float, start: int) -> np.ndarray:
+    """Every iterate of the converged Cauchy solve from one basin start, start row first.
+
+    A solve capped at ``m`` sweeps, or stopped at a looser tolerance, is a prefix of
+    this path (IRLS's iterates do not depend on when it will stop), so one solve
+    answers every cap and tolerance at this ``c``.
+    """
+    x, y = preset_points(preset)
+    out = il.irls(il.line_design(x), y, "cauchy", c, theta0=_basin_starts(preset)[start],
+                  scale=1.0, iters=SWEEPS, tol=TOL)
+    trace = out.theta_trace if hasattr(out, "theta_trace") else out[3]["theta"]
+    return np.vstack([_basin_starts(preset)[start], trace])
+
+
+def _stopped(path: np.ndarray, sweeps: int, tol: float) -> np.ndarray:
+    """Where IRLS with this sweep cap and step tolerance stops along a path."""
+    steps = np.max(np.abs(np.diff(path, axis=0)), axis=1)       # step of sweep i + 1
+    below = np.flatnonzero(steps < tol)
+    n = min(sweeps, below[0] + 1 if below.size else steps.size)
+    return path[n]
+
+
+def basin_pair(c: float, sweeps: int = SWEEPS, tol: float = TOL,
+               preset: str = "throw_one_outlier") -> dict:
+    """The bench's two Cauchy solves at width ``c`` (warm and cold start), as
+    ``irls_lab.basin_gap`` would return them with ``iters=sweeps, tol=tol``.
+
+    Each start's converged path is solved once per ``c`` and kept, so a table
+    over caps and tolerances, a bisection and a figure share their solves.
+
+    Returns
+    -------
+    dict
+        ``theta_a``, ``theta_b`` (ndarray (2,): warm, cold), ``J_a``, ``J_b``
+        (their Cauchy costs) and ``gap`` (``|J_a - J_b| / min``).
+
+    Examples
+    --------
+    >>> out = basin_pair(0.2)
+    >>> round(out["J_a"], 4), round(out["J_b"], 4), out["theta_b"].round(3)
+    (0.4794, 2.5997, array([-88.706,  18.573]))
+    """
+    if tol < TOL:
+        raise ValueError(f"tol below {TOL:g} is finer than the stored solves")
+    x, y = preset_points(preset)
+    H = il.line_design(x)
+    th = [_stopped(_cauchy_path(preset, float(c), s), sweeps, tol) for s in (0, 1)]
+    J = [il.robust_cost(H, y, t, "cauchy", c) for t in th]
+    return {"theta_a": th[0].copy(), "theta_b": th[1].copy(), "J_a": J[0], "J_b": J[1],
+            "gap": abs(J[0] - J[1]) / min(J)}
+
+
+def capped_gap(c: float, sweeps: int = 40, tol: float = TOL,
+               preset: str = "throw_one_outlier") -> float:
+    """The two-start basin gap at ``c`` when every Cauchy solve stops after ``sweeps``
+    sweeps or when its step falls below ``tol`` (:func:`basin_pair`'s ``gap``).
+
+    Examples
+    --------
+    >>> round(capped_gap(0.534, sweeps=40), 2), capped_gap(0.534, sweeps=10_000) < 1e-12
+    (5.98, True)
+    """
+    return basin_pair(c, sweeps, tol, preset)["gap"]
 
 
 def capped_boundary(sweeps: int = 40, tol: float = TOL, lo: float = 0.2, hi: float = 1.5,
@@ -378,18 +451,18 @@ def capped_boundary(sweeps: int = 40, tol: float = TOL, lo: float = 0.2, hi: flo
     """The lesson's basin-boundary procedure, with its solver settings exposed.
 
     Bisect on ``c`` in ``[lo, hi]`` for the width below which the two starts of
-    :func:`basin_starts` end more than ``gap`` apart in relative cost, every
-    Cauchy solve stopped after ``sweeps`` sweeps or when its step falls below
-    ``tol``.  ``irls_lab.basin_boundary`` refuses an unconverged solve (its
-    gap is not trustworthy), so the capped procedure is spelled out here on
-    ``irls_lab.basin_gap``: it is how the lesson's 0.5364 arises.
+    :func:`basin_starts` end more than ``gap`` apart in relative cost
+    (:func:`capped_gap`), every Cauchy solve stopped after ``sweeps`` sweeps or
+    when its step falls below ``tol``.  ``irls_lab.basin_boundary`` refuses an
+    unconverged solve (its gap is not trustworthy), so the capped procedure is
+    spelled out here: it is how the lesson's 0.5364 arises.
 
     Parameters
     ----------
     sweeps : int
         IRLS sweep cap of every solve (the lesson's bench: 40).
     tol : float
-        Step tolerance of every solve.
+        Step tolerance of every solve (at least ``TOL``).
     lo, hi : float
         Bracket on ``c`` (two basins at ``lo``, one at ``hi``).
     gap : float
@@ -409,12 +482,7 @@ def capped_boundary(sweeps: int = 40, tol: float = TOL, lo: float = 0.2, hi: flo
     >>> round(capped_boundary(40), 4)
     0.5364
     """
-    x, y = preset_points(preset)
-    H = il.line_design(x)
-    starts = basin_starts(preset)
     while hi - lo > xtol:
         mid = 0.5 * (lo + hi)
-        out = il.basin_gap(H, y, mid, *starts, iters=sweeps, tol=tol)
-        split = (out.gap if hasattr(out, "gap") else out["gap"]) > gap
-        lo, hi = (mid, hi) if split else (lo, mid)
+        lo, hi = (mid, hi) if capped_gap(mid, sweeps, tol, preset) > gap else (lo, mid)
     return 0.5 * (lo + hi)

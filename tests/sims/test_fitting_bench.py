@@ -299,3 +299,25 @@ def test_a_sweep_cap_moves_the_boundary_above_the_fold():
     fold = il.basin_fold(il.line_design(x), y, fb.basin_starts()[1], 0.5)[0]
     for cap in (20, 40):
         assert fb.capped_boundary(sweeps=cap, xtol=1e-5) > fold + 5e-3
+
+
+@pytest.mark.parametrize("c", [0.3, 0.5, 0.534, 0.6])
+@pytest.mark.parametrize("sweeps, tol", [(20, 1e-12), (40, 1e-12), (10_000, 1e-6), (10_000, 1e-12)])
+def test_a_capped_gap_is_the_labs_basin_gap_with_that_cap(c, sweeps, tol):
+    """One stored converged path answers every cap and tolerance: the same gap as a fresh solve."""
+    x, y = fb.preset_points()
+    g = il.basin_gap(il.line_design(x), y, c, *fb.basin_starts(), iters=sweeps, tol=tol)
+    ref = g.gap if hasattr(g, "gap") else g["gap"]
+    assert fb.capped_gap(c, sweeps, tol) == pytest.approx(ref, rel=1e-9, abs=1e-12)
+
+
+def test_basin_pair_is_the_labs_basin_gap():
+    x, y = fb.preset_points("outlier_far_end")
+    g = il.basin_gap(il.line_design(x), y, 0.6, *fb.basin_starts("outlier_far_end"))
+    out = fb.basin_pair(0.6, preset="outlier_far_end")
+    get = (lambda k: getattr(g, k)) if hasattr(g, "gap") else (lambda k: g[k])
+    for key in ("J_a", "J_b", "gap"):
+        assert out[key] == pytest.approx(get(key), rel=1e-9)
+    assert np.allclose(out["theta_b"], get("theta_b"), atol=1e-9)
+    with pytest.raises(ValueError):
+        fb.basin_pair(0.6, tol=1e-20)
