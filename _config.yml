@@ -38,6 +38,7 @@ sphinx:
   recursive_update: true
   extra_extensions:
     - course.book.sphinxext
+    - course.book.simsext            # the simulations' loader and front ends
   config:
     nb_merge_streams: true
     nb_execution_show_tb: true
@@ -53,6 +54,8 @@ sphinx:
       - book/ch2_least_squares
       - book/ch4_fitting_bench
       - book/drills
+    html_context:
+      default_mode: auto             # pydata theme: else a first visit logs a console error
     html_theme_options:
       use_download_button: true
       use_fullscreen_button: false
