@@ -290,6 +290,59 @@ def drag(ys, preset: str = "throw_one_outlier", point: int | None = None, delta:
     return out
 
 
+# The browser contract of course.sims.registry: flat parameters with typed defaults, and
+# readouts of floats and strings.  ``point = -1`` means the preset's marked point, and the
+# point keeps its preset height unless ``set_y`` is 1.
+PARAMS = {"preset": "throw_one_outlier", "delta": 1.0, "c": 1.0, "point": -1, "y": 0.0,
+          "set_y": 0, "cauchy_start": "warm", "clamp": 1}
+READOUTS = tuple(f"{e}_{k}" for e in ESTIMATORS
+                 for k in ("a", "b", "residual", "psi", "share_intercept", "share_slope",
+                           "mean_weight", "cost")) + (
+    "point", "y", "J_warm", "J_cold", "basin_gap", "basins")
+
+
+def readouts(params: dict | None = None) -> dict:
+    """What the browser bench shows for one frame, one flat key per number.
+
+    Parameters
+    ----------
+    params : dict, optional
+        Any of ``PARAMS``; the rest take their defaults.  ``clamp`` defaults to
+        1 because the canvas clamps a drag (the console does not).
+
+    Returns
+    -------
+    dict
+        For each estimator ``e`` in ``ESTIMATORS``: ``e_a``, ``e_b`` (the fit),
+        ``e_residual`` and ``e_psi`` (the moved point's), ``e_share_intercept``
+        and ``e_share_slope`` (both arms), ``e_mean_weight``, ``e_cost``; and
+        ``point``, ``y`` (the moved point, after any clamp), ``J_warm``,
+        ``J_cold``, ``basin_gap`` and ``basins`` (``"one"`` or ``"two"``).
+        The keys are ``READOUTS``.
+
+    Examples
+    --------
+    >>> out = readouts({"c": 0.2, "cauchy_start": "cold"})
+    >>> out["basins"], round(out["cauchy_b"], 3), round(out["l2_share_intercept"], 4)
+    ('two', 18.573, 0.5)
+    """
+    from course.sims.registry import merge_params
+
+    p = merge_params(PARAMS, params)
+    frame = run(p["preset"], delta=p["delta"], c=p["c"],
+                point=None if p["point"] < 0 else p["point"],
+                y=p["y"] if p["set_y"] else None, cauchy_start=p["cauchy_start"],
+                clamp=bool(p["clamp"]))
+    out = {f"{e}_{k}": frame["fits"][e][k] for e in ESTIMATORS
+           for k in ("a", "b", "residual", "psi", "share_intercept", "share_slope",
+                     "mean_weight", "cost")}
+    b = frame["basin"]
+    out.update(point=float(frame["point"]), y=frame["inputs"]["y"], J_warm=b["warm"]["cost"],
+               J_cold=b["cold"]["cost"], basin_gap=b["gap"],
+               basins="two" if b["two_basins"] else "one")
+    return out
+
+
 def clean_draws(draws: int, seed: int) -> np.ndarray:
     """Fresh clean data sets from the bench's generator, one per row.
 
@@ -370,7 +423,7 @@ def basin_starts(preset: str = "throw_one_outlier") -> tuple[np.ndarray, np.ndar
     return huber.copy(), cold.copy()
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def _basin_starts(preset):
     x, y = preset_points(preset)
     H = il.line_design(x)

@@ -321,3 +321,24 @@ def test_basin_pair_is_the_labs_basin_gap():
     assert np.allclose(out["theta_b"], get("theta_b"), atol=1e-9)
     with pytest.raises(ValueError):
         fb.basin_pair(0.6, tol=1e-20)
+
+
+# ------------------------------------------------------- the browser contract
+def test_readouts_are_flat_plain_data_with_the_declared_keys():
+    from course.sims.registry import merge_params
+    out = fb.readouts()
+    assert tuple(out) == fb.READOUTS
+    assert all(isinstance(v, (float, str)) for v in out.values())
+    assert json.loads(json.dumps(out)) == out
+    assert merge_params(fb.PARAMS, {}) == fb.PARAMS
+
+
+def test_readouts_are_the_frame():
+    out = fb.readouts({"preset": "outlier_far_end", "c": 0.5, "set_y": 1, "y": 3.0})
+    frame = fb.run("outlier_far_end", c=0.5, y=3.0, clamp=True)
+    assert out["huber_share_slope"] == frame["fits"]["huber"]["share_slope"]
+    assert out["J_cold"] == frame["basin"]["cold"]["cost"] and out["point"] == 13.0
+    assert fb.readouts({"set_y": 1, "y": -50.0})["y"] == fb.DRAG_FLOOR           # the canvas clamps
+    assert fb.readouts({"set_y": 1, "y": -50.0, "clamp": 0})["y"] == -50.0       # the console
+    with pytest.raises(ValueError):
+        fb.readouts({"sigma": 1.0})
