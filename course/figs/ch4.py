@@ -40,11 +40,18 @@ def bench():
     ax.set_ylabel("y")
     ax.legend(fontsize=7, loc="upper left")
     r = np.linspace(-15, 15, 601)
+    lim = 3.0
     for name in fb.ESTIMATORS:
         ft = frame["fits"][name]
         axp.plot(r, _psi(name, r), color=COLOURS[name])
-        axp.plot([ft["residual"]], [ft["psi"]], "o", color=COLOURS[name], ms=6)
-    axp.set_ylim(-3.0, 3.0)
+        if abs(ft["psi"]) <= lim:
+            axp.plot([ft["residual"]], [ft["psi"]], "o", color=COLOURS[name], ms=6)
+        else:                       # off the scale: mark it at the edge, with its value
+            edge = np.sign(ft["psi"]) * (lim - 0.15)
+            axp.plot([ft["residual"]], [edge], "v" if edge < 0 else "^", color=COLOURS[name], ms=7)
+            axp.annotate(f"L2: ψ = {ft['psi']:.1f}", (ft["residual"], edge), xytext=(6, 4),
+                         textcoords="offset points", fontsize=7, color=COLOURS[name])
+    axp.set_ylim(-lim, lim)
     axp.axhline(0, color=GREY, lw=0.6)
     axp.set_xlabel("residual r")
     axp.set_ylabel("influence ψ(r)")
@@ -113,9 +120,20 @@ def basins():
     bs = np.linspace(-20, 22, 211)
     fig, (ax, axc) = new_figure(ncols=2, width=10.0, height=3.4)
     ax.plot(bs, _profile(H, y, 0.2, bs), color=CAUCHY)
+    pair = fb.basin_pair(0.2)
+    left = il.two_point_line(x, y, fb.MID_POINT - 1, fb.MID_POINT)
+    out = il.irls(H, y, "cauchy", 0.2, theta0=left, scale=1.0, iters=fb.SWEEPS, tol=fb.TOL)
+    third = out.theta if hasattr(out, "theta") else out[0]
+    for th, label in ((pair["theta_a"], "warm start's minimum"),
+                      (pair["theta_b"], "cold start's (points 6, 7)"),
+                      (third, "from points 5, 6")):
+        J = il.robust_cost(H, y, th, "cauchy", 0.2)
+        ax.plot([th[1]], [J], "o", ms=5, color=GOOD if label.startswith("warm") else BAD)
+        ax.annotate(label, (th[1], J), xytext=(0, -13), textcoords="offset points",
+                    fontsize=7, ha="center")
     ax.set_xlabel("slope b")
     ax.set_ylabel("min over a of J(a, b), c = 0.2")
-    ax.set_title("three basins in one cost", fontsize=9)
+    ax.set_title("the Cauchy cost at c = 0.2, along the slope", fontsize=9)
     cs = np.concatenate([np.linspace(0.2, 0.5, 13), np.linspace(0.5025, 0.53, 12),
                          np.linspace(0.55, 1.0, 10)])
     pairs = [fb.basin_pair(float(cc)) for cc in cs]        # warm and cold Cauchy solves
@@ -124,6 +142,9 @@ def basins():
     axc.plot(cs, Ja, color=GOOD, label="warm start (the Huber fit)")
     axc.plot(cs, Jb, color=BAD, ls="--", marker=".", ms=3,
              label="cold start (line through points 6 and 7)")
+    fold = il.basin_fold(H, y, fb.basin_starts()[1], 0.5)[0]
+    axc.axvline(fold, color=GREY, ls=":", lw=0.9)
+    axc.text(fold, max(Jb) * 0.98, f" fold, c = {fold:.4f}", fontsize=7, color=GREY, va="top")
     axc.set_xlabel("Cauchy width c")
     axc.set_ylabel("converged cost J")
     axc.legend(fontsize=7.5)
