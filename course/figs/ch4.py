@@ -122,8 +122,7 @@ def basins():
     ax.plot(bs, _profile(H, y, 0.2, bs), color=CAUCHY)
     pair = fb.basin_pair(0.2)
     left = il.two_point_line(x, y, fb.MID_POINT - 1, fb.MID_POINT)
-    out = il.irls(H, y, "cauchy", 0.2, theta0=left, scale=1.0, iters=fb.SWEEPS, tol=fb.TOL)
-    third = out.theta if hasattr(out, "theta") else out[0]
+    third = fb.solve(H, y, "cauchy", 0.2, left).theta
     for th, label in ((pair["theta_a"], "warm start's minimum"),
                       (pair["theta_b"], "cold start's (points 6, 7)"),
                       (third, "from points 5, 6")):

@@ -96,24 +96,17 @@ def neighbour(k: int, n: int) -> int:
     return k + 1 if k + 1 < n else k - 1
 
 
-def _irls(H, y, kernel, tune, theta0, iters, tol):
-    """``(theta, w, sweeps, converged)`` of one lab IRLS solve on raw residuals."""
-    out = il.irls(H, y, kernel, tune, theta0=theta0, scale=1.0, iters=iters, tol=tol)
-    if hasattr(out, "theta"):
-        return out.theta, out.w, int(out.sweeps), bool(out.converged)
-    theta, w, sweeps, trace = out
-    return theta, w, int(sweeps), bool(trace["converged"])
+def solve(H, y, kernel: str, tune: float, theta0=None, iters: int = SWEEPS,
+          tol: float = TOL) -> il.IRLSResult:
+    """One ``irls_lab.irls`` solve with the bench's settings: raw residuals (scale 1),
+    run to convergence.  Returns the lab's ``IRLSResult``."""
+    return il.irls(H, y, kernel, tune, theta0=theta0, scale=1.0, iters=iters, tol=tol)
 
 
-def _batch(H, Z, kernel, tune, theta0, iters, tol):
-    """``(theta (B, p), w (B, N), sweeps (B,), converged (B,))`` of B lab IRLS solves."""
-    if hasattr(il, "irls_batch"):
-        out = il.irls_batch(H, Z, kernel, tune, theta0=theta0, scale=1.0, iters=iters, tol=tol)
-        return out.theta, out.w, out.sweeps, out.converged
-    T0 = [None] * len(Z) if theta0 is None else np.broadcast_to(theta0, (len(Z), H.shape[1]))
-    res = [_irls(H, z, kernel, tune, t0, iters, tol) for z, t0 in zip(Z, T0, strict=True)]
-    return (np.array([r[0] for r in res]), np.array([r[1] for r in res]),
-            np.array([r[2] for r in res]), np.array([r[3] for r in res]))
+def solve_batch(H, Z, kernel: str, tune: float, theta0=None, iters: int = SWEEPS,
+                tol: float = TOL) -> il.IRLSBatch:
+    """``irls_lab.irls_batch`` with the bench's settings: B data sets (or B starts) at once."""
+    return il.irls_batch(H, Z, kernel, tune, theta0=theta0, scale=1.0, iters=iters, tol=tol)
 
 
 def _readout(H, y, k, theta, kernel, tune, w, sweeps, converged) -> dict:
@@ -209,21 +202,22 @@ def run(preset: str = "throw_one_outlier", delta: float = 1.0, c: float = 1.0,
     H = il.line_design(x)
     ones = np.ones(n)
     th_l2 = il.weighted_lstsq(H, ys, ones)
-    th_h, w_h, sw_h, cv_h = _irls(H, ys, "huber", delta, th_l2, iters, tol)
-    warm = _irls(H, ys, "cauchy", c, th_h, iters, tol)
+    hub = solve(H, ys, "huber", delta, th_l2, iters, tol)
+    warm = solve(H, ys, "cauchy", c, hub.theta, iters, tol)
     line = il.two_point_line(x, ys, k, neighbour(k, n))
-    cold = _irls(H, ys, "cauchy", c, line, iters, tol)
+    cold = solve(H, ys, "cauchy", c, line, iters, tol)
     shown = warm if cauchy_start == "warm" else cold
     fits = {
         "l2": _readout(H, ys, k, th_l2, "l2", 1.0, ones, 1, True),
-        "huber": _readout(H, ys, k, th_h, "huber", delta, w_h, sw_h, cv_h),
-        "cauchy": _readout(H, ys, k, shown[0], "cauchy", c, *shown[1:]),
+        "huber": _readout(H, ys, k, hub.theta, "huber", delta, hub.w, hub.sweeps, hub.converged),
+        "cauchy": _readout(H, ys, k, shown.theta, "cauchy", c, shown.w, shown.sweeps,
+                           shown.converged),
     }
     J = {}
-    for name, (th, _, sw, cv) in (("warm", warm), ("cold", cold)):
-        J[name] = {"a": float(th[0]), "b": float(th[1]),
-                   "cost": il.robust_cost(H, ys, th, "cauchy", c),
-                   "sweeps": int(sw), "converged": bool(cv)}
+    for name, res in (("warm", warm), ("cold", cold)):
+        J[name] = {"a": float(res.theta[0]), "b": float(res.theta[1]),
+                   "cost": il.robust_cost(H, ys, res.theta, "cauchy", c),
+                   "sweeps": int(res.sweeps), "converged": bool(res.converged)}
     gap = abs(J["warm"]["cost"] - J["cold"]["cost"]) / min(J["warm"]["cost"], J["cold"]["cost"])
     return {
         "inputs": {"preset": preset, "delta": delta, "c": c, "point": k,
@@ -276,11 +270,11 @@ def drag(ys, preset: str = "throw_one_outlier", point: int | None = None, delta:
     Z = np.repeat(y0[None, :], ys.size, axis=0)
     Z[:, k] = ys
     H = il.line_design(x)
-    ones = np.ones(x.size)
-    th_l2 = np.array([il.weighted_lstsq(H, z, ones) for z in Z])
-    th_h, _, _, cv_h = _batch(H, Z, "huber", delta, th_l2, iters, tol)
-    th_c, _, _, cv_c = _batch(H, Z, "cauchy", c, th_h, iters, tol)
-    if not (np.all(cv_h) and np.all(cv_c)):
+    th_l2 = ols_batch(Z, x)
+    hub = solve_batch(H, Z, "huber", delta, th_l2, iters, tol)
+    cau = solve_batch(H, Z, "cauchy", c, hub.theta, iters, tol)
+    th_h, th_c = hub.theta, cau.theta
+    if not (np.all(hub.converged) and np.all(cau.converged)):
         raise RuntimeError(f"a robust solve did not converge in {iters} sweeps")
     out = {"y": ys}
     for name, th, tune in (("l2", th_l2, 1.0), ("huber", th_h, delta), ("cauchy", th_c, c)):
@@ -399,20 +393,19 @@ def huber_batch(Z: np.ndarray, delta: float, iters: int = SWEEPS, tol: float = T
     """
     Z = np.asarray(Z, dtype=float)
     x, _ = il.bench_points(clean=True)
-    theta, w, sweeps, conv = _batch(il.line_design(x), Z, "huber", delta, None, iters, tol)
+    out = solve_batch(il.line_design(x), Z, "huber", delta, None, iters, tol)
+    theta, w, sweeps, conv = out.theta, out.w, out.sweeps, out.converged
     if not np.all(conv):
         raise RuntimeError(f"{int(np.sum(~conv))} Huber fits did not converge in {iters} sweeps")
     return {"theta": theta, "w": w, "mean_weight": w.mean(axis=1), "sweeps": sweeps,
             "converged": conv}
 
 
-def ols_batch(Z: np.ndarray) -> np.ndarray:
-    """Least-squares fits of every row of ``Z`` at the bench's abscissae, shape (B, 2)."""
-    Z = np.asarray(Z, dtype=float)
-    x, _ = il.bench_points(clean=True)
-    H = il.line_design(x)
-    ones = np.ones(x.size)
-    return np.array([il.weighted_lstsq(H, z, ones) for z in Z])
+def ols_batch(Z: np.ndarray, x: np.ndarray | None = None) -> np.ndarray:
+    """Least-squares fits of every row of ``Z``, shape (B, 2): one ``irls_batch`` sweep of
+    the L2 kernel (weight 1), at the bench's abscissae unless ``x`` is given."""
+    x = preset_points("reset")[0] if x is None else np.asarray(x, dtype=float)
+    return solve_batch(il.line_design(x), np.asarray(Z, dtype=float), "l2", 1.0, iters=1).theta
 
 
 def basin_starts(preset: str = "throw_one_outlier") -> tuple[np.ndarray, np.ndarray]:
@@ -428,7 +421,7 @@ def _basin_starts(preset):
     x, y = preset_points(preset)
     H = il.line_design(x)
     k = marked_point(preset)
-    huber = _irls(H, y, "huber", 1.0, None, SWEEPS, TOL)[0]
+    huber = solve(H, y, "huber", 1.0).theta
     return huber, il.two_point_line(x, y, k, neighbour(k, x.size))
 
 
@@ -441,10 +434,8 @@ def _cauchy_path(preset: str, c: float, start: int) -> np.ndarray:
     answers every cap and tolerance at this ``c``.
     """
     x, y = preset_points(preset)
-    out = il.irls(il.line_design(x), y, "cauchy", c, theta0=_basin_starts(preset)[start],
-                  scale=1.0, iters=SWEEPS, tol=TOL)
-    trace = out.theta_trace if hasattr(out, "theta_trace") else out[3]["theta"]
-    return np.vstack([_basin_starts(preset)[start], trace])
+    out = solve(il.line_design(x), y, "cauchy", c, _basin_starts(preset)[start])
+    return np.vstack([_basin_starts(preset)[start], out.theta_trace])
 
 
 def _stopped(path: np.ndarray, sweeps: int, tol: float) -> np.ndarray:
@@ -539,3 +530,31 @@ def capped_boundary(sweeps: int = 40, tol: float = TOL, lo: float = 0.2, hi: flo
         mid = 0.5 * (lo + hi)
         lo, hi = (mid, hi) if capped_gap(mid, sweeps, tol, preset) > gap else (lo, mid)
     return 0.5 * (lo + hi)
+
+
+def fold(c_seed: float = 0.5, preset: str = "throw_one_outlier") -> tuple[float, np.ndarray]:
+    """Where the cold start's basin of the Cauchy cost ends: ``irls_lab.basin_fold`` from
+    the cold start, seeded at ``c_seed`` (where the two starts must still find two basins).
+
+    Returns
+    -------
+    c_star : float
+        The width at which the basin's minimum meets a saddle.
+    theta_star : ndarray, shape (2,)
+        The line at which they meet.
+
+    Examples
+    --------
+    >>> round(fold()[0], 4)
+    0.5283
+    """
+    c_star, theta = _fold(float(c_seed), preset)
+    return c_star, theta.copy()
+
+
+@functools.cache
+def _fold(c_seed, preset):
+    if not basin_pair(c_seed, preset=preset)["gap"] > GAP_TOL:
+        raise ValueError(f"no second basin at c = {c_seed}: cannot seed the search")
+    x, y = preset_points(preset)
+    return il.basin_fold(il.line_design(x), y, _basin_starts(preset)[1], c_seed)

@@ -85,8 +85,8 @@ def test_the_chain_is_the_labs_irls_warm_started():
     x, y = fb.preset_points()
     H = il.line_design(x)
     th2 = il.weighted_lstsq(H, y, np.ones(14))
-    th_h = fb._irls(H, y, "huber", 0.8, th2, fb.SWEEPS, fb.TOL)[0]
-    th_c = fb._irls(H, y, "cauchy", 0.7, th_h, fb.SWEEPS, fb.TOL)[0]
+    th_h = il.irls(H, y, "huber", 0.8, theta0=th2, scale=1.0, iters=fb.SWEEPS, tol=fb.TOL).theta
+    th_c = il.irls(H, y, "cauchy", 0.7, theta0=th_h, scale=1.0, iters=fb.SWEEPS, tol=fb.TOL).theta
     for name, th in (("l2", th2), ("huber", th_h), ("cauchy", th_c)):
         assert out["fits"][name]["a"] == pytest.approx(th[0], abs=1e-12)
         assert out["fits"][name]["b"] == pytest.approx(th[1], abs=1e-12)
@@ -110,7 +110,7 @@ def test_the_basin_readout_is_the_labs_basin_gap():
     H = il.line_design(x)
     huber = np.array([out["fits"]["huber"]["a"], out["fits"]["huber"]["b"]])
     g = il.basin_gap(H, y, 0.3, huber, il.two_point_line(x, y, 6, 7))
-    gap = g.gap if hasattr(g, "gap") else g["gap"]
+    gap = g.gap
     assert out["basin"]["gap"] == pytest.approx(gap, rel=1e-12)
     assert out["basin"]["two_basins"] is True
 
@@ -143,8 +143,8 @@ def test_huber_batch_is_fit_for_fit_the_labs_irls():
     out = fb.huber_batch(Z, 0.35)
     H = il.line_design(fb.preset_points("reset")[0])
     for z, th, w in zip(Z, out["theta"], out["w"], strict=True):
-        ref = fb._irls(H, z, "huber", 0.35, None, fb.SWEEPS, fb.TOL)
-        assert np.allclose(th, ref[0], atol=1e-12) and np.allclose(w, ref[1], atol=1e-12)
+        ref = il.irls(H, z, "huber", 0.35, scale=1.0, iters=fb.SWEEPS, tol=fb.TOL)
+        assert np.allclose(th, ref.theta, atol=1e-12) and np.allclose(w, ref.w, atol=1e-12)
     assert np.allclose(out["mean_weight"], out["w"].mean(axis=1))
 
 
@@ -307,7 +307,7 @@ def test_a_capped_gap_is_the_labs_basin_gap_with_that_cap(c, sweeps, tol):
     """One stored converged path answers every cap and tolerance: the same gap as a fresh solve."""
     x, y = fb.preset_points()
     g = il.basin_gap(il.line_design(x), y, c, *fb.basin_starts(), iters=sweeps, tol=tol)
-    ref = g.gap if hasattr(g, "gap") else g["gap"]
+    ref = g.gap
     assert fb.capped_gap(c, sweeps, tol) == pytest.approx(ref, rel=1e-9, abs=1e-12)
 
 
@@ -315,7 +315,7 @@ def test_basin_pair_is_the_labs_basin_gap():
     x, y = fb.preset_points("outlier_far_end")
     g = il.basin_gap(il.line_design(x), y, 0.6, *fb.basin_starts("outlier_far_end"))
     out = fb.basin_pair(0.6, preset="outlier_far_end")
-    get = (lambda k: getattr(g, k)) if hasattr(g, "gap") else (lambda k: g[k])
+    get = lambda k: getattr(g, k)
     for key in ("J_a", "J_b", "gap"):
         assert out[key] == pytest.approx(get(key), rel=1e-9)
     assert np.allclose(out["theta_b"], get("theta_b"), atol=1e-9)
