@@ -342,3 +342,26 @@ def test_readouts_are_the_frame():
     assert fb.readouts({"set_y": 1, "y": -50.0, "clamp": 0})["y"] == -50.0       # the console
     with pytest.raises(ValueError):
         fb.readouts({"sigma": 1.0})
+
+
+def test_the_l2_readout_has_weight_one_and_cost_half_the_sum_of_squares():
+    out = fb.run()
+    x, y = np.array(out["x"]), np.array(out["y"])
+    fit = out["fits"]["l2"]
+    r = y - fit["a"] - fit["b"] * x
+    assert fit["mean_weight"] == 1.0 and fit["sum_w"] == 14.0
+    assert fit["cost"] == pytest.approx(0.5 * float(r @ r), rel=1e-12)
+
+
+def test_a_capped_solve_is_refused_where_convergence_is_promised():
+    with pytest.raises(RuntimeError):
+        fb.huber_batch(fb.clean_draws(3, seed=1), 0.2, iters=1)
+    with pytest.raises(RuntimeError):
+        fb.drag([-3.0243], iters=1)
+
+
+def test_the_fold_needs_a_second_basin_to_follow():
+    c_star, theta = fb.fold(0.5)
+    assert 0.5 < c_star < 0.6 and theta.shape == (2,)
+    with pytest.raises(ValueError):
+        fb.fold(0.8)                     # one basin at c = 0.8: nothing to follow
