@@ -101,7 +101,7 @@ def drag():
     return fig
 
 
-def _profile(H, y, c, bs, a_lo=-150.0, a_hi=120.0, na=4001):
+def _profile(H, y, c, bs, a_lo=-150.0, a_hi=120.0, na=1351):
     """min over a of the Cauchy cost J(a, b), on a grid (the cost is cheap to evaluate)."""
     a = np.linspace(a_lo, a_hi, na)
     out = np.empty(bs.size)
@@ -117,7 +117,7 @@ def basins():
     """The Cauchy cost at c = 0.2 over the slope, and the two starts' costs against c."""
     x, y = fb.preset_points("throw_one_outlier")
     H = il.line_design(x)
-    bs = np.linspace(-20, 22, 211)
+    bs = np.linspace(-20, 22, 169)
     fig, (ax, axc) = new_figure(ncols=2, width=10.0, height=3.4)
     ax.plot(bs, _profile(H, y, 0.2, bs), color=CAUCHY)
     pair = fb.basin_pair(0.2)
