@@ -64,7 +64,7 @@ def outlier_share(z, theta, kernel: str, tune: float = 1.0) -> float:
 def clean_mean_weights(delta: float, draws: int, seed: int) -> np.ndarray:
     """Mean Huber IRLS weight sum(w)/N at the converged fit, one value per clean draw
     (the bench's generator; all draws at once by ``irls_batch``)."""
-    return fb.huber_batch(clean_draws(draws, seed), delta)["mean_weight"]
+    return fb.clean_fits(delta, draws, seed)["mean_weight"]
 
 
 def basin_starts() -> tuple[np.ndarray, np.ndarray]:

@@ -401,6 +401,35 @@ def huber_batch(Z: np.ndarray, delta: float, iters: int = SWEEPS, tol: float = T
             "converged": conv}
 
 
+def clean_fits(delta: float, draws: int, seed: int) -> dict:
+    """Huber fits of the bench's clean draws ``clean_draws(draws, seed)``, kept for reuse.
+
+    The chapter's ensembles and the drills' ask for the same seeded draws at the
+    same thresholds; each ``(delta, draws, seed)`` is fitted once per process.
+    Row ``b`` is the same fit whatever ``draws`` is (``irls_batch`` reduces row
+    by row), so the first rows of a large ensemble are a smaller one.
+
+    Returns
+    -------
+    dict
+        ``theta`` (draws, 2), ``w`` (draws, 14), ``mean_weight`` (draws,):
+        fresh copies.
+
+    Examples
+    --------
+    >>> a, b = clean_fits(0.35, 50, 7), clean_fits(0.35, 20, 7)
+    >>> bool(np.array_equal(a["theta"][:20], b["theta"]))
+    True
+    """
+    out = _clean_fits(float(delta), int(draws), int(seed))
+    return {k: v.copy() for k, v in out.items()}
+
+
+@functools.lru_cache(maxsize=32)
+def _clean_fits(delta, draws, seed):
+    return huber_batch(clean_draws(draws, seed), delta)
+
+
 def ols_batch(Z: np.ndarray, x: np.ndarray | None = None) -> np.ndarray:
     """Least-squares fits of every row of ``Z``, shape (B, 2): one ``irls_batch`` sweep of
     the L2 kernel (weight 1), at the bench's abscissae unless ``x`` is given."""
