@@ -163,3 +163,25 @@ def test_the_chapters_drills_are_the_drills_banks_numbers(ledgers):
 @pytest.mark.book
 def test_the_execution_time_is_measured(ch4):
     assert ch4["exec_seconds"]["status"] == "measured" and ch4["exec_seconds"]["computed"] > 0
+
+
+@pytest.mark.book
+def test_the_conditions_the_prose_states_still_hold(ch4):
+    """Sentences whose words depend on a computed value ('one good point', 'nothing happens',
+    'between the detents') are checked here, so the prose cannot drift from the numbers."""
+    v = {k: e["computed"] for k, e in ch4.items()}
+    assert v["sw1_good_down"] == 1 and v["sw2_good_down"] == 0           # 'within two sweeps'
+    assert v["sw1_far_good_down"] > 1 and v["sw1_tight_good_down"] > 1  # 'slower'
+    assert v["cold_onebasin_gap"] < 1e-3 < v["cold_gap05"]              # 'nothing happens' to 0.6
+    assert v["bnd_detent"] == 1 and v["bnd_fold"] < v["bnd_cap40"]
+    assert v["bnd_gap_demo_capped"] > 1e-3 > v["bnd_gap_demo"]          # the cap invents a gap
+    assert v["gap_miss_n"] >= 1 and v["gap_miss_kept_gap"] > 1e-3        # 'a start is not a basin'
+    assert v["wb_worst"] != 6 and v["wb_mid_worst_is_bad"] == 1         # masking needs leverage
+    assert v["fo_half_clipped"] > 0 and v["fo_delta_lo"] < 1 < 2 < v["fo_delta_hi"]
+    assert v["e1_max_resid"] < 1.0 and v["e1_huber_mean_w"] == 1.0      # 'the kernel never engages'
+    assert v["big_one_share_max"] <= 50.0 + 1e-9 < v["big_two_share"]   # the one-sided bound
+    assert v["mon_false"] == 0 and v["mon_first"] > 0 and v["loose_inert"] == 1
+    assert v["n_minima_best_is_warm"] == 1 and v["n_minima_one_pair"] == 1
+    assert v["ns_lmeds_same"] < 1e-6 and v["ns_gnc_same"] < 1e-6         # consensus, annealing work
+    assert v["ns_cluster_gap"] > 1e-3                                    # the cluster's own basin
+    assert v["ens4000_all_low"] == 1
