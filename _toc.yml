@@ -11,6 +11,7 @@ parts:
       - file: book/ch1_covariance
       - file: book/ch2_least_squares
       - file: book/ch3_robust_costs
+      - file: book/ch4_fitting_bench
   - caption: Labs
     chapters:
       - file: book/labs/nis_lab
