@@ -22,7 +22,10 @@ from scipy.stats import norm
 
 from course.paths import ROOT
 
-SEED = ROOT.parent.parent / "shared" / "seed" / "000_addc9ce4a4578cfb.txt"   # the lesson
+# The lesson sits in ../shared beside the repository (or beside a worktree's parent).
+SEED = next((d / "shared" / "seed" / "000_addc9ce4a4578cfb.txt" for d in ROOT.parents
+             if (d / "shared" / "seed" / "000_addc9ce4a4578cfb.txt").exists()),
+            ROOT.parent / "shared" / "seed" / "000_addc9ce4a4578cfb.txt")
 # Every distinct number token of the lesson's "Chapter 3: Outliers & Robust Cost Functions"
 # (from its heading to Chapter 4's), read once from the lesson's text; the lesson is not part of
 # the repository, so the tokens are kept here and re-read when the lesson is at hand.
