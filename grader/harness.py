@@ -35,7 +35,8 @@ from .failures import StudentFailure, StudentRaised
 from .sandbox.channel import FnRef
 
 __all__ = ["FnRef", "Mismatch", "Credit", "student_seed", "rng_for", "as_float", "as_array",
-           "as_tuple", "first", "expect_scalar", "expect_array", "expect_bool", "expect_raises"]
+           "as_tuple", "first", "expect_scalar", "expect_array", "expect_answer", "expect_bool",
+           "expect_raises"]
 
 
 class Mismatch(AssertionError):
@@ -47,20 +48,38 @@ class Mismatch(AssertionError):
 
 
 class Credit:
-    """Partial credit inside one test: weighted parts, each pass or fail."""
+    """Partial credit inside one test: weighted parts, each pass or fail.
+
+    Every part is scored whatever the student's code does in it: a raise, a
+    timeout, a crash or an answer of the wrong type is a failed part with its
+    own note (:meth:`failed_messages`), and the next part still runs.  The
+    test's fraction is over all its parts.
+    """
 
     def __init__(self) -> None:
         self.parts: list[tuple[float, bool, str]] = []
 
     def part(self, weight: float, ok: bool | Callable[[], Any], message: str) -> bool:
-        """Record one part; ``ok`` may be a bool or a zero-argument check."""
+        """Record one part; ``ok`` may be a bool or a zero-argument check.
+
+        A check fails on an ``AssertionError`` (a :class:`Mismatch` adds its
+        note) or a :class:`~grader.failures.StudentFailure` (its fixed note:
+        "your code raised ValueError", "did not finish in time" ...).  Any other
+        exception is the grader's own and propagates.
+        """
+        note = ""
         if callable(ok):
             try:
                 ok()
                 ok = True
+            except StudentFailure as exc:
+                ok, note = False, exc.short()
+            except Mismatch as exc:
+                ok, note = False, "" if exc.note.endswith("value wrong") else exc.note
             except AssertionError:
                 ok = False
-        self.parts.append((float(weight), bool(ok), str(message)))
+        text = str(message) + (f" ({note})" if note and note not in message else "")
+        self.parts.append((float(weight), bool(ok), text))
         return bool(ok)
 
     def fraction(self) -> float | None:
@@ -104,8 +123,15 @@ def as_float(got: Any, what: str = "value") -> float:
 
 
 def as_array(got: Any, shape: tuple[int, ...] | None = None, what: str = "value",
-             kind: str = "f") -> np.ndarray:
-    """A finite ndarray of the expected shape; ``kind`` 'f' float, 'b' bool, 'i' int."""
+             kind: str = "f", strict: bool = False) -> np.ndarray:
+    """A finite ndarray of the expected shape; ``kind`` 'f' float, 'b' bool, 'i' int.
+
+    A list or tuple of numbers is accepted as the array it spells, except with
+    ``strict`` (the contract tests, which alone charge the transfer type: the
+    docstrings promise NumPy arrays).
+    """
+    if isinstance(got, (list, tuple)) and strict:
+        raise Mismatch(f"{what}: a list where a NumPy array was expected (return np.ndarray)")
     if isinstance(got, (list, tuple)):
         try:
             got = np.asarray(got)
@@ -123,6 +149,8 @@ def as_array(got: Any, shape: tuple[int, ...] | None = None, what: str = "value"
         if got.dtype.kind not in "iu":
             raise Mismatch(f"{what}: dtype wrong (expected integers)")
         return got.astype(np.int64)
+    if strict and got.dtype != np.float64:
+        raise Mismatch(f"{what}: dtype wrong (expected float64)")
     if got.dtype.kind not in "fiu":
         raise Mismatch(f"{what}: dtype wrong (expected floats)")
     a = got.astype(np.float64)
@@ -162,6 +190,18 @@ def expect_array(got: Any, expected: Any, rtol: float = 1e-9, atol: float = 0.0,
     if not np.allclose(a, expected.astype(float), rtol=rtol, atol=atol):
         raise Mismatch(f"{what}: value wrong")
     return a
+
+
+def expect_answer(got: Any, shape: tuple[int, ...] = (), what: str = "answer") -> Any:
+    """A valid call's answer, judged only as an answer: finite numbers of the right shape.
+
+    A raise-test asks this of the valid call beside the invalid one (a function
+    that raises on everything has rejected nothing) and never its value, which
+    the value tests charge.  ``shape=()`` is one number.
+    """
+    if shape == ():
+        return as_float(got, what)
+    return as_array(got, shape, what)
 
 
 def expect_bool(got: Any, expected: Any, what: str = "verdict") -> bool:

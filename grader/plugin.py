@@ -100,6 +100,13 @@ class Outcome:
     order: int = 0
 
 
+def _reason(rep: pytest.TestReport) -> str:
+    """The reason pytest gives for a failed public check: its ``E`` lines, as shown locally."""
+    text = str(getattr(rep, "longreprtext", "") or "")
+    lines = [ln[1:].strip() for ln in text.splitlines() if ln.startswith("E ")]
+    return " ".join(ln for ln in lines if ln)[:600]
+
+
 def _title(item: pytest.Item) -> str:
     """A test's name in results.json: its docstring's first paragraph, on one line."""
     doc = (getattr(getattr(item, "function", None), "__doc__", None) or "").strip()
@@ -221,8 +228,12 @@ class GraderPlugin:
         frac = credit.fraction() if credit is not None else None
         if rep.skipped:
             fraction = 0.0                                   # nothing ever defaults to a pass
+        elif frac is not None and exc is None:
+            fraction = frac                                  # every part ran and was scored
         elif frac is not None:
-            fraction = frac
+            # the test stopped between parts (parts catch what the student's code does, so
+            # this is a check outside a part): the parts after it never ran, fail closed
+            fraction = 0.0
         else:
             fraction = 1.0 if rep.passed else 0.0
         out.score = round(out.points * fraction, 6)
@@ -244,9 +255,13 @@ class GraderPlugin:
             instructor = "assertion failed"
         elif isinstance(exc, pytest.skip.Exception):
             notes.append("not run")
-        elif exc is not None:
+        elif exc is not None and out.hidden:
             notes.append("the grader could not complete this check")
             instructor = f"grader error {type(exc).__name__}: {exc}"[:500]
+        elif exc is not None:
+            # a public check: the student runs it too, so its own reason ("DID NOT RAISE",
+            # a missing name) is the one to show, as pytest shows it locally
+            notes.append(_reason(rep) or f"{type(exc).__name__}: {exc}"[:300])
         if out.status == "passed":
             return "", instructor
         unique = list(dict.fromkeys(notes))

@@ -313,7 +313,7 @@ def test_complexity_tests_catch_window_sums_and_k_by_k_gates(sandbox, tmp_path):
     run = grade_set({"slow": make_submission(tmp_path / "slow", appended=WINDOW_SUMS)},
                     tmp_path / "out", jobs=1, limits=Limits(call_seconds=20,
                                                             budget_seconds=120))["slow"]
-    assert run.line("a 2000x longer window")["status"] == "failed"
+    assert run.line("K and N both 64x larger")["status"] == "failed"
     assert run.line("gate_batch() scales linearly")["status"] == "failed"
     assert run.line("16x the updates")["status"] == "passed"
 

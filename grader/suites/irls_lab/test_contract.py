@@ -8,6 +8,7 @@ from grader.harness import (
     as_array,
     as_float,
     as_tuple,
+    expect_answer,
     expect_array,
     expect_bool,
     expect_raises,
@@ -40,7 +41,7 @@ def test_kernel_shapes(student, rng, credit):
     for name in KERNELS:
         def one(name=name):
             as_float(getattr(student, name)(0.7, 1.3))
-            as_array(getattr(student, name)(r, 1.3), (3, 4))
+            as_array(getattr(student, name)(r, 1.3), (3, 4), strict=True)
         credit.part(1, one, f"{name}(): type or shape wrong")
 
 
@@ -49,12 +50,17 @@ def test_kernel_shapes(student, rng, credit):
 def test_kernels_at_zero(student, ref, credit):
     """Kernels at r = 0: rho = 0, psi = 0 and w = 1, alone and inside an array"""
     r = np.array([0.0, 0.0, 1.5, -0.0])
+    zeros = r == 0.0
     for name in KERNELS:
-        credit.part(1, lambda name=name: (
-            expect_scalar(getattr(student, name)(0.0, 1.345), getattr(ref, name)(0.0, 1.345),
-                          rtol=0, atol=0),
-            expect_array(getattr(student, name)(r, 1.345), getattr(ref, name)(r, 1.345),
-                         rtol=1e-12)), f"{name}() at r = 0 wrong")
+        def one(name=name):
+            fn, exact = getattr(student, name), getattr(ref, name)
+            expect_scalar(fn(0.0, 1.345), exact(0.0, 1.345), rtol=0, atol=0,
+                          what=f"{name}(0.0)")
+            # inside an array only the zeros are judged here (1.5 is the random tests')
+            got = as_array(fn(r, 1.345), r.shape, f"{name}(array)")
+            expect_array(got[zeros], exact(r, 1.345)[zeros], rtol=1e-12,
+                         what=f"{name}() at the zeros of an array")
+        credit.part(1, one, f"{name}() at r = 0 wrong")
 
 
 @pytest.mark.grade(points=3, timeout=15, fail="a kernel is wrong on random residuals")
@@ -74,10 +80,12 @@ def test_kernels_reject_bad_tune(student, ref, credit):
     """Kernels raise ValueError for delta <= 0 or c <= 0 (and still answer a valid one)"""
     for name in ("huber_weight", "cauchy_weight"):
         def one(name=name):
-            expect_scalar(getattr(student, name)(2.0, 1.0), getattr(ref, name)(2.0, 1.0))
-            expect_raises(ValueError, getattr(student, name), 2.0, 0.0, what=name)
-            expect_raises(ValueError, getattr(student, name), 2.0, -1.0, what=name)
-        credit.part(1, one, f"{name}() accepted a non-positive width")
+            fn = getattr(student, name)
+            expect_answer(fn(2.0, 1.0), what=f"{name}(2.0, 1.0)")
+            expect_raises(ValueError, fn, 2.0, 0.0, what=name)
+            expect_raises(ValueError, fn, 2.0, -1.0, what=name)
+        credit.part(1, one, f"{name}(): a zero or negative width must raise ValueError "
+                            "(and a positive one give a weight)")
 
 
 @pytest.mark.grade(points=2, timeout=10, fail="mad_sigma() wrong on random residuals")
@@ -125,12 +133,12 @@ def test_bad_inputs(student, ref, rng, credit):
     w = np.ones(6)
 
     def rank():
-        expect_array(student.weighted_lstsq(H, z, w), ref.weighted_lstsq(H, z, w), rtol=1e-9)
+        expect_answer(student.weighted_lstsq(H, z, w), (2,), "weighted_lstsq on valid input")
         expect_raises(LinAlgError, student.weighted_lstsq, H, z, np.eye(6)[0],
                       what="weighted_lstsq")
 
     def shapes():
-        expect_array(student.weighted_lstsq(H, z, w), ref.weighted_lstsq(H, z, w), rtol=1e-9)
+        expect_answer(student.weighted_lstsq(H, z, w), (2,), "weighted_lstsq on valid input")
         expect_raises(ValueError, student.weighted_lstsq, H, z[:5], w, what="weighted_lstsq")
         expect_raises(ValueError, student.weighted_lstsq, H, z, -w, what="weighted_lstsq")
 
@@ -149,14 +157,14 @@ def test_irls_contract(student, rng):
     N = x.size
     got = as_record(student.gated("weighted_lstsq", "mad_sigma")
                     .irls(_line(x), z, FnRef("ref", "huber_weight"), 1.345), IRLS_FIELDS, "irls")
-    as_array(got["theta"], (2,), "theta")
-    as_array(got["w"], (N,), "w")
+    as_array(got["theta"], (2,), "theta", strict=True)
+    as_array(got["w"], (N,), "w", strict=True)
     as_float(got["scale"], "scale")
     sweeps = got["sweeps"]
     if isinstance(sweeps, bool) or not isinstance(sweeps, (int, np.integer)):
         raise AssertionError("sweeps is not an int")
-    as_array(got["theta_trace"], (int(sweeps), 2), "theta_trace")
-    as_array(got["sum_w_trace"], (int(sweeps),), "sum_w_trace")
+    as_array(got["theta_trace"], (int(sweeps), 2), "theta_trace", strict=True)
+    as_array(got["sum_w_trace"], (int(sweeps),), "sum_w_trace", strict=True)
     assert isinstance(got["converged"], (bool, np.bool_)), "converged is not a bool"
 
 
@@ -258,3 +266,33 @@ def test_weight_monitors_random(student, ref, rng, credit):
 
     credit.part(1, health, "weight_health() wrong")
     credit.part(1, monitor, "weight_monitor() wrong")
+
+
+@pytest.mark.grade(points=1, timeout=30,
+                   fail="weighted_lstsq(): a dense N x N weight matrix was built (scale the rows "
+                        "by sqrt(w) instead)")
+def test_no_dense_weights(student, rng):
+    """weighted_lstsq() on N = 40 000 rows answers within the memory limit: a dense diag(w) would
+    need 12.8 GB"""
+    N = 40_000
+    x = rng.uniform(0.0, 10.0, N)
+    z = 1.0 + 2.0 * x + rng.standard_normal(N)
+    # only the answer's shape is judged here: the value is the other tests'
+    expect_answer(student.weighted_lstsq(_line(x), z, rng.uniform(0.1, 1.0, N)), (2,),
+                  "weighted_lstsq with 40 000 rows")
+
+
+@pytest.mark.grade(points=2, timeout=30, fail="basin_fold(): the fold width or estimate is wrong")
+def test_basin_fold(student, ref, credit):
+    """basin_fold() on the bench from the outlier-line start at c0 = 0.45 (your irls() and
+    weighted_lstsq() replaced by the reference)"""
+    x, z = ref.bench_points()
+    H = _line(x)
+    start = ref.two_point_line(x, z, 6, 7)
+    got = as_tuple(student.gated("irls", "weighted_lstsq").basin_fold(H, z, start, 0.45), 2,
+                   "basin_fold")
+    c_star, theta_star = ref.basin_fold(H, z, start, 0.45)
+    credit.part(1, lambda: expect_scalar(got[0], c_star, rtol=1e-6, what="c_star"),
+                "fold width c_star wrong")
+    credit.part(1, lambda: expect_array(got[1], theta_star, rtol=1e-5, atol=1e-8,
+                                        what="theta_star"), "estimate at the fold wrong")

@@ -7,6 +7,7 @@ from grader.harness import (
     as_array,
     as_float,
     as_tuple,
+    expect_answer,
     expect_array,
     expect_raises,
     expect_scalar,
@@ -24,19 +25,21 @@ def test_nis_shapes(student, rng, credit):
     S = spd(rng, 3)
     credit.part(1, lambda: as_float(student.nis(rng.standard_normal(3), S)),
                 "one innovation should give a single float")
-    credit.part(1, lambda: as_array(student.nis(rng.standard_normal((7, 3)), S), (7,)),
-                "a (K, m) batch should give a (K,) float array")
+    credit.part(1, lambda: as_array(student.nis(rng.standard_normal((7, 3)), S), (7,),
+                                    strict=True),
+                "a (K, m) batch should give a (K,) float64 array")
 
 
-@pytest.mark.grade(points=1, timeout=10, fail="whiten(): wrong return shape")
+@pytest.mark.grade(points=1, timeout=10, fail="whiten(): wrong return type or shape")
 def test_whiten_shapes(student, rng, credit):
-    """whiten(): the output has the innovation's shape, for (m,), (K, m) and a (K, m, m) stack"""
-    credit.part(1, lambda: as_array(student.whiten(rng.standard_normal(4), spd(rng, 4)), (4,)),
-                "(m,) in should give (m,) out")
+    """whiten(): a float64 array of the innovation's shape, for (m,), (K, m) and a (K, m, m)
+    stack"""
+    credit.part(1, lambda: as_array(student.whiten(rng.standard_normal(4), spd(rng, 4)), (4,),
+                                    strict=True), "(m,) in should give (m,) out")
     credit.part(1, lambda: as_array(student.whiten(rng.standard_normal((5, 2)), spd(rng, 2)),
-                                    (5, 2)), "(K, m) in should give (K, m) out")
+                                    (5, 2), strict=True), "(K, m) in should give (K, m) out")
     credit.part(1, lambda: as_array(student.whiten(rng.standard_normal((5, 2)),
-                                                   spd_stack(rng, 5, 2)), (5, 2)),
+                                                   spd_stack(rng, 5, 2)), (5, 2), strict=True),
                 "(K, m) with a (K, m, m) stack should give (K, m) out")
 
 
@@ -46,9 +49,9 @@ def test_rolling_shapes(student, rng):
     1"""
     got = as_record(student.rolling_nis(rng.standard_normal((60, 2)), np.eye(2), N=10),
                     ("k", "mean", "inside"), "rolling_nis")
-    as_array(got["k"], (51,), "k", kind="i")
-    as_array(got["mean"], (51,), "mean")
-    as_array(got["inside"], (51,), "inside", kind="b")
+    as_array(got["k"], (51,), "k", kind="i", strict=True)
+    as_array(got["mean"], (51,), "mean", strict=True)
+    as_array(got["inside"], (51,), "inside", kind="b", strict=True)
 
 
 @pytest.mark.grade(points=1, timeout=10,
@@ -64,9 +67,9 @@ def test_whiteness_shapes(student, rng, credit):
     def vector():
         got = as_record(student.whiteness_vec(rng.standard_normal((40, 3)), spd(rng, 3)),
                         WHITENESS, "whiteness_vec")
-        as_array(got["rho1"], (3,))
+        as_array(got["rho1"], (3,), strict=True)
         as_float(got["threshold"])
-        as_array(got["is_white"], (3,), kind="b")
+        as_array(got["is_white"], (3,), kind="b", strict=True)
     credit.part(1, scalar, "whiteness() return types wrong")
     credit.part(1, vector, "whiteness_vec() return types or shapes wrong")
 
@@ -75,8 +78,8 @@ def test_whiteness_shapes(student, rng, credit):
 def test_gate_shapes(student, rng):
     """gate_batch(): (d2 float64 of shape (K,), keep bool of shape (K,))"""
     got = as_tuple(student.gate_batch(rng.standard_normal((9, 2)), spd(rng, 2)), 2, "gate_batch")
-    as_array(got[0], (9,), "d2")
-    as_array(got[1], (9,), "keep", kind="b")
+    as_array(got[0], (9,), "d2", strict=True)
+    as_array(got[1], (9,), "keep", kind="b", strict=True)
 
 
 @pytest.mark.grade(points=2, timeout=10,
@@ -108,18 +111,36 @@ def test_non_pd_raises(student, ref, rng, credit):
     S, G = indefinite(rng, 3), spd(rng, 3)
     y, Y = rng.standard_normal(3), rng.standard_normal((4, 3))
     credit.part(1, _works_then_raises(
-        lambda: expect_scalar(student.nis(y, G), ref.nis(y, G), rtol=1e-8),
+        lambda: expect_answer(student.nis(y, G), what="nis on a valid S"),
         lambda: expect_raises(LinAlgError, student.nis, y, S, what="nis")),
-        "nis() did not raise LinAlgError (or fails on a valid S)")
+        "nis(): an indefinite S must raise LinAlgError (and a valid S give a number)")
     credit.part(1, _works_then_raises(
-        lambda: expect_array(student.whiten(y, G), ref.whiten(y, G), rtol=1e-8),
+        lambda: expect_answer(student.whiten(y, G), (3,), what="whiten on a valid S"),
         lambda: expect_raises(LinAlgError, student.whiten, y, S, what="whiten")),
-        "whiten() did not raise LinAlgError (or fails on a valid S)")
+        "whiten(): an indefinite S must raise LinAlgError (and a valid S give an array)")
     credit.part(1, _works_then_raises(
-        lambda: expect_array(first(student.gate_batch(Y, G)), ref.gate_batch(Y, G)[0],
-                                          rtol=1e-8),
+        lambda: expect_answer(first(student.gate_batch(Y, G)), (4,), "gate_batch on a valid S"),
         lambda: expect_raises(LinAlgError, student.gate_batch, Y, S, what="gate_batch")),
-        "gate_batch() did not raise LinAlgError (or fails on a valid S)")
+        "gate_batch(): an indefinite S must raise LinAlgError (and a valid S give distances)")
+
+
+@pytest.mark.grade(points=1, timeout=10,
+                   fail="an S that is not symmetric must raise numpy.linalg.LinAlgError")
+def test_asymmetric_raises(student, rng, credit):
+    """nis() and whiten() raise LinAlgError on an S that is not symmetric (a Cholesky
+    factorisation alone reads one triangle and would not notice)"""
+    G = spd(rng, 3)
+    S = G.copy()
+    S[2, 0] += 0.25 * S[0, 0]                   # the upper triangle is still a valid covariance
+    y = rng.standard_normal(3)
+    credit.part(1, _works_then_raises(
+        lambda: expect_answer(student.nis(y, G), what="nis on a valid S"),
+        lambda: expect_raises(LinAlgError, student.nis, y, S, what="nis")),
+        "nis(): an S that is not symmetric must raise LinAlgError")
+    credit.part(1, _works_then_raises(
+        lambda: expect_answer(student.whiten(y, G), (3,), what="whiten on a valid S"),
+        lambda: expect_raises(LinAlgError, student.whiten, y, S, what="whiten")),
+        "whiten(): an S that is not symmetric must raise LinAlgError")
 
 
 @pytest.mark.grade(points=2, timeout=10,
@@ -129,17 +150,17 @@ def test_mismatched_shapes(student, ref, rng, credit):
     S2, S3 = spd(rng, 2), spd(rng, 3)
     y3, Y42, Y43 = rng.standard_normal(3), rng.standard_normal((4, 2)), rng.standard_normal((4, 3))
     credit.part(1, _works_then_raises(
-        lambda: expect_scalar(student.nis(y3, S3), ref.nis(y3, S3), rtol=1e-8),
+        lambda: expect_answer(student.nis(y3, S3), what="nis on fitting shapes"),
         lambda: expect_raises(ValueError, student.nis, y3, S2, what="nis")),
         "nis() with a 3-vector and a 2x2 S did not raise ValueError")
     stack = spd_stack(rng, 5, 2)
     credit.part(1, _works_then_raises(
-        lambda: expect_array(student.whiten(Y42, S2), ref.whiten(Y42, S2), rtol=1e-8),
+        lambda: expect_answer(student.whiten(Y42, S2), (4, 2), "whiten on fitting shapes"),
         lambda: expect_raises(ValueError, student.whiten, Y42, stack, what="whiten")),
         "whiten() with 4 innovations and 5 covariances did not raise ValueError")
     credit.part(1, _works_then_raises(
-        lambda: expect_array(first(student.gate_batch(Y43, S3)),
-                                         ref.gate_batch(Y43, S3)[0], rtol=1e-8),
+        lambda: expect_answer(first(student.gate_batch(Y43, S3)), (4,),
+                              "gate_batch on fitting shapes"),
         lambda: expect_raises(ValueError, student.gate_batch, Y43, S2, what="gate_batch")),
         "gate_batch() with m = 3 innovations and a 2x2 S did not raise ValueError")
 

@@ -130,7 +130,8 @@ def test_ar1_convicted(student, ref, credit):
 def test_rolling_two_cm(student, ref, credit):
     """rolling_nis(): fifty copies of the 2 cm claim give one window at 400, outside the band"""
     Y, S = [[0.40]] * 50, [[0.0004]]
-    got = as_record(student.rolling_nis(Y, S, N=50), ("k", "mean", "inside"), "rolling_nis")
+    got = as_record(student.gated("nis_band").rolling_nis(Y, S, N=50), ("k", "mean", "inside"),
+                    "rolling_nis")
     exp = ref.rolling_nis(Y, S, N=50)
     credit.part(1, lambda: expect_array(got["k"], exp.k, what="k", kind="i"),
                 "window end index wrong")

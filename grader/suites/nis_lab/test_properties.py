@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 from course.timing import best_time
-from grader.harness import as_tuple, expect_array, expect_bool, expect_scalar
+from grader.harness import as_array, as_tuple, expect_array, expect_bool, expect_scalar
 from grader.suites.common import as_record, spd, spd_stack
 
 ROLLING = ("k", "mean", "inside")
@@ -85,11 +85,12 @@ def test_bands_random(student, ref, rng, credit):
 
 @pytest.mark.grade(points=2, timeout=15, fail="rolling_nis(): window means or verdicts wrong")
 def test_rolling_random(student, ref, rng, credit):
-    """rolling_nis() on a random log (your nis() replaced by the reference)"""
+    """rolling_nis() on a random log (your nis() and nis_band() replaced by the reference)"""
     K, m, N = int(rng.integers(80, 300)), int(rng.integers(1, 4)), int(rng.integers(5, 60))
     S = spd(rng, m)
     Y = rng.multivariate_normal(np.zeros(m), S * rng.uniform(0.5, 2.0), size=K)
-    got = as_record(student.gated("nis").rolling_nis(Y, S, N=N), ROLLING, "rolling_nis")
+    got = as_record(student.gated("nis", "nis_band").rolling_nis(Y, S, N=N), ROLLING,
+                    "rolling_nis")
     exp = ref.rolling_nis(Y, S, N=N)
     credit.part(1, lambda: expect_array(got["k"], exp.k, kind="i"), "window end indices wrong")
     mean_ok = credit.part(2, lambda: expect_array(got["mean"], exp.mean, rtol=1e-8),
@@ -161,71 +162,76 @@ def test_gate_random(student, ref, rng, credit):
 
 
 # --------------------------------------------------------------------------
-# complexity: scaling ratios of the fastest of three runs, never a raw time
+# complexity: scaling ratios of the fastest of five runs, never a raw time
 # --------------------------------------------------------------------------
+# Charged for cost only: the helpers a timed function builds on are the
+# reference's (gated), and a timed answer is checked for its shape, never its
+# value (the value tests charge that).  An answer of the wrong shape, or a
+# raise, earns nothing: a function that does nothing is not fast.
 
 def _ratio(call_small, call_big, check):
-    """Time ratio big/small; both answers must be right, or speed earns nothing.
+    """Time ratio big/small of the fastest of five runs of each.
 
-    The fastest of five runs of each is the least disturbed by whatever else
-    the machine is doing; the thresholds below leave a factor of 4 or more
-    between the honest ratio and the one a wrong algorithm produces."""
+    The fastest run is the least disturbed by whatever else the machine is
+    doing; the thresholds below leave a factor of 2.5 or more between the
+    honest ratio and the one the slow algorithm produces."""
     check(call_small(), "small")                   # also warms the worker's imports
     check(call_big(), "big")
     return best_time(call_big, 5) / max(best_time(call_small, 5), 1e-6)
 
 
-def _rolling_check(ref, S, cases):
+def _rolling_check(cases):
     def check(got, which):
-        Y, N = cases[which]
-        got = as_record(got, ROLLING, "rolling_nis")
-        expect_array(got["mean"], ref.rolling_nis(Y, S, N=N).mean, rtol=1e-7,
-                     what="rolling_nis (timed run)")
+        K, N = cases[which]
+        got = as_record(got, ROLLING, "rolling_nis (timed run)")
+        as_array(got["mean"], (K - N + 1,), "rolling_nis (timed run)")
     return check
 
 
-def _gate_check(ref, S, cases):
+def _gate_check(cases):
     def check(got, which):
-        d2, keep = ref.gate_batch(cases[which], S)
-        got = as_tuple(got, 2, "gate_batch")
-        expect_array(got[0], d2, rtol=1e-7, what="gate_batch (timed run)")
+        got = as_tuple(got, 2, "gate_batch (timed run)")
+        as_array(got[0], (cases[which],), "gate_batch (timed run)")
     return check
 
 
 @pytest.mark.grade(points=2, timeout=60,
                    fail="rolling_nis(): cost grows faster than linearly in the number of updates")
-def test_rolling_linear_in_K(student, ref, rng):
+def test_rolling_linear_in_K(student, rng):
     """rolling_nis() scales linearly in K: 16x the updates costs far less than 16^2 x the time"""
     S = spd(rng, 2)
     Ys, Yb = rng.standard_normal((2_000, 2)), rng.standard_normal((32_000, 2))
-    check = _rolling_check(ref, S, {"small": (Ys, 50), "big": (Yb, 50)})
-    r = _ratio(lambda: student.rolling_nis(Ys, S, N=50), lambda: student.rolling_nis(Yb, S, N=50),
-               check)
+    g = student.gated("nis", "nis_band")
+    check = _rolling_check({"small": (2_000, 50), "big": (32_000, 50)})
+    r = _ratio(lambda: g.rolling_nis(Ys, S, N=50), lambda: g.rolling_nis(Yb, S, N=50), check)
     # linear predicts ~16 (less, with fixed overheads); quadratic predicts ~256
     assert r < 64, "rolling_nis() superlinear in K"
 
 
-@pytest.mark.grade(points=2, timeout=60,
-                   fail="rolling_nis(): cost grows with the window length (prefix sums make it "
-                        "independent of N)")
-def test_rolling_independent_of_N(student, ref, rng):
-    """rolling_nis() with prefix sums: a 2000x longer window costs about the same"""
+@pytest.mark.grade(points=2, timeout=90,
+                   fail="rolling_nis(): the window sums cost more than one prefix sum (O(K) "
+                        "whatever N: no loop over the windows)")
+def test_rolling_prefix_sums(student, rng):
+    """rolling_nis() with prefix sums: K and N both 64x larger cost at most about 64x the time"""
     S = spd(rng, 2)
-    Y = rng.standard_normal((40_000, 2))
-    check = _rolling_check(ref, S, {"small": (Y, 10), "big": (Y, 20_000)})
-    r = _ratio(lambda: student.rolling_nis(Y, S, N=10), lambda: student.rolling_nis(Y, S, N=20_000),
+    Ys, Yb = rng.standard_normal((1_000, 2)), rng.standard_normal((64_000, 2))
+    g = student.gated("nis", "nis_band")
+    check = _rolling_check({"small": (1_000, 500), "big": (64_000, 32_000)})
+    r = _ratio(lambda: g.rolling_nis(Ys, S, N=500), lambda: g.rolling_nis(Yb, S, N=32_000),
                check)
-    # prefix sums predict ~1 (the big window even has fewer means to return);
-    # summing each window costs (K - N + 1) N additions: tens of times more
-    assert r < 4, "rolling_nis() cost grows with N"
+    # prefix sums are O(K): at most ~64 (less, with fixed overheads).  A loop over the
+    # windows, even one summing each window in C, does (K - N + 1) N additions and pays a
+    # Python step per window: 64x the windows at ~6x the cost each, ~400.
+    assert r < 160, "rolling_nis() window cost grows with N"
 
 
 @pytest.mark.grade(points=2, timeout=60,
                    fail="gate_batch(): cost grows faster than linearly in the batch size")
-def test_gate_linear_in_K(student, ref, rng):
+def test_gate_linear_in_K(student, rng):
     """gate_batch() scales linearly in K (no K x K intermediate such as diag(Y S^-1 Y^T))"""
     S = spd(rng, 3)
     Ys, Yb = rng.standard_normal((1_000, 3)), rng.standard_normal((16_000, 3))
-    check = _gate_check(ref, S, {"small": Ys, "big": Yb})
-    r = _ratio(lambda: student.gate_batch(Ys, S), lambda: student.gate_batch(Yb, S), check)
+    g = student.gated("nis")
+    check = _gate_check({"small": 1_000, "big": 16_000})
+    r = _ratio(lambda: g.gate_batch(Ys, S), lambda: g.gate_batch(Yb, S), check)
     assert r < 64, "gate_batch() superlinear in K"

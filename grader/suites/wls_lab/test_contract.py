@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from grader.harness import as_array, as_tuple, expect_array, expect_raises, first
+from grader.harness import as_array, as_tuple, expect_answer, expect_array, expect_raises, first
 from grader.suites.common import spd
 
 LinAlgError = np.linalg.LinAlgError
@@ -24,8 +24,8 @@ def test_shapes(student, rng, credit):
 
     def pair(got):
         x, P = as_tuple(got, 2, "result")
-        as_array(x, (n,), "x_hat")
-        as_array(P, (n, n), "P_hat")
+        as_array(x, (n,), "x_hat", strict=True)
+        as_array(P, (n, n), "P_hat", strict=True)
 
     credit.part(1, lambda: pair(student.wls(H, z)), "wls() shapes wrong")
     credit.part(1, lambda: pair(student.wls_sqrt(H, z, 1.0)), "wls_sqrt() shapes wrong")
@@ -50,27 +50,35 @@ def test_R_forms(student, ref, rng, credit):
         credit.part(1, one, f"R as {label}: result wrong")
 
 
-@pytest.mark.grade(points=2, timeout=10,
+@pytest.mark.grade(points=3, timeout=10,
                    fail="a rank-deficient H with no prior must raise numpy.linalg.LinAlgError")
-def test_rank_deficient(student, ref, rng, credit):
-    """wls() and wls_sqrt() raise LinAlgError when a direction of x is unobserved (rank-deficient
-    H)"""
+def test_rank_deficient(student, rng, credit):
+    """wls() and wls_sqrt() raise LinAlgError when a direction of x is unobserved: a zero column,
+    or a column equal to another to 1e-15 (singular to working precision)"""
     H, m, n = _design(rng, n=3)
     G = H.copy()                                 # full rank: must be answered
     H[:, 2] = 0.0                                # no measurement sees the third component
+    N = G.copy()                                 # the third column repeats the first, to rounding
+    N[:, 2] = N[:, 0] * (1.0 + 1e-15 * rng.standard_normal(m))
     z = rng.standard_normal(m)
 
-    def wls_case():
-        expect_array(first(student.wls(G, z)), ref.wls(G, z)[0], rtol=1e-8, atol=1e-12)
-        expect_raises(LinAlgError, student.wls, H, z, what="wls")
+    def case(fn, *extra):
+        def check():
+            expect_answer(first(fn(G, z, *extra)), (3,), f"{fn.__name__} on a full-rank H")
+            expect_raises(LinAlgError, fn, H, z, *extra, what=fn.__name__)
+        return check
 
-    def sqrt_case():
-        expect_array(first(student.wls_sqrt(G, z, 1.0)), ref.wls_sqrt(G, z, 1.0)[0], rtol=1e-8,
-                     atol=1e-12)
-        expect_raises(LinAlgError, student.wls_sqrt, H, z, 1.0, what="wls_sqrt")
+    def near(fn, *extra):
+        def check():
+            expect_answer(first(fn(G, z, *extra)), (3,), f"{fn.__name__} on a full-rank H")
+            expect_raises(LinAlgError, fn, N, z, *extra, what=fn.__name__)
+        return check
 
-    credit.part(1, wls_case, "wls() did not raise LinAlgError (or fails on a full-rank H)")
-    credit.part(1, sqrt_case, "wls_sqrt() did not raise LinAlgError (or fails on a full-rank H)")
+    credit.part(1, case(student.wls), "wls(): a zero column of H must raise LinAlgError")
+    credit.part(1, case(student.wls_sqrt, 1.0),
+                "wls_sqrt(): a zero column of H must raise LinAlgError")
+    credit.part(1, near(student.wls),
+                "wls(): two columns of H equal to rounding must raise LinAlgError")
 
 
 @pytest.mark.grade(points=1, timeout=10,
@@ -95,20 +103,18 @@ def test_mismatched_shapes(student, ref, rng, credit):
     z = rng.standard_normal(m)
 
     def wls_case():
-        expect_array(first(student.wls(H, z)), ref.wls(H, z)[0], rtol=1e-8, atol=1e-12)
+        expect_answer(first(student.wls(H, z)), (n,), "wls on fitting shapes")
         expect_raises(ValueError, student.wls, H, rng.standard_normal(m + 1), what="wls")
 
     def sqrt_case():
-        good = first(student.wls_sqrt(H, z, 1.0, x0=np.zeros(n), sigma0=1.0))
-        expect_array(good, ref.wls_sqrt(H, z, 1.0, x0=np.zeros(n), sigma0=1.0)[0], rtol=1e-8,
-                     atol=1e-12)
+        expect_answer(first(student.wls_sqrt(H, z, 1.0, x0=np.zeros(n), sigma0=1.0)), (n,),
+                      "wls_sqrt on fitting shapes")
         expect_raises(ValueError, student.wls_sqrt, H, z, 1.0, x0=np.zeros(n + 1), sigma0=1.0,
                       what="wls_sqrt")
 
     def kalman_case():
-        good = first(student.kalman_update(np.zeros(n), np.eye(n), z, H, np.eye(m)))
-        expect_array(good, ref.kalman_update(np.zeros(n), np.eye(n), z, H, np.eye(m))[0],
-                     rtol=1e-8, atol=1e-12)
+        expect_answer(first(student.kalman_update(np.zeros(n), np.eye(n), z, H, np.eye(m))),
+                      (n,), "kalman_update on fitting shapes")
         expect_raises(ValueError, student.kalman_update, np.zeros(n), np.eye(n + 1), z, H,
                       np.eye(m), what="kalman_update")
 
@@ -119,17 +125,26 @@ def test_mismatched_shapes(student, ref, rng, credit):
                 "kalman_update() with P of the wrong size did not raise ValueError")
 
 
-@pytest.mark.grade(points=1, timeout=10,
-                   fail="a non-positive-definite R must raise numpy.linalg.LinAlgError")
-def test_non_pd_R(student, ref, rng):
-    """wls() raises LinAlgError when R is not positive definite"""
+@pytest.mark.grade(points=2, timeout=10,
+                   fail="an R that is not symmetric positive definite must raise "
+                        "numpy.linalg.LinAlgError")
+def test_non_pd_R(student, rng, credit):
+    """wls() raises LinAlgError when R is not positive definite, or not symmetric"""
     H, m, n = _design(rng)
     z = rng.standard_normal(m)
     R = np.eye(m)
-    expect_array(first(student.wls(H, z, R=R)), ref.wls(H, z, R=R)[0], rtol=1e-8, atol=1e-12,
-                 what="wls with a valid R")
-    R[0, 0] = -1.0
-    expect_raises(LinAlgError, student.wls, H, z, R=R, what="wls")
+    bad, skew = R.copy(), spd(rng, m)
+    bad[0, 0] = -1.0
+    skew[0, 1] += 0.1                                   # positive definite, but not symmetric
+
+    def check(R_bad):
+        def run():
+            expect_answer(first(student.wls(H, z, R=R)), (n,), "wls with a valid R")
+            expect_raises(LinAlgError, student.wls, H, z, R=R_bad, what="wls")
+        return run
+
+    credit.part(1, check(bad), "wls(): an R with a negative variance must raise LinAlgError")
+    credit.part(1, check(skew), "wls(): an R that is not symmetric must raise LinAlgError")
 
 
 def _ill_conditioned(rng, m=20, n=3, kappa=1e8):
@@ -201,7 +216,7 @@ def test_sqrt_random(student, ref, rng, credit):
         credit.part(1, one, f"{label}: wrong")
 
 
-@pytest.mark.grade(points=3, timeout=15,
+@pytest.mark.grade(points=4, timeout=15,
                    fail="kalman_update(): posterior wrong, not symmetric, or not the MAP answer")
 def test_kalman_random(student, ref, rng, credit):
     """kalman_update(): random updates agree with the reference, are symmetric, and equal wls()
@@ -217,8 +232,11 @@ def test_kalman_random(student, ref, rng, credit):
     credit.part(1, lambda: expect_array(got[1], Pr, rtol=1e-8, atol=1e-12),
                 "posterior covariance wrong")
 
-    def symmetric_and_map():
+    def symmetric():
         Pg = as_array(got[1], (n, n))
-        assert np.array_equal(Pg, Pg.T), "not symmetric"
-        expect_array(got[0], xm, rtol=1e-7, atol=1e-10)
-    credit.part(1, symmetric_and_map, "not exactly symmetric, or not the MAP estimate of wls()")
+        # "symmetric by construction": the Joseph form's two terms are each symmetric, so
+        # the asymmetry is rounding, a few ulps of the largest entry
+        assert np.max(np.abs(Pg - Pg.T)) <= 1e-12 * np.max(np.abs(Pg)), "not symmetric"
+    credit.part(1, lambda: expect_array(got[0], xm, rtol=1e-7, atol=1e-10),
+                "posterior mean is not the MAP estimate wls() gives with the prior (x, P)")
+    credit.part(1, symmetric, "posterior covariance not symmetric (beyond rounding)")

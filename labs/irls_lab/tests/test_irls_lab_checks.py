@@ -125,3 +125,16 @@ def test_weight_health_of_the_frozen_huber_fit():
     h = weight_health([1.0] * 13 + [0.0753], expected_outlier_rate=1 / 14)
     assert h.mean_weight == pytest.approx(13.0753 / 14)
     assert h.frac_downweighted == pytest.approx(1 / 14) and h.looks_right is True
+
+
+def test_the_mad_scale_is_re_estimated_and_whitens_the_final_residuals():
+    """Bench, Huber 1.345 with scale="mad": the reported scale is the MAD of the final residuals, and w their Huber weights."""  # noqa: E501  (a check's name is its docstring's first line)
+    x, z = bench_points()
+    H = line_design(x)
+    fit = irls(H, z, "huber", 1.345, scale="mad", iters=200, tol=1e-12)
+    r = z - H @ fit.theta
+    assert fit.converged, "200 sweeps are plenty for the bench to settle to 1e-12"
+    assert fit.scale == pytest.approx(mad_sigma(r), rel=1e-9), (
+        "scale='mad' re-estimates s from the residuals at the current estimate, every sweep")
+    assert fit.w == pytest.approx(huber_weight(r / fit.scale, 1.345), rel=1e-9), (
+        "the weights are weight(r / s, tune) at the final estimate")

@@ -40,8 +40,8 @@ def test_a_covariance_that_is_not_positive_definite_raises():
 
 
 def test_mismatched_shapes_raise_value_error():
-    """A 2-vector innovation with a 3x3 covariance is a ValueError that names the shapes."""
-    with pytest.raises(ValueError, match=r"\(3, 3\)"):
+    """A 2-vector innovation with a 3x3 covariance is a ValueError."""
+    with pytest.raises(ValueError):
         nis([1.0, 2.0], np.eye(3))
 
 

@@ -233,7 +233,7 @@ def whiten(y: ArrayLike, S: ArrayLike) -> Array:
     Raises
     ------
     numpy.linalg.LinAlgError
-        If ``S`` is not symmetric positive definite.
+        If ``S`` is not symmetric (to ``SYMMETRY_RTOL``) positive definite.
     ValueError
         If the shapes of ``y`` and ``S`` do not agree.
 
@@ -274,7 +274,7 @@ def nis(y: ArrayLike, S: ArrayLike) -> float | Array:
     Raises
     ------
     numpy.linalg.LinAlgError
-        If ``S`` is not symmetric positive definite.
+        If ``S`` is not symmetric (to ``SYMMETRY_RTOL``) positive definite.
     ValueError
         If the shapes of ``y`` and ``S`` do not agree.
 
@@ -685,7 +685,7 @@ def gate_batch(Y: ArrayLike, S: ArrayLike, p: float = 0.95) -> tuple[Array, NDAr
         If ``Y`` is not (K, m), ``S`` does not match it, or ``p`` is outside
         (0, 1).
     numpy.linalg.LinAlgError
-        If ``S`` is not symmetric positive definite.
+        If ``S`` is not symmetric (to ``SYMMETRY_RTOL``) positive definite.
 
     Examples
     --------

@@ -164,8 +164,10 @@ def wls(H: ArrayLike, z: ArrayLike, R: ArrayLike | None = None, x0: ArrayLike | 
     Raises
     ------
     numpy.linalg.LinAlgError
-        If ``R`` or ``P0`` is not positive definite, or ``Lam`` is singular
-        (rank-deficient ``H`` without a prior on the missing directions).
+        If ``R`` or ``P0`` is not symmetric (to ``SYMMETRY_RTOL``) positive
+        definite, or ``Lam`` is singular to working precision: rank-deficient
+        ``H`` without a prior on the missing directions, whether a column is
+        zero or equals a combination of others to rounding (about 1e-15).
     ValueError
         If shapes disagree or an input is not finite.
 
@@ -254,7 +256,8 @@ def wls_sqrt(H: ArrayLike, z: ArrayLike, sigma: ArrayLike, x0: ArrayLike | None 
         If shapes disagree, a standard deviation is not positive and finite,
         or only one of ``x0``/``sigma0`` is given.
     numpy.linalg.LinAlgError
-        If the stacked, whitened system is rank deficient.
+        If the stacked, whitened system is rank deficient (to working
+        precision, as for :func:`wls`).
 
     Examples
     --------
@@ -320,7 +323,9 @@ def kalman_update(x: ArrayLike, P: ArrayLike, z: ArrayLike, H: ArrayLike,
     x_post : ndarray, shape (n,), float64
         Posterior state.
     P_post : ndarray, shape (n, n), float64
-        Posterior covariance; symmetric by construction.
+        Posterior covariance; symmetric by construction (each term of the
+        Joseph form is, so the two triangles differ by rounding only, a few
+        ulps of the largest entry).
 
     Raises
     ------
