@@ -252,7 +252,8 @@ class GraderPlugin:
         elif isinstance(exc, Mismatch):
             notes.append(exc.note)
         elif isinstance(exc, AssertionError):
-            instructor = "assertion failed"
+            instructor = ("assertion failed: " + str(exc).splitlines()[0][:200]) if str(exc) \
+                else "assertion failed"
         elif isinstance(exc, pytest.skip.Exception):
             notes.append("not run")
         elif exc is not None and out.hidden:

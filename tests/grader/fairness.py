@@ -70,12 +70,14 @@ if __name__ == "__main__":
     sys.path.insert(0, str(Path(__file__).parent))
     from helpers import grade_set
 
+    from grader.limits import Limits
+
     out = Path(sys.argv[1])
     for lab in sys.argv[2:] or SOURCES:
         work = out / lab
         shutil.rmtree(work, ignore_errors=True)
         subs = build(lab, work / "subs")
-        graded = grade_set(subs, work / "out", lab=lab, jobs=2)
+        graded = grade_set(subs, work / "out", lab=lab, jobs=2, limits=Limits())
         table = {name: summary(g.results) for name, g in graded.items()}
         (out / f"{lab}.json").write_text(json.dumps(table, indent=1))
         for name, s in table.items():

@@ -284,7 +284,8 @@ def gate_batch(Y, S, p=0.95):
     return d2, d2 < chi2.ppf(p, Y.shape[1])
 '''
 
-#: solve(assume_a="pos") for the quadratic form; prefix sums via np.add.accumulate.
+#: solve(assume_a="pos") for the quadratic form (its result in a local called ``inv``, which
+#: is no inverse: both no-inverse rules must pass it); prefix sums via np.add.accumulate.
 SOLVE_POS = '''
 import numpy as _np
 import scipy.linalg as _sla
@@ -296,12 +297,12 @@ def nis(y, S):
     _check_symmetric(C)
     try:
         if C.ndim == 2:
-            X = _sla.solve(C, Y.T, assume_a="pos").T
+            inv = _sla.solve(C, Y.T, assume_a="pos").T     # S^-1 y, a solve named "inv"
         else:
-            X = _np.stack([_sla.solve(C[k], Y[k], assume_a="pos") for k in range(len(Y))])
+            inv = _np.stack([_sla.solve(C[k], Y[k], assume_a="pos") for k in range(len(Y))])
     except _sla.LinAlgError as exc:
         raise _np.linalg.LinAlgError(str(exc)) from None
-    d = _np.sum(Y * X, axis=1)
+    d = _np.sum(Y * inv, axis=1)
     return float(d[0]) if single else d
 
 

@@ -78,7 +78,7 @@ def wls(H, z, R=None, x0=None, P0=None):
         Lf = _np.linalg.cholesky(Lam)
     except _np.linalg.LinAlgError:
         raise
-    if _np.min(_np.diag(Lf)) <= 1e-12 * _np.max(_np.diag(Lf)):
+    if _np.min(_np.diag(Lf)) <= 1e-7 * _np.max(_np.diag(Lf)):      # cond(Lam) ~ 1/eps
         raise _np.linalg.LinAlgError("rank deficient")
     x = _sla.solve(Lam, eta, assume_a="pos")
     Li = _sla.solve_triangular(Lf, _np.eye(n), lower=True)
@@ -109,7 +109,7 @@ def wls_sqrt(H, z, sigma, x0=None, sigma0=None):
         b = _np.concatenate([b, x0 / s0])
     Q, Rq = _np.linalg.qr(A)
     d = _np.abs(_np.diag(Rq))
-    if d.min() <= 1e-12 * d.max():
+    if d.min() <= 1e-13 * d.max():
         raise _np.linalg.LinAlgError("rank deficient")
     x = _sla.solve_triangular(Rq, Q.T @ b)
     Ri = _sla.solve_triangular(Rq, _np.eye(n))

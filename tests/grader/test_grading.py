@@ -306,14 +306,16 @@ def test_normal_equations_fail_the_conditioning_test(wls_run):
 
 def test_an_inverse_based_nis_fails_the_non_pd_test(nis_run):
     t = nis_run["inv_nis"].line("raise LinAlgError on an indefinite S")
-    assert t["status"] == "failed" and "nis() did not raise" in t["output"]
+    assert t["status"] == "failed"
+    assert "nis(): an indefinite S must raise LinAlgError" in t["output"]
+    assert "returned instead of raising LinAlgError" in t["output"]
 
 
 def test_complexity_tests_catch_window_sums_and_k_by_k_gates(sandbox, tmp_path):
     run = grade_set({"slow": make_submission(tmp_path / "slow", appended=WINDOW_SUMS)},
                     tmp_path / "out", jobs=1, limits=Limits(call_seconds=20,
                                                             budget_seconds=120))["slow"]
-    assert run.line("K and N both 64x larger")["status"] == "failed"
+    assert run.line("K and N both 128x larger")["status"] == "failed"
     assert run.line("gate_batch() scales linearly")["status"] == "failed"
     assert run.line("16x the updates")["status"] == "passed"
 

@@ -47,7 +47,8 @@ def test_whiten_shapes(student, rng, credit):
 def test_rolling_shapes(student, rng):
     """rolling_nis(): a RollingNIS of k int64, mean float64, inside bool, each of length K - N +
     1"""
-    got = as_record(student.rolling_nis(rng.standard_normal((60, 2)), np.eye(2), N=10),
+    got = as_record(student.gated("nis", "nis_band").rolling_nis(rng.standard_normal((60, 2)),
+                                                               np.eye(2), N=10),
                     ("k", "mean", "inside"), "rolling_nis")
     as_array(got["k"], (51,), "k", kind="i", strict=True)
     as_array(got["mean"], (51,), "mean", strict=True)

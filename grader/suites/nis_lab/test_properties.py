@@ -11,6 +11,7 @@ import numpy as np
 import pytest
 
 from course.timing import best_time
+from grader.failures import BadAnswer
 from grader.harness import as_array, as_tuple, expect_array, expect_bool, expect_scalar
 from grader.suites.common import as_record, spd, spd_stack
 
@@ -212,17 +213,18 @@ def test_rolling_linear_in_K(student, rng):
                    fail="rolling_nis(): the window sums cost more than one prefix sum (O(K) "
                         "whatever N: no loop over the windows)")
 def test_rolling_prefix_sums(student, rng):
-    """rolling_nis() with prefix sums: K and N both 64x larger cost at most about 64x the time"""
+    """rolling_nis() with prefix sums: K and N both 128x larger cost at most 128x the time"""
     S = spd(rng, 2)
-    Ys, Yb = rng.standard_normal((1_000, 2)), rng.standard_normal((64_000, 2))
+    Ys, Yb = rng.standard_normal((1_000, 2)), rng.standard_normal((128_000, 2))
     g = student.gated("nis", "nis_band")
-    check = _rolling_check({"small": (1_000, 500), "big": (64_000, 32_000)})
-    r = _ratio(lambda: g.rolling_nis(Ys, S, N=500), lambda: g.rolling_nis(Yb, S, N=32_000),
+    check = _rolling_check({"small": (1_000, 500), "big": (128_000, 64_000)})
+    r = _ratio(lambda: g.rolling_nis(Ys, S, N=500), lambda: g.rolling_nis(Yb, S, N=64_000),
                check)
-    # prefix sums are O(K): at most ~64 (less, with fixed overheads).  A loop over the
-    # windows, even one summing each window in C, does (K - N + 1) N additions and pays a
-    # Python step per window: 64x the windows at ~6x the cost each, ~400.
-    assert r < 160, "rolling_nis() window cost grows with N"
+    # prefix sums are O(K): at most 128x, and far less in practice (the channel's fixed cost
+    # per call dominates the small run; measured 10-40).  A loop over the windows, even one
+    # summing each window in C, pays (K - N + 1) N additions: 128x the windows at ~10x the
+    # cost each (measured 300-1300 on this machine, the least under load).
+    assert r < 128, "rolling_nis() window cost grows with N"
 
 
 @pytest.mark.grade(points=2, timeout=60,
@@ -230,8 +232,17 @@ def test_rolling_prefix_sums(student, rng):
 def test_gate_linear_in_K(student, rng):
     """gate_batch() scales linearly in K (no K x K intermediate such as diag(Y S^-1 Y^T))"""
     S = spd(rng, 3)
-    Ys, Yb = rng.standard_normal((1_000, 3)), rng.standard_normal((16_000, 3))
     g = student.gated("nis")
-    check = _gate_check({"small": 1_000, "big": 16_000})
-    r = _ratio(lambda: g.gate_batch(Ys, S), lambda: g.gate_batch(Yb, S), check)
+    try:
+        r = _gate_ratio(g, S, rng, 1_000, 16_000)
+    except BadAnswer:
+        # an answer the channel refuses at 16 000 rows (lists: more than its 10 000 entries a
+        # message) is timed where it fits; the type is the contract test's to charge
+        r = _gate_ratio(g, S, rng, 300, 4_800)
     assert r < 64, "gate_batch() superlinear in K"
+
+
+def _gate_ratio(g, S, rng, small, big):
+    Ys, Yb = rng.standard_normal((small, 3)), rng.standard_normal((big, 3))
+    check = _gate_check({"small": small, "big": big})
+    return _ratio(lambda: g.gate_batch(Ys, S), lambda: g.gate_batch(Yb, S), check)

@@ -83,4 +83,5 @@ def test_gate_keeps_1p6_sigma_and_rejects_3_sigma():
     """S = diag(0.04, 0.01): y = (0.30, 0.05) has d2 = 2.50 (kept); y = (0.60, 0.05) has 9.25 (rejected)."""  # noqa: E501  (a check's name is its docstring's first line)
     d2, keep = gate_batch([[0.30, 0.05], [0.60, 0.05]], [[0.04, 0.0], [0.0, 0.01]])
     assert d2 == pytest.approx([2.50, 9.25], abs=1e-9), f"squared Mahalanobis distances; got {d2}"
-    assert keep.tolist() == [True, False], "the 95 % gate for m = 2 sits at chi2 = 5.991"
+    assert np.asarray(keep).tolist() == [True, False], (
+        "the 95 % gate for m = 2 sits at chi2 = 5.991")
