@@ -91,7 +91,10 @@ class Lab:
 
 
 LABS: tuple[Lab, ...] = (
-    Lab("nis_lab", "NIS and whitening", preimport=("scipy.special",)),
+    # scipy.stats: the docstrings state the bands and the gate as chi2 quantiles, so most
+    # solutions import it, often inside the function; imported in the call it costs seconds
+    # of the call's deadline on a busy machine (a right answer timed out), preimported nothing
+    Lab("nis_lab", "NIS and whitening", preimport=("scipy.special", "scipy.stats")),
     Lab("wls_lab", "Weighted least squares with a prior, without an inverse",
         preimport=("scipy.linalg",)),
     Lab("irls_lab", "Robust kernels, IRLS and masking", preimport=("scipy.linalg",),

@@ -431,3 +431,14 @@ def nis(y, S):
     return float(d[0]) if single else d
 ''',
 }
+
+# lists instead of arrays in rolling_nis's record (right numbers): charged once, in the
+# contract test, even where the timing tests' answers are too long for the channel as lists
+WRONG["lists_from_rolling"] = '''
+_right_rolling = rolling_nis
+
+
+def rolling_nis(Y, S, N=50, alpha=0.05):
+    out = _right_rolling(Y, S, N, alpha)
+    return RollingNIS(out.k.tolist(), out.mean.tolist(), out.inside.tolist())
+'''

@@ -40,6 +40,7 @@ LOSSES: dict[str, dict[str, dict[str, float]]] = {
                              "200 samples": 2, "random white and correlated": 2},
         # the type, once, in the contract test
         "lists_from_gate": {"gate_batch(): (d2 float64": 1},
+        "lists_from_rolling": {"rolling_nis(): a RollingNIS of k int64": 1},
         # the penalty, and the raises an inverse cannot give (indefinite, asymmetric S)
         "inverse_in_nis": {"rule": 0, "An indefinite S must raise": 1,
                            "raise LinAlgError on an indefinite S": 1,
@@ -94,9 +95,8 @@ LOSSES: dict[str, dict[str, dict[str, float]]] = {
         # the penalty; W = diag(w) at N = 40 000; and the digits H^T W H loses
         "inverse_normal_equations": {"rule": 0, "condition number 1e8 keeps": 2,
                                      "N = 40 000 rows": 1},
-        # the type in the contract test -- and in a public check that does arithmetic on
-        # the lists (the student sees that one fail locally too)
-        "lists_from_kernels": {"Kernels: a float for a scalar": 2, "w(0) = 1 with no NaN": 1},
+        # the type, once, in the contract test
+        "lists_from_kernels": {"Kernels: a float for a scalar": 2},
         "no_tune_check": {"Kernels raise ValueError": 2},
     },
 }

@@ -201,10 +201,11 @@ def _gate_check(cases):
 def test_rolling_linear_in_K(student, rng):
     """rolling_nis() scales linearly in K: 16x the updates costs far less than 16^2 x the time"""
     S = spd(rng, 2)
-    Ys, Yb = rng.standard_normal((2_000, 2)), rng.standard_normal((32_000, 2))
     g = student.gated("nis", "nis_band")
-    check = _rolling_check({"small": (2_000, 50), "big": (32_000, 50)})
-    r = _ratio(lambda: g.rolling_nis(Ys, S, N=50), lambda: g.rolling_nis(Yb, S, N=50), check)
+    try:
+        r = _rolling_ratio(g, S, rng, (2_000, 50), (32_000, 50))
+    except BadAnswer:                   # lists the channel refuses: timed where they fit
+        r = _rolling_ratio(g, S, rng, (200, 50), (3_200, 50))
     # linear predicts ~16 (less, with fixed overheads); quadratic predicts ~256
     assert r < 64, "rolling_nis() superlinear in K"
 
@@ -215,16 +216,27 @@ def test_rolling_linear_in_K(student, rng):
 def test_rolling_prefix_sums(student, rng):
     """rolling_nis() with prefix sums: K and N both 128x larger cost at most 128x the time"""
     S = spd(rng, 2)
-    Ys, Yb = rng.standard_normal((1_000, 2)), rng.standard_normal((128_000, 2))
     g = student.gated("nis", "nis_band")
-    check = _rolling_check({"small": (1_000, 500), "big": (128_000, 64_000)})
-    r = _ratio(lambda: g.rolling_nis(Ys, S, N=500), lambda: g.rolling_nis(Yb, S, N=64_000),
-               check)
+    try:
+        r, limit = _rolling_ratio(g, S, rng, (1_000, 500), (128_000, 64_000)), 128
+    except BadAnswer:                   # lists the channel refuses: timed where they fit
+        r, limit = _rolling_ratio(g, S, rng, (100, 50), (6_400, 3_200)), 64
     # prefix sums are O(K): at most 128x, and far less in practice (the channel's fixed cost
     # per call dominates the small run; measured 10-40).  A loop over the windows, even one
     # summing each window in C, pays (K - N + 1) N additions: 128x the windows at ~10x the
     # cost each (measured 300-1300 on this machine, the least under load).
-    assert r < 128, "rolling_nis() window cost grows with N"
+    assert r < limit, "rolling_nis() window cost grows with N"
+
+
+def _rolling_ratio(g, S, rng, small, big):
+    """Time ratio of rolling_nis() at (K, N) = big against small, each answer's shape checked.
+
+    A record of three fields of K - N + 1 entries must stay within the channel's 10 000
+    entries a message when it arrives as lists: the fallback sizes above do."""
+    Ys, Yb = rng.standard_normal((small[0], 2)), rng.standard_normal((big[0], 2))
+    check = _rolling_check({"small": small, "big": big})
+    return _ratio(lambda: g.rolling_nis(Ys, S, N=small[1]),
+                  lambda: g.rolling_nis(Yb, S, N=big[1]), check)
 
 
 @pytest.mark.grade(points=2, timeout=60,
