@@ -60,6 +60,10 @@ MEASURE = r"""
 """
 
 
+# Pages whose review has fixed every overflow: here an offender fails the test.
+MUST_FIT = {"book/ch3_robust_costs.html", "book/ch4_fitting_bench.html"}
+
+
 @pytest.mark.parametrize("path", PAGES)
 def test_maths_and_tables_fit_the_column_at_1280px(watched, path):
     page = watched(path)
@@ -72,5 +76,8 @@ def test_maths_and_tables_fit_the_column_at_1280px(watched, path):
     if offenders:
         lines = [f"{o['kind']} in '{o['section']}' {o['how']}: {o['width']} px in "
                  f"{o['visible']} px ({o['text']!r})" for o in offenders]
+        if path in MUST_FIT:
+            pytest.fail(f"{len(offenders)} element(s) overflow at 1280 px on {path}:\n"
+                        + "\n".join(lines))
         pytest.xfail(f"{len(offenders)} element(s) overflow at 1280 px on {path} "
                      "(to fix in the Chapter 0-2 review):\n" + "\n".join(lines))
