@@ -198,7 +198,8 @@ CLAIMS = ["e1_huber_minus_l2", "l2_lock_dev", "huber_same_fit", "huber_lock_dev"
           "fo_linear_dev", "sensible_gap_max", "cold_onebasin_gap", "bt10_same", "bnd_gap_demo",
           "id_dev", "ct_below_even", "wb_mid_worst_is_bad", "sp_h_dev", "sp_c_dev",
           "trap_right_dev", "h_inl_max", "exf_holds", "exf_match", "exl_is_bar", "exh2_agree",
-          "exh2_larger", "ens_mean_diff"]
+          "exh2_larger", "ens_mean_diff", "bnd_detent", "n_minima_best_is_warm",
+          "n_minima_one_pair", "tr_cap_hit", "ens4000_all_low", "loose_inert"]
 
 
 @pytest.mark.book
