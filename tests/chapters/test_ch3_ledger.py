@@ -231,3 +231,20 @@ def test_the_errata_are_the_ones_the_chapter_explains(ch3):
     errata = {k for k, e in ch3.items() if e["status"] == "erratum"}
     assert errata == {"ex3_ad", "ex3_det", "ex3_n1", "ex3_anum", "ex3_a", "start_matters",
                       "tab_huber1_a", "tab_huber1_b", "init_vs_kernel"}
+
+
+# Statements of Chapter 3's prose that a number decides: each must be a ledger claim that holds
+# (dropping one from the chapter, or turning it back into a bare record, fails here).
+CLAIMS = ["ex1_inverted", "ex1_masked_index", "ex1_drop_worse", "huber_join_gap",
+          "ex2_huber_same_as_at_1", "ex2_cauchy_below_half", "ex3_still_wrong", "mad_w_min",
+          "mad_fit_wmin", "tab_recovered_count", "lev_hides", "sm_matched_gap", "sp_agree",
+          "sp_agree_raw", "cv_fp", "cv_refit_gap", "fm1_broken_flag", "fm1_fixed_ok", "barron_gap",
+          "dcs_gap", "forty_claim_mid", "forty_fails_end", "exA_one_cost", "exA_many_lines",
+          "exB_smaller", "exD_w3_zero", "exD_exact"]
+
+
+@pytest.mark.parametrize("key", CLAIMS)
+def test_the_prose_claims_are_ledger_claims_that_hold(ch3, key):
+    e = ch3[key]
+    assert e["claim_op"] is not None, f"{key} is a record, not a claim"
+    assert e["status"] == "holds", (key, e["status"], e["note"])
