@@ -1,0 +1,98 @@
+"""The student bundle: what a graded course hands its students, and nothing else.
+
+``_build/release/student/`` (and ``student.zip``) holds
+
+* ``site/`` -- the built book (``_build/html``), read offline from ``site/index.html``;
+* ``labs/<lab>/`` -- each lab's stub package, its public checks and ``pytest.ini``;
+* ``grader/noinv.py`` -- the static no-inverse check the public rules tests import
+  (the same check the grader runs first; the grader's runtime checks are not shipped);
+* ``README.md`` -- how to work a lab, check it, submit it, and the no-inverse rule.
+
+The bundle is built from an allow-list (never by copying the repository and
+deleting), and :func:`build` runs the leak check on the result and refuses to
+write the zip when it finds anything.
+"""
+
+from __future__ import annotations
+
+import shutil
+import zipfile
+from dataclasses import dataclass
+from pathlib import Path
+
+from course.labs import LABS
+from course.paths import BUILD, HTML, ROOT
+
+from . import leaks
+
+RELEASE = BUILD / "release"
+README = Path(__file__).with_name("student_readme.md")
+#: Never copied, wherever they appear.
+SKIP_NAMES = {"__pycache__", ".pytest_cache", ".ipynb_checkpoints", ".DS_Store"}
+#: The zip's entries carry this timestamp, so two builds give the same bytes.
+ZIP_DATE = (2026, 1, 1, 0, 0, 0)
+
+
+@dataclass(frozen=True)
+class Bundle:
+    """A built bundle: its folder, its zip, and what the leak check found."""
+
+    folder: Path
+    zip: Path | None
+    files: int
+    bytes: int
+    leaks: tuple[leaks.Leak, ...]
+
+
+def _copy_tree(src: Path, dst: Path) -> None:
+    shutil.copytree(src, dst, ignore=lambda d, names: [n for n in names if n in SKIP_NAMES
+                                                       or n.endswith(".pyc")])
+
+
+def write_zip(folder: Path, target: Path, prefix: str | None = None) -> Path:
+    """Zip ``folder`` deterministically (sorted entries, fixed timestamps, modes kept).
+
+    Entries are named ``<prefix>/<path>``; the prefix is the folder's name
+    unless given (``""``: the folder's contents at the zip's root).
+    """
+    prefix = folder.name if prefix is None else prefix
+    lead = f"{prefix}/" if prefix else ""
+    with zipfile.ZipFile(target, "w", zipfile.ZIP_DEFLATED) as z:
+        for p in sorted(folder.rglob("*")):
+            if p.is_file():
+                info = zipfile.ZipInfo(lead + p.relative_to(folder).as_posix(), ZIP_DATE)
+                info.external_attr = (0o755 if p.stat().st_mode & 0o100 else 0o644) << 16
+                info.compress_type = zipfile.ZIP_DEFLATED
+                z.writestr(info, p.read_bytes())
+    return target
+
+
+def assemble(out: Path, site: Path = HTML, root: Path = ROOT) -> Path:
+    """Lay the student tree out in ``out/student`` (replacing it) and return it."""
+    if not (site / "index.html").exists():
+        raise FileNotFoundError(f"no built site at {site}: run `make book` first")
+    folder = out / "student"
+    if folder.exists():
+        shutil.rmtree(folder)
+    folder.mkdir(parents=True)
+    _copy_tree(site, folder / "site")
+    for lab in LABS:
+        _copy_tree(root / "labs" / lab.name, folder / "labs" / lab.name)
+    (folder / "grader").mkdir()
+    (folder / "grader" / "__init__.py").write_text(
+        '"""The public part of the grader: the static no-inverse check."""\n')
+    shutil.copy2(root / "grader" / "noinv.py", folder / "grader" / "noinv.py")
+    shutil.copy2(README, folder / "README.md")
+    return folder
+
+
+def build(out: Path = RELEASE, site: Path = HTML, root: Path = ROOT) -> Bundle:
+    """Assemble, leak-check, and zip the student bundle (no zip if anything leaks)."""
+    folder = assemble(out, site, root)
+    found = tuple(leaks.check(folder, root))
+    files = [p for p in folder.rglob("*") if p.is_file()]
+    target = out / "student.zip"
+    if target.exists():
+        target.unlink()
+    zipped = None if found else write_zip(folder, target)
+    return Bundle(folder, zipped, len(files), sum(p.stat().st_size for p in files), found)
