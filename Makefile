@@ -6,6 +6,8 @@
 #   make venv    only the bootstrap: .venv from the pinned, hashed requirements.lock
 #   make figures render every figure into _build/figures without building the book
 #   make lock    re-resolve requirements.in into requirements.lock (needs network)
+#   make release the student bundle, _build/release/student.zip (leak-checked)
+#   make autograder LAB=<lab>  the Gradescope autograder zip for one lab
 #   make bench   time the grader against nbgrader autograde (prints, asserts nothing)
 
 PYTHON  ?= python3.11
@@ -14,7 +16,7 @@ BIN     := $(VENV)/bin
 STAMP   := $(VENV)/.stamp
 SHELL   := /bin/bash
 
-.PHONY: venv book test lint figures lock clean clean-cache stubs bench
+.PHONY: venv book test lint figures lock clean clean-cache stubs bench release autograder
 
 venv: $(STAMP)
 
@@ -39,6 +41,16 @@ test: venv book
 
 lint: venv
 	$(BIN)/ruff check .
+
+# The student bundle: the course edition of the book (no reference code on any page),
+# the lab stubs with their public checks, a README; leak-checked, then zipped.
+release: venv
+	$(BIN)/python -m course.release student
+
+# The Gradescope autograder for one lab: make autograder LAB=nis_lab
+autograder: venv
+	@test -n "$(LAB)" || { echo "usage: make autograder LAB=<lab>"; exit 2; }
+	$(BIN)/python -m course.release autograder --lab $(LAB)
 
 stubs: venv
 	$(BIN)/python -m course.labs.stubs

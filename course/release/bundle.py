@@ -15,7 +15,10 @@ write the zip when it finds anything.
 
 from __future__ import annotations
 
+import os
 import shutil
+import subprocess
+import sys
 import zipfile
 from dataclasses import dataclass
 from pathlib import Path
@@ -96,3 +99,30 @@ def build(out: Path = RELEASE, site: Path = HTML, root: Path = ROOT) -> Bundle:
         target.unlink()
     zipped = None if found else write_zip(folder, target)
     return Bundle(folder, zipped, len(files), sum(p.stat().st_size for p in files), found)
+
+
+def build_edition_site(work: Path = RELEASE / "edition", root: Path = ROOT) -> Path:
+    """Build the course edition of the book (``COURSE_EDITION=student``) and return its site.
+
+    The tracked tree is copied to ``work`` and built there, so the instructor's own
+    ``_build`` (and its execution cache, which cannot tell the editions apart) is
+    left alone; the copy's ``course`` is put first on the kernels' path.
+    """
+    from .gradescope import _tracked
+
+    if work.exists():
+        shutil.rmtree(work)
+    for rel in _tracked(root):
+        src = root / rel
+        if src.is_file():
+            dst = work / rel
+            dst.parent.mkdir(parents=True, exist_ok=True)
+            shutil.copy2(src, dst)
+    env = dict(os.environ, COURSE_EDITION="student",
+               PYTHONPATH=os.pathsep.join([str(work)] + [p for p in
+                                            os.environ.get("PYTHONPATH", "").split(os.pathsep)
+                                            if p]))
+    proc = subprocess.run([sys.executable, "-m", "course.book.build"], cwd=work, env=env)
+    if proc.returncode != 0:
+        raise RuntimeError(f"the course edition of the book failed to build (in {work})")
+    return work / "_build" / "html"
