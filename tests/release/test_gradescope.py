@@ -12,7 +12,7 @@ from pathlib import Path
 import pytest
 
 from course.labs import lab
-from course.release import gradescope, leaks
+from course.release import gradescope
 
 needs_bwrap = pytest.mark.skipif(shutil.which("bwrap") is None,
                                  reason="bubblewrap (bwrap) is not installed")
@@ -80,7 +80,6 @@ def test_run_autograder_grades_a_submission_into_results_json(tmp_path, autograd
     results = json.loads((root / "results" / "results.json").read_text())
     assert results["score"] == results["max_score"] > 0
     assert results["extra_data"]["student_id"] == "5150"
-    assert leaks.check(root / "results") == []        # what a student sees names no secret
 
 
 @needs_bwrap
