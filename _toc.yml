@@ -25,3 +25,4 @@ parts:
       - file: book/errata
       - file: book/ledger
       - file: book/bibliography
+      - file: book/instructor_guide
