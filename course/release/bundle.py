@@ -4,8 +4,8 @@
 
 * ``site/`` -- the built book (``_build/html``), read offline from ``site/index.html``;
 * ``labs/<lab>/`` -- each lab's stub package, its public checks and ``pytest.ini``;
-* ``grader/noinv.py`` -- the static no-inverse check the public rules tests import
-  (the same check the grader runs first; the grader's runtime checks are not shipped);
+* ``labs/<lab>/grader/noinv.py`` -- the static no-inverse check the public rules tests
+  import (the same check the grader runs first; its runtime checks are not shipped);
 * ``README.md`` -- how to work a lab, check it, submit it, and the no-inverse rule.
 
 The bundle is built from an allow-list (never by copying the repository and
@@ -81,10 +81,12 @@ def assemble(out: Path, site: Path = HTML, root: Path = ROOT) -> Path:
     _copy_tree(site, folder / "site")
     for lab in LABS:
         _copy_tree(root / "labs" / lab.name, folder / "labs" / lab.name)
-    (folder / "grader").mkdir()
-    (folder / "grader" / "__init__.py").write_text(
-        '"""The public part of the grader: the static no-inverse check."""\n')
-    shutil.copy2(root / "grader" / "noinv.py", folder / "grader" / "noinv.py")
+    for lab in LABS:              # each lab folder self-contained: `pythonpath = .` finds it
+        public = folder / "labs" / lab.name / "grader"
+        public.mkdir()
+        (public / "__init__.py").write_text(
+            '"""The public part of the grader: the static no-inverse check."""\n')
+        shutil.copy2(root / "grader" / "noinv.py", public / "noinv.py")
     shutil.copy2(README, folder / "README.md")
     return folder
 

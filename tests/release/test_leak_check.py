@@ -150,7 +150,7 @@ def test_the_bundle_of_the_self_study_site_leaks_only_the_code_the_edition_hides
     where :mod:`course.book.source` shows reference code, which the course edition hides."""
     made = bundle.build(tmp_path, site=HTML)
     assert made.files > 100 and (made.folder / "labs" / "wls_lab" / "pytest.ini").exists()
-    assert (made.folder / "grader" / "noinv.py").exists()
+    assert (made.folder / "labs" / "irls_lab" / "grader" / "noinv.py").exists()
     odd = [str(x) for x in made.leaks
            if not (x.kind == "solution line" and "ch3_robust_costs" in x.where)]
     assert odd == []
