@@ -21,10 +21,9 @@ from __future__ import annotations
 
 import importlib
 from dataclasses import dataclass
+from pathlib import Path
 
-from course.paths import ROOT
-
-JS_DIR = ROOT / "course" / "sims" / "js"
+JS_DIR = Path(__file__).resolve().parent / "js"     # package data: found wherever it is installed
 
 
 @dataclass(frozen=True)
