@@ -50,6 +50,8 @@ SIMS = {s.name: s for s in (
             "The Propagation Bench"),
     SimSpec("information-stacking", "course.sims.information_bench", "book/ch2_least_squares",
             "The Information Stacking Bench"),
+    SimSpec("influence-functions", "course.sims.influence", "book/ch3_robust_costs",
+            "Influence Functions"),
 )}
 
 

@@ -76,6 +76,16 @@ def test_meter_band_and_bartlett_threshold_are_the_textbook_ones():
     assert out["white"] in ("white", "correlated")
 
 
+def test_influence_values_at_ten_are_the_closed_forms():
+    """The lesson's walk-through, r = 10 with delta = c = 1: rho, psi, w written out."""
+    out = readouts("influence-functions", r=10.0)
+    assert out["l2_rho"] == 50.0 and out["l2_psi"] == 10.0 and out["l2_w"] == 1.0
+    assert out["huber_rho"] == 9.5 and out["huber_psi"] == 1.0 and out["huber_w"] == 0.1
+    assert math.isclose(out["cauchy_rho"], 0.5 * math.log(101.0), rel_tol=1e-12)
+    assert math.isclose(out["cauchy_psi"], 10.0 / 101.0, rel_tol=1e-12)
+    assert math.isclose(out["cauchy_w"], 1.0 / 101.0, rel_tol=1e-12)
+
+
 def test_list_names_every_simulation():
     proc = run("--list")
     assert proc.returncode == 0
@@ -90,6 +100,7 @@ def test_list_names_every_simulation():
     (["propagation-bench", "--params", "[1, 2]"], "JSON object"),
     (["propagation-bench", "--params", "{not json"], ""),
     (["information-stacking", "--params", '{"estimator": "GLS"}'], "estimator"),
+    (["influence-functions", "--params", '{"delta": 0}'], "positive"),
 ])
 def test_bad_parameters_exit_2_with_a_message(args, message):
     proc = run(*args)
