@@ -54,6 +54,10 @@ MID_POINT = il.BENCH_OUTLIER  # index 6, x = 4.6154
 FAR_END_POINT = 13            # x = 10, the largest abscissa
 FAR_END_PULL = 15.0           # inferred from the lesson's far-end table (see Chapter 4)
 GAP_TOL = 1e-3                # basin gap above which the readout turns red
+# The browser readout's resolution on the basin gap: two starts that end in one basin give
+# two costs that differ only by rounding in their sums of fourteen terms (a few ulps, a
+# relative 1e-16 .. 1e-14, and different bits in every libm), so a smaller gap is shown as 0.
+GAP_RESOLUTION = 1e-12
 SWEEPS, TOL = 10_000, 1e-12   # converged solves
 
 
@@ -311,8 +315,9 @@ def readouts(params: dict | None = None) -> dict:
         ``e_residual`` and ``e_psi`` (the moved point's), ``e_share_intercept``
         and ``e_share_slope`` (both arms), ``e_mean_weight``, ``e_cost``; and
         ``point``, ``y`` (the moved point, after any clamp), ``J_warm``,
-        ``J_cold``, ``basin_gap`` and ``basins`` (``"one"`` or ``"two"``).
-        The keys are ``READOUTS``.
+        ``J_cold``, ``basin_gap`` (:func:`run`'s gap, or 0.0 where it is below
+        ``GAP_RESOLUTION``: rounding, not a measurement) and ``basins``
+        (``"one"`` or ``"two"``).  The keys are ``READOUTS``.
 
     Examples
     --------
@@ -332,7 +337,8 @@ def readouts(params: dict | None = None) -> dict:
                      "mean_weight", "cost")}
     b = frame["basin"]
     out.update(point=float(frame["point"]), y=frame["inputs"]["y"], J_warm=b["warm"]["cost"],
-               J_cold=b["cold"]["cost"], basin_gap=b["gap"],
+               J_cold=b["cold"]["cost"],
+               basin_gap=b["gap"] if b["gap"] >= GAP_RESOLUTION else 0.0,
                basins="two" if b["two_basins"] else "one")
     return out
 

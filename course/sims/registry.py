@@ -52,6 +52,8 @@ SIMS = {s.name: s for s in (
             "The Information Stacking Bench"),
     SimSpec("influence-functions", "course.sims.influence", "book/ch3_robust_costs",
             "Influence Functions"),
+    SimSpec("fitting-bench", "course.sims.fitting_bench", "book/ch4_fitting_bench",
+            "The Robust Fitting Bench"),
 )}
 
 

@@ -86,6 +86,27 @@ def test_influence_values_at_ten_are_the_closed_forms():
     assert math.isclose(out["cauchy_w"], 1.0 / 101.0, rel_tol=1e-12)
 
 
+def test_fitting_bench_least_squares_is_polyfit_and_owns_half_the_pull():
+    """The published points (the lab's frozen data): the L2 line is NumPy's polyfit; the lone
+    opposite-sign outlier holds exactly half of both arms (the lesson's theorem); past delta
+    its Huber pull is -delta; the two Cauchy starts agree, so the gap reads 0."""
+    import numpy as np
+
+    from irls_lab import bench_points
+
+    x, z = bench_points()
+    b, a = np.polyfit(x, z, 1)
+    out = readouts("fitting-bench")
+    assert math.isclose(out["l2_a"], a, rel_tol=1e-9) and math.isclose(out["l2_b"], b, rel_tol=1e-9)
+    assert math.isclose(out["l2_share_intercept"], 0.5, rel_tol=1e-12)
+    assert math.isclose(out["l2_share_slope"], 0.5, rel_tol=1e-12)
+    assert out["huber_psi"] == -1.0 and out["point"] == 6.0 and out["y"] == z[6]
+    assert out["basins"] == "one" and out["basin_gap"] == 0.0
+    assert math.isclose(out["J_warm"], out["J_cold"], rel_tol=1e-12)
+    cold = readouts("fitting-bench", c=0.2, cauchy_start="cold")
+    assert cold["basins"] == "two" and cold["basin_gap"] > 1e-3
+
+
 def test_list_names_every_simulation():
     proc = run("--list")
     assert proc.returncode == 0
@@ -101,6 +122,8 @@ def test_list_names_every_simulation():
     (["propagation-bench", "--params", "{not json"], ""),
     (["information-stacking", "--params", '{"estimator": "GLS"}'], "estimator"),
     (["influence-functions", "--params", '{"delta": 0}'], "positive"),
+    (["fitting-bench", "--params", '{"preset": "two_outliers"}'], "preset"),
+    (["fitting-bench", "--params", '{"point": 14}'], "point"),
 ])
 def test_bad_parameters_exit_2_with_a_message(args, message):
     proc = run(*args)

@@ -344,6 +344,23 @@ def test_readouts_are_the_frame():
         fb.readouts({"sigma": 1.0})
 
 
+@pytest.mark.parametrize("params", [{}, {"preset": "reset"}, {"c": 0.2, "cauchy_start": "cold"},
+                                    {"c": 0.5, "cauchy_start": "cold"}])
+def test_the_gap_readout_is_the_frames_gap_to_its_resolution(params):
+    """Below GAP_RESOLUTION the two costs differ by rounding only: the readout shows 0.
+    Above it, the frame's gap itself."""
+    p = dict(fb.PARAMS, **params)
+    gap = fb.run(p["preset"], c=p["c"], cauchy_start=p["cauchy_start"])["basin"]["gap"]
+    shown = fb.readouts(params)["basin_gap"]
+    if gap < fb.GAP_RESOLUTION:
+        assert shown == 0.0
+        # one basin: the two costs agree to a few ulps of a sum of fourteen terms
+        out = fb.readouts(params)
+        assert abs(out["J_warm"] - out["J_cold"]) <= 64 * np.finfo(float).eps * out["J_warm"]
+    else:
+        assert shown == gap > fb.GAP_TOL
+
+
 def test_the_l2_readout_has_weight_one_and_cost_half_the_sum_of_squares():
     out = fb.run()
     x, y = np.array(out["x"]), np.array(out["y"])

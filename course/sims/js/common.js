@@ -199,7 +199,8 @@ export function readout(key, label, format) {
 
 // Wire controls to the model (anywidget's get/set/on/save_changes) and call
 // update(params) synchronously on every input or change event, and whenever
-// the model changes from outside (a kernel, in Jupyter).  Returns a cleanup.
+// the model changes from outside (a kernel, in Jupyter).  Returns a cleanup
+// function, whose setMany(updates) sets several parameters as one change.
 export function wire(model, controls, update) {
   const params = () => Object.fromEntries(controls.map((c) => [c.spec.key, model.get(c.spec.key)]));
   const refresh = () => {
@@ -231,7 +232,20 @@ export function wire(model, controls, update) {
     off.push(() => model.off && model.off(`change:${c.spec.key}`, g));
   }
   refresh();
-  return () => off.forEach((f) => f());
+  const cleanup = () => off.forEach((f) => f());
+  // Several parameters as one change (a preset button, a dragged point): the model takes
+  // them all, then the controls and the readouts follow once.
+  cleanup.setMany = (updates) => {
+    local = true;
+    try {
+      for (const [key, value] of Object.entries(updates)) model.set(key, value);
+      model.save_changes();
+    } finally {
+      local = false;
+    }
+    refresh();
+  };
+  return cleanup;
 }
 
 // The frame every simulation shares: title; controls (and any extras under
