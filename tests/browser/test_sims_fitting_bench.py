@@ -154,3 +154,26 @@ def test_the_preset_buttons_and_the_start_switch(sim_page):
     shown = read_params(root, PARAMS)
     assert shown["cauchy_start"] == "cold"
     assert_readouts_match(read_readouts(root), cli(NAME, shown), "after the start switch")
+
+
+def test_the_port_is_the_model_over_many_drags(sim_page):
+    """compute() in the page against the model in this process, over 120 seeded settings:
+    random heights for random points, both clamps, both starts, delta and c across their range.
+    Every readout to 1e-9 relative (the basins exactly)."""
+    import json
+    import random
+
+    from simharness import as_dom
+
+    from course.sims.fitting_bench import PRESETS, readouts
+
+    rnd = random.Random(2026)
+    settings = [{"preset": rnd.choice(PRESETS), "point": rnd.randint(-1, 13), "set_y": 1,
+                 "y": round(rnd.uniform(-15.0, 30.0), 4), "clamp": rnd.randint(0, 1),
+                 "delta": round(rnd.uniform(0.05, 5.0), 2), "c": round(rnd.uniform(0.05, 5.0), 2),
+                 "cauchy_start": rnd.choice(["warm", "cold"])} for _ in range(120)]
+    w, root = sim_page(NAME)
+    got = root.page.evaluate(f"""ps => ps.map(p =>
+        window.CourseSims.modules[{json.dumps(NAME)}].compute(p))""", settings)
+    for p, page in zip(settings, got, strict=True):
+        assert_readouts_match(as_dom(page), readouts(p), f"compute at {p}")
