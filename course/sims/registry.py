@@ -21,10 +21,9 @@ from __future__ import annotations
 
 import importlib
 from dataclasses import dataclass
+from pathlib import Path
 
-from course.paths import ROOT
-
-JS_DIR = ROOT / "course" / "sims" / "js"
+JS_DIR = Path(__file__).resolve().parent / "js"     # package data: found wherever it is installed
 
 
 @dataclass(frozen=True)
@@ -51,6 +50,10 @@ SIMS = {s.name: s for s in (
             "The Propagation Bench"),
     SimSpec("information-stacking", "course.sims.information_bench", "book/ch2_least_squares",
             "The Information Stacking Bench"),
+    SimSpec("influence-functions", "course.sims.influence", "book/ch3_robust_costs",
+            "Influence Functions"),
+    SimSpec("fitting-bench", "course.sims.fitting_bench", "book/ch4_fitting_bench",
+            "The Robust Fitting Bench"),
 )}
 
 
