@@ -247,13 +247,29 @@ def _within(reading: Reading, target: float, rule: Rule) -> bool:
 
 
 def judge(reading: Reading, value: float, rule: Rule = Rule()) -> Verdict:
-    """Is ``reading`` a right answer for the computed ``value`` under ``rule``?"""
+    """Is ``reading`` a right answer for the computed ``value`` under ``rule``?
+
+    A wrong answer is told that it is wrong, and what the value is, before
+    anything about precision; only an answer that is right to the figures it
+    was written with, but coarser than the row allows, hears about the
+    row's minimum.
+
+    >>> judge(read_answer("400"), 12.59, Rule(min_sig=2)).message
+    'wrong: the answer is 13 (to 2 significant figures), not 400'
+    >>> judge(read_answer("10"), 12.59, Rule(min_sig=2)).message
+    'right to the 1 significant figure you gave, but this row wants at least 2: 13'
+    """
     targets = (value,) + tuple(rule.alternates)
     if any(_within(reading, t, rule) for t in targets):
         return Verdict(True, "right")
-    if rule.rel_tol is None and reading.sig is not None and reading.sig < rule.min_sig:
-        return Verdict(False, f"this row wants at least {rule.min_sig} significant figures "
-                              f"({fmt_sig(value, rule.min_sig)})")
     k = max(reading.sig or rule.min_sig, rule.min_sig)
-    return Verdict(False, f"to {k} significant figure{'s' if k > 1 else ''} it is "
-                          f"{fmt_sig(value, k)}")
+    if rule.rel_tol is None and reading.sig is not None and reading.sig < rule.min_sig:
+        own_figures = any(abs(reading.value - t) <= reading.half_unit * (1 + 1e-9)
+                          for t in targets)
+        if own_figures:
+            return Verdict(False, f"right to the {reading.sig} significant "
+                                  f"figure{'s' if reading.sig > 1 else ''} you gave, but this "
+                                  f"row wants at least {rule.min_sig}: "
+                                  f"{fmt_sig(value, rule.min_sig)}")
+    return Verdict(False, f"wrong: the answer is {fmt_sig(value, k)} (to {k} significant "
+                          f"figure{'s' if k > 1 else ''}), not {reading.text.strip()}")

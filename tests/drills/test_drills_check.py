@@ -109,4 +109,16 @@ def test_the_message_says_what_the_right_rounding_is():
     v = judge(read_answer("4e9", "flop"), FLOPS_1515)
     assert not v.correct and "3×10^9" in v.message
     v = judge(read_answer("10"), GATE_6, Rule(min_sig=2))
-    assert "at least 2 significant figures" in v.message and "13" in v.message
+    assert not v.correct and "at least 2" in v.message and "13" in v.message
+    assert not v.message.startswith("wrong")        # 10 is 12.59 to the one figure written
+
+
+@pytest.mark.parametrize("text", ["400", "20", "1", "4e2", "-13"])
+def test_a_wrong_answer_is_told_it_is_wrong_before_precision(text):
+    # none of these is 12.59 even to the figures it was written with (|a - 12.59| is more
+    # than half a unit in its own last digit), so the first word is the verdict
+    v = judge(read_answer(text), GATE_6, Rule(min_sig=2))
+    assert not v.correct
+    assert v.message.startswith("wrong") and "significant figures (" not in v.message
+    assert "13" in v.message and text in v.message
+    assert "wants" not in v.message
