@@ -12,6 +12,7 @@ parts:
       - file: book/ch2_least_squares
       - file: book/ch3_robust_costs
       - file: book/ch4_fitting_bench
+      - file: book/ch5_field_guide
   - caption: Labs
     chapters:
       - file: book/labs/nis_lab
