@@ -118,11 +118,14 @@ def _quiz(args) -> int:
 
 def _list(args) -> int:
     from .bank import BANK
+    from .sections import address
 
     for q in BANK:
         if args.set in ("all", q.source):
             flag = "  [erratum]" if q.erratum else ""
-            print(f"{q.id:<18} {q.source:<10} {q.where:<28} {q.title}{flag}")
+            page = address(q.where)
+            print(f"{q.id:<18} {q.source:<10} {q.where:<28} {q.title}{flag}"
+                  + (f"  ({page})" if page else ""))
     return 0
 
 

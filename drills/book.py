@@ -6,7 +6,8 @@ answer or one of its parts, key :func:`ledger_key`) with the lesson's printed
 value and, where the lesson is wrong, the erratum.  The tests read the
 answers back from the ledger the build wrote instead of solving every row
 again.  ``render(source)`` builds
-the Markdown the page glues: each question visible, its answer and arithmetic
+the Markdown the page glues: each question visible (with a link to the place
+in Chapter 5 it comes from, :mod:`drills.sections`), its answer and arithmetic
 inside a dropdown.  The quiz and the page read the same bank, so they cannot
 disagree.
 """
@@ -16,6 +17,7 @@ from __future__ import annotations
 from functools import cache
 
 from .bank import BANK, SOURCES, Item, Question
+from .sections import label
 
 SOURCE_TITLES = {
     "numbers": "The order-of-magnitude drill",
@@ -79,7 +81,9 @@ def render(source: str, errata_link: str = "errata.md") -> str:
         n += 1
         item = _lesson_item(q.id)
         sol = item.solution
-        out.append(f"**{n}. {q.title}** ({q.where}) — {item.text}\n")
+        lab = label(q.where)
+        where = q.where if lab is None else f"{{ref}}`{q.where} <{lab}>`"
+        out.append(f"**{n}. {q.title}** ({where}) — {item.text}\n")
         body = [f"**{q.show(sol.value)}**", "", sol.arithmetic, "",
                 f"*Judged:* {item.rule.describe()}; known within {q.target_s:.0f} s."]
         if q.convention:

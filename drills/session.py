@@ -14,6 +14,7 @@ from dataclasses import asdict, dataclass
 
 from .bank import ERRATA_PAGE, Item
 from .check import UNITS, Unreadable, judge, read_answer
+from .sections import address
 
 QUIT = {"q", "quit", "exit"}
 SKIP = {"s", "skip", "?", "pass"}
@@ -155,6 +156,8 @@ class Session:
             say(f"  ✗ not right: {verdict.message} ({dt:.1f} s)")
         say(f"  answer: {q.show(item.solution.value)}")
         say(f"  {item.solution.arithmetic}")
+        if address(q.where):
+            say(f"  where it comes from: {address(q.where)}")
         if item.is_lesson and q.erratum:
             say(f"  lesson erratum: {q.erratum} See the Errata page ({ERRATA_PAGE}).")
         self._record(item, raw, verdict.correct, dt, target, known=known)
