@@ -61,7 +61,8 @@ MEASURE = r"""
 
 
 # Pages whose review has fixed every overflow: here an offender fails the test.
-MUST_FIT = {"book/ch3_robust_costs.html", "book/ch4_fitting_bench.html"}
+MUST_FIT = {"book/ch3_robust_costs.html", "book/ch4_fitting_bench.html",
+            "book/ch5_field_guide.html"}
 
 
 @pytest.mark.parametrize("path", PAGES)
