@@ -54,6 +54,8 @@ SIMS = {s.name: s for s in (
             "Influence Functions"),
     SimSpec("fitting-bench", "course.sims.fitting_bench", "book/ch4_fitting_bench",
             "The Robust Fitting Bench"),
+    SimSpec("decision-tree", "course.sims.decision_tree", "book/ch5_field_guide",
+            "The Estimator Decision Tree"),
 )}
 
 
