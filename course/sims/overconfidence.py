@@ -150,7 +150,8 @@ def run(q_ratio: float = 1.0, rho: float = 0.0, N: int = 50, seed: int = 0,
     if mean > hi:
         parts.append(f"overconfident by {math.sqrt(mean):.1f}x in sigma")
     elif mean < lo:
-        parts.append(f"underconfident by {1 / mean:.1f}x in variance")
+        # low NIS is not under-confidence: the error may have moved into the estimate
+        parts.append(f"innovations {1 / mean:.1f}x smaller in variance than S claims")
     else:
         parts.append("NIS inside its band")
     parts.append("innovations white" if abs(rho1) < thr else "innovations correlated")

@@ -86,7 +86,7 @@ export function simulate(params) {
   const [lo, hi] = bandWH(N);
   const parts = [];
   if (meanNis > hi) parts.push(`overconfident by ${Math.sqrt(meanNis).toFixed(1)}x in sigma`);
-  else if (meanNis < lo) parts.push(`underconfident by ${(1 / meanNis).toFixed(1)}x in variance`);
+  else if (meanNis < lo) parts.push(`innovations ${(1 / meanNis).toFixed(1)}x smaller in variance than S claims`);
   else parts.push("NIS inside its band");
   const white = Math.abs(rho1) < bartlett;
   parts.push(white ? "innovations white" : "innovations correlated");
