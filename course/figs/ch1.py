@@ -22,9 +22,11 @@ def samples_ellipse():
     fig, ax = new_figure(width=4.6, height=4.0)
     ax.scatter(SAMPLES[:, 0], SAMPLES[:, 1], color=TRUTH, zorder=3, label="samples")
     ax.plot(*mean, "+", color="k", ms=10, label="mean")
-    for k, ls in ((1.0, "-"), (pr.chi2_radius(0.95, 2), "--")):
-        ax.plot(*ellipse_xy(Sigma, mean, k=k), color=CLAIM, ls=ls,
-                label=f"{k:.3g}$\\sigma$ contour" if k != 1 else "1$\\sigma$ contour")
+    for k, ls, name in ((1.0, "-", "1σ contour"),
+                        (pr.chi2_radius(0.95, 2), "--", "95 %, Σ taken as known (χ²)"),
+                        (pr.prediction_radius(0.95, 2, len(SAMPLES)), ":",
+                         "95 % prediction, Σ estimated from 5 (F)")):
+        ax.plot(*ellipse_xy(Sigma, mean, k=k), color=CLAIM, ls=ls, label=name)
     for a, th, c in ((axes[0], angle, CLAIM), (axes[1], angle + math.pi / 2, GREY)):
         d = a * np.array([math.cos(th), math.sin(th)])
         ax.plot([mean[0] - d[0], mean[0] + d[0]], [mean[1] - d[1], mean[1] + d[1]], color=c, lw=1)
@@ -33,7 +35,7 @@ def samples_ellipse():
     ax.set_ylabel("y (m)")
     ax.set_title(f"semi-axes {axes[0]:.3f} m and {axes[1]:.3f} m, "
                  f"major axis at {math.degrees(angle):.1f}°")
-    ax.legend(loc="upper left")
+    ax.legend(loc="upper left", fontsize=8)
     return fig
 
 

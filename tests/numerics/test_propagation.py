@@ -169,3 +169,24 @@ def test_bad_inputs_are_refused():
         pr.polar_covariance(0.0, 0.1)
     with pytest.raises(ValueError):
         pr.ellipse_axes(np.eye(3))
+
+
+def test_prediction_radius_covers_new_draws_and_tends_to_chi2():
+    """Hotelling's prediction radius: seeded coverage at n = 5, and the chi-square limit."""
+    import math
+
+    import numpy as np
+
+    from course.numerics.propagation import chi2_radius, prediction_radius
+
+    rng = np.random.default_rng(99)
+    trials, n = 40_000, 5
+    X = rng.standard_normal((trials, n + 1, 2))
+    mu = X[:, :n].mean(axis=1)
+    D = X[:, :n] - mu[:, None, :]
+    C = np.einsum("tni,tnj->tij", D, D) / (n - 1)
+    d = X[:, n] - mu
+    d2 = np.einsum("ti,ti->t", d, np.linalg.solve(C, d[..., None])[..., 0])
+    cover = np.mean(d2 <= prediction_radius(0.95, 2, n) ** 2)
+    assert abs(cover - 0.95) < 4 * math.sqrt(0.95 * 0.05 / trials)
+    assert abs(prediction_radius(0.95, 2, 100_000) - chi2_radius(0.95, 2)) < 1e-3
