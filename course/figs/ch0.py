@@ -23,30 +23,45 @@ METER_SETTINGS = [
 DEFAULT_DRAW = 0
 
 
-@register("ch0-lying-filter")
-def lying_filter():
-    """The opening plot: a 2 cm claim against an error that walks to 40 cm.
+def lying_filter_run():
+    """The opening scenario's data: truth, the filter's estimate and its reported sigma (m).
 
-    The meter's model and filter (a random walk observed directly,
-    :func:`course.numerics.random_walk.random_walk_filter`) with the process
-    noise under-modelled by a factor of 400 in variance, in centimetres: the
-    filter's own sigma settles while the error wanders.
+    The filter is the meter's (a random walk observed directly,
+    :func:`course.numerics.random_walk.random_walk_filter`), tuned for calm
+    motion: a process noise of 1.6e-7 m^2 a step against a 1 m measurement
+    sigma, so its own steady-state sigma is 2 cm and its gain about 4e-4.  The
+    truth does not move calmly: a slip carries it 42 cm sideways over the
+    first twenty seconds (then it holds), plus a small random walk.  The filter
+    follows with a time constant of minutes, so the error walks out to about
+    40 cm and stays there while the reported sigma sits at 2 cm.
+
+    Returns
+    -------
+    dict
+        ``t`` (s), ``x``, ``x_hat``, ``sigma`` (m), arrays of shape (600,).
     """
     rng = np.random.default_rng(11)
-    K = 600
-    q_true, r = 1.0e-4, 4.0e-4             # m^2 per step, m^2
-    q_model = q_true / 400.0
-    noise = rng.standard_normal((K, 2))    # per step: process noise, then measurement noise
-    x = np.cumsum(noise[:, 0] * math.sqrt(q_true))
+    K, dt = 600, 0.1
+    q_model, r = 1.6e-7, 1.0                # m^2 per step (what the filter assumes), m^2
+    t = np.arange(K) * dt
+    noise = rng.standard_normal((K, 2))     # per step: truth's random walk, measurement noise
+    x = 0.42 * (1.0 - np.exp(-t / 6.0)) + np.cumsum(noise[:, 0] * 1e-3)
     z = x + noise[:, 1] * math.sqrt(r)
     run = random_walk_filter(z, q_model, r, P0=4.0e-4, x0=0.0)
-    t = np.arange(K) / 10.0
-    err, sig = 100 * np.abs(x - run.x_hat), 100 * np.sqrt(run.P)      # cm
+    return {"t": t, "x": x, "x_hat": run.x_hat, "sigma": np.sqrt(run.P)}
+
+
+@register("ch0-lying-filter")
+def lying_filter():
+    """The opening plot: a 2 cm claim against an error that walks to 40 cm and stays."""
+    d = lying_filter_run()
+    t, err, sig = d["t"], 100 * np.abs(d["x"] - d["x_hat"]), 100 * d["sigma"]     # cm
     fig, ax = plots.new_figure(width=7.0, height=2.6)
     ax.fill_between(t, 0, sig, color=plots.CLAIM, alpha=0.35, lw=0, label="reported 1σ")
     ax.plot(t, err, color=plots.TRUTH, label="|actual error| (survey truth)")
     ax.set_xlabel("time (s)")
     ax.set_ylabel("cm")
+    ax.set_ylim(0, 50)
     ax.set_title("What the filter claims, and what happened")
     ax.legend(loc="upper left")
     return fig
@@ -115,13 +130,13 @@ def _meter_panel(ax_t, ax_b, label, q_ratio, rho, seed=DEFAULT_DRAW):
     lo, hi = d.band
     plots.band_bar(ax_b, d.mean_nis, lo, hi, label="mean NIS")
     ax_b.set_xlim(0, 2.2)
-    ax_b.set_xlabel(f"mean NIS {d.mean_nis:.2f}   ρ₁ {d.rho1:.2f}", fontsize=8.5)
+    ax_b.set_xlabel(f"mean NIS {d.mean_nis:.2f}, ρ₁ {d.rho1:.2f}", fontsize=10)
 
 
 @register("ch0-meter")
 def meter_figure():
     """The Overconfidence Meter at the four settings the chapter walks through."""
-    fig, axes = plots.new_figure(ncols=4, nrows=2, width=8.0, height=3.6,
+    fig, axes = plots.new_figure(ncols=4, nrows=2, width=9.0, height=4.2,
                                  gridspec_kw={"height_ratios": [3, 1]})
     for j, (label, q_ratio, rho) in enumerate(METER_SETTINGS):
         _meter_panel(axes[0, j], axes[1, j], label, q_ratio, rho)
@@ -129,23 +144,30 @@ def meter_figure():
         if j:
             axes[1, j].set_yticks([])
             axes[0, j].set_yticklabels([])
-    axes[0, 0].set_ylabel("error, ±3σ envelope")
+    axes[0, 0].set_ylabel("error, ±3σ envelope", fontsize=10)
+    for a in axes.flat:
+        a.tick_params(labelsize=10)
+        a.title.set_fontsize(10.5)
     fig.tight_layout()
     return fig
 
 
 @register("ch0-clearance")
 def clearance():
-    """Lateral error distribution under the claimed and the true sigma."""
+    """Lateral error densities under the claimed and the true sigma, in their true heights."""
     c = 0.25
-    x = np.linspace(-1.2, 1.2, 801)
-    fig, ax = plots.new_figure(width=6.5, height=2.6)
+    x = np.linspace(-1.2, 1.2, 2401)
+    fig, ax = plots.new_figure(width=6.5, height=2.8)
     for s, colour, label in ((0.02, plots.CLAIM, "claimed σ = 2 cm"),
                              (0.40, plots.TRUTH, "true σ = 40 cm")):
-        ax.plot(x, norm.pdf(x, scale=s) / norm.pdf(0, scale=s), color=colour, label=label)
+        ax.plot(x, norm.pdf(x, scale=s), color=colour, label=label)
+        ax.annotate(f"peak {norm.pdf(0, scale=s):.1f} per m", xy=(0, norm.pdf(0, scale=s)),
+                    xytext=(0.06, norm.pdf(0, scale=s) + (0.5 if s > 0.1 else -1.5)),
+                    color=colour, fontsize=9)
     ax.axvspan(-1.2, -c, color=plots.BAD, alpha=0.08, lw=0)
     ax.axvspan(c, 1.2, color=plots.BAD, alpha=0.08, lw=0, label="contact (|error| > 0.25 m)")
+    ax.set_ylim(0, 22)
     ax.set_xlabel("lateral error (m)")
-    ax.set_ylabel("density (peak = 1)")
-    ax.legend(loc="upper right")
+    ax.set_ylabel("density (per m)")
+    ax.legend(loc="upper left")
     return fig

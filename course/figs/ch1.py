@@ -19,7 +19,7 @@ def samples_ellipse():
     """Worked example 1: the five samples, their mean, 1-sigma ellipse and principal axes."""
     mean, Sigma = pr.sample_moments(SAMPLES)
     axes, angle = pr.ellipse_axes(Sigma)
-    fig, ax = new_figure(width=4.6, height=4.0)
+    fig, ax = new_figure(width=7.2, height=4.4)
     ax.scatter(SAMPLES[:, 0], SAMPLES[:, 1], color=TRUTH, zorder=3, label="samples")
     ax.plot(*mean, "+", color="k", ms=10, label="mean")
     for k, ls, name in ((1.0, "-", "1σ contour"),
@@ -27,15 +27,18 @@ def samples_ellipse():
                         (pr.prediction_radius(0.95, 2, len(SAMPLES)), ":",
                          "95 % prediction, Σ estimated from 5 (F)")):
         ax.plot(*ellipse_xy(Sigma, mean, k=k), color=CLAIM, ls=ls, label=name)
-    for a, th, c in ((axes[0], angle, CLAIM), (axes[1], angle + math.pi / 2, GREY)):
-        d = a * np.array([math.cos(th), math.sin(th)])
-        ax.plot([mean[0] - d[0], mean[0] + d[0]], [mean[1] - d[1], mean[1] + d[1]], color=c, lw=1)
+    k95 = pr.chi2_radius(0.95, 2)
+    for a, th, c, name in ((axes[0], angle, "k", "major principal axis"),
+                           (axes[1], angle + math.pi / 2, BAD, "minor principal axis")):
+        d = k95 * a * np.array([math.cos(th), math.sin(th)])     # drawn across the χ² contour
+        ax.plot([mean[0] - d[0], mean[0] + d[0]], [mean[1] - d[1], mean[1] + d[1]], color=c,
+                lw=1.6, label=name)
     ax.set_aspect("equal")
     ax.set_xlabel("x (m)")
     ax.set_ylabel("y (m)")
     ax.set_title(f"semi-axes {axes[0]:.3f} m and {axes[1]:.3f} m, "
                  f"major axis at {math.degrees(angle):.1f}°")
-    ax.legend(loc="upper left", fontsize=8)
+    ax.legend(loc="upper left", bbox_to_anchor=(1.02, 1.0), fontsize=9)
     return fig
 
 
@@ -75,17 +78,21 @@ def _bench_panel(ax, res, show_legend=False):
     ax.set_title(f"σθ = {res['sigma_bearing_deg']:g}°: {100 * res['inside_95']:.0f} % inside, "
                  f"shift {100 * res['shift_exact']:.1f} cm")
     if show_legend:
-        ax.legend(loc="lower right", fontsize=7.5)
+        ax.legend(loc="lower left", fontsize=8)
 
 
 @register("ch1-bench")
 def bench():
     """The Propagation Bench at the lesson's settings: r = 10 m, 0.10 m, bearing 2, 10, 25°."""
     from course.sims import propagation_bench as pb
-    fig, axes = new_figure(ncols=3, width=10.5, height=3.8)
+    fig, axes = new_figure(ncols=3, width=10.5, height=4.0, sharex=True, sharey=True)
     for ax, s in zip(axes, (2.0, 10.0, 25.0), strict=True):
         _bench_panel(ax, pb.run(sigma_bearing_deg=s, seed=0), show_legend=(s == 25.0))
         ax.set_xlabel("x (m)")
+    for ax in axes:                      # one frame for all three: the same metres everywhere
+        ax.set_xlim(-3.0, 15.0)
+        ax.set_ylim(-9.0, 16.0)
+        ax.set_aspect("equal", adjustable="box")
     axes[0].set_ylabel("y (m)")
     return fig
 
@@ -127,7 +134,7 @@ def mahalanobis():
     ax1.plot(rad * np.cos(t), rad * np.sin(t), color=GREY, ls=":", label=f"circle |y| = {rad:.3f}")
     for y, c, name in ((A, GOOD, "A"), (B, BAD, "B")):
         ax1.annotate("", xy=y, xytext=(0, 0), arrowprops=dict(arrowstyle="->", color=c, lw=1.8))
-        ax1.text(*(y * 1.08), f"{name}: d² = {nis(y, S_EX):.3f}", color=c, fontsize=8.5)
+        ax1.text(*(y * 1.08), f"{name}: d² = {nis(y, S_EX):.3f}", color=c, fontsize=9.5)
     ax1.set_aspect("equal")
     ax1.set_title("innovation space (m)")
     ax1.legend(loc="upper left", fontsize=7.5)
@@ -135,7 +142,10 @@ def mahalanobis():
     for y, c, name in ((A, GOOD, "A"), (B, BAD, "B")):
         u = whiten(y, S_EX)
         ax2.annotate("", xy=u, xytext=(0, 0), arrowprops=dict(arrowstyle="->", color=c, lw=1.8))
-        ax2.text(*(u * 1.05), f"{name}: |u| = {math.sqrt(u @ u):.2f}", color=c, fontsize=8.5)
+        ax2.text(*(u * 1.05), f"{name}: |u| = {math.sqrt(u @ u):.2f}", color=c, fontsize=9.5)
+    lim = 1.25 * max(math.sqrt(u @ u) for u in (whiten(A, S_EX), whiten(B, S_EX)))
+    ax2.set_xlim(-lim, lim)
+    ax2.set_ylim(-lim, lim)
     ax2.set_aspect("equal")
     ax2.set_title("whitened space u = L⁻¹y (σ)")
     ax2.legend(loc="lower left", fontsize=7.5)
@@ -171,7 +181,7 @@ def joseph():
                 label="Joseph, float32: exactly 0 at every update\n"
                       "(symmetrised; line drawn at 1e-16)")
     ax2.set_yscale("log")
-    ax2.set_xscale("log")
+    ax2.set_xticks(np.arange(1, len(naive["asym"]) + 1))
     ax2.set_xlabel("update")
     ax2.set_ylabel("‖P − Pᵀ‖ / ‖P‖")
     ax2.legend(fontsize=7.5)
