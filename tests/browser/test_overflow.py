@@ -7,8 +7,9 @@ maths typeset by the site's own MathJax, and every display formula and table
 measured.  The page must also load cleanly: any console error, page error or
 failed request fails the test outright (the ``watched`` fixture).
 
-Overflow that the Chapter 0-2 review has not fixed yet is reported as an
-expected failure listing each offender; the test passes once there is none.
+Chapters 0-2 have been fixed and must stay clean: any offender fails them.
+Overflow on the other pages is reported as an expected failure listing each
+offender; such a page passes once there is none.
 """
 
 from __future__ import annotations
@@ -22,6 +23,8 @@ pytestmark = pytest.mark.browser
 
 PAGES = [f"book/{p.stem}.html" for p in sorted(BOOK.glob("ch*.md"))] + \
         ["book/ledger.html", "book/errata.html"]
+# Pages whose overflow has been fixed: an offender here is a failure, not an xfail.
+STRICT = {"book/ch0_lying_filter.html", "book/ch1_covariance.html", "book/ch2_least_squares.html"}
 
 # Every display formula (MathJax CHTML in a Sphinx math block) and every table,
 # measured against its own box (clipped: it scrolls) and the article column (spills).
@@ -72,5 +75,7 @@ def test_maths_and_tables_fit_the_column_at_1280px(watched, path):
     if offenders:
         lines = [f"{o['kind']} in '{o['section']}' {o['how']}: {o['width']} px in "
                  f"{o['visible']} px ({o['text']!r})" for o in offenders]
+        assert path not in STRICT, (f"{len(offenders)} element(s) overflow at 1280 px on "
+                                    f"{path}:\n" + "\n".join(lines))
         pytest.xfail(f"{len(offenders)} element(s) overflow at 1280 px on {path} "
                      "(to fix in the Chapter 0-2 review):\n" + "\n".join(lines))
