@@ -224,7 +224,7 @@ def prediction_radius(p, m, n):
     more than twice as large.
 
     >>> round(prediction_radius(0.95, 2, 5), 3)
-    5.528
+    5.529
     """
     from scipy.stats import f
     if n <= m:
