@@ -7,8 +7,8 @@ maths typeset by the site's own MathJax, and every display formula and table
 measured.  The page must also load cleanly: any console error, page error or
 failed request fails the test outright (the ``watched`` fixture).
 
-Overflow that the Chapter 0-2 review has not fixed yet is reported as an
-expected failure listing each offender; the test passes once there is none.
+Every chapter, the ledger and the errata page must fit; a failure lists each
+offender with its section, its width and the start of its text.
 """
 
 from __future__ import annotations
@@ -60,13 +60,6 @@ MEASURE = r"""
 """
 
 
-# Pages whose review has fixed every overflow: here an offender fails the test.
-MUST_FIT = {"book/ch0_lying_filter.html", "book/ch1_covariance.html",
-            "book/ch2_least_squares.html",
-            "book/ch3_robust_costs.html", "book/ch4_fitting_bench.html",
-            "book/ch5_field_guide.html"}
-
-
 @pytest.mark.parametrize("path", PAGES)
 def test_maths_and_tables_fit_the_column_at_1280px(watched, path):
     page = watched(path)
@@ -79,8 +72,5 @@ def test_maths_and_tables_fit_the_column_at_1280px(watched, path):
     if offenders:
         lines = [f"{o['kind']} in '{o['section']}' {o['how']}: {o['width']} px in "
                  f"{o['visible']} px ({o['text']!r})" for o in offenders]
-        if path in MUST_FIT:
-            pytest.fail(f"{len(offenders)} element(s) overflow at 1280 px on {path}:\n"
-                        + "\n".join(lines))
-        pytest.xfail(f"{len(offenders)} element(s) overflow at 1280 px on {path} "
-                     "(to fix in the Chapter 0-2 review):\n" + "\n".join(lines))
+        pytest.fail(f"{len(offenders)} element(s) overflow at 1280 px on {path}:\n"
+                    + "\n".join(lines))
