@@ -69,8 +69,10 @@ def lag1_tail(c: float, N: int) -> float:
 
     def integrand(u: float) -> float:
         theta = 0.5 * np.arctan(w * u).sum()
-        rho = np.prod((1.0 + (w * u) ** 2) ** 0.25)
-        return math.sin(theta) / (u * rho)
+        # 1 / (u rho) through logs: rho's product of N factors overflows at large N and u,
+        # where the integrand is simply 0 (exp of a large negative number underflows to 0)
+        log_rho = 0.25 * float(np.log1p((w * u) ** 2).sum())
+        return math.sin(theta) * math.exp(-math.log(u) - log_rho)
 
     value, _ = quad(integrand, 0.0, np.inf, limit=400, epsabs=1e-12, epsrel=1e-10)
     return float(0.5 + value / math.pi)
