@@ -52,6 +52,17 @@ def _copy_tree(src: Path, dst: Path) -> None:
                                                        or n.endswith(".pyc")])
 
 
+def copy_tracked(root: Path, dst: Path, skip: tuple[str, ...] = ()) -> None:
+    """Copy the files git tracks under ``root`` into ``dst`` (modes kept), except paths
+    starting with one of ``skip``: what a release is made of is what is committed."""
+    out = subprocess.run(["git", "ls-files", "-z"], cwd=root, capture_output=True, check=True)
+    for rel in out.stdout.decode().split("\0"):
+        src = root / rel
+        if rel and not rel.startswith(skip) and src.is_file():
+            (dst / rel).parent.mkdir(parents=True, exist_ok=True)
+            shutil.copy2(src, dst / rel)
+
+
 def write_zip(folder: Path, target: Path, prefix: str | None = None) -> Path:
     """Zip ``folder`` deterministically (sorted entries, fixed timestamps, modes kept).
 
@@ -110,16 +121,9 @@ def build_edition_site(work: Path = RELEASE / "edition", root: Path = ROOT) -> P
     ``_build`` (and its execution cache, which cannot tell the editions apart) is
     left alone; the copy's ``course`` is put first on the kernels' path.
     """
-    from .gradescope import _tracked
-
     if work.exists():
         shutil.rmtree(work)
-    for rel in _tracked(root):
-        src = root / rel
-        if src.is_file():
-            dst = work / rel
-            dst.parent.mkdir(parents=True, exist_ok=True)
-            shutil.copy2(src, dst)
+    copy_tracked(root, work)
     env = dict(os.environ, COURSE_EDITION="student",
                PYTHONPATH=os.pathsep.join([str(work)] + [p for p in
                                             os.environ.get("PYTHONPATH", "").split(os.pathsep)

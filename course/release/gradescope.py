@@ -15,7 +15,6 @@ name, which is ``submission`` for everyone.
 from __future__ import annotations
 
 import json
-import subprocess
 import sys
 import tempfile
 from pathlib import Path
@@ -23,7 +22,7 @@ from pathlib import Path
 from course.labs import NAMES
 from course.paths import ROOT
 
-from .bundle import RELEASE, write_zip
+from .bundle import RELEASE, copy_tracked, write_zip
 
 #: Tracked paths the grading image does not need.
 LEFT_OUT = ("book/", "tests/", "bench/", ".ci/", "_config.yml", "_toc.yml")
@@ -79,11 +78,6 @@ def student_id(metadata: Path) -> str:
     raise SystemExit(f"{metadata} names no user and no submission id")
 
 
-def _tracked(root: Path) -> list[str]:
-    out = subprocess.run(["git", "ls-files", "-z"], cwd=root, capture_output=True, check=True)
-    return [p for p in out.stdout.decode().split("\0") if p]
-
-
 def build(lab: str, out: Path = RELEASE, root: Path = ROOT) -> Path:
     """Write ``autograder-<lab>.zip`` (setup.sh, run_autograder, the grading source)."""
     if lab not in NAMES:
@@ -91,13 +85,7 @@ def build(lab: str, out: Path = RELEASE, root: Path = ROOT) -> Path:
     out.mkdir(parents=True, exist_ok=True)
     with tempfile.TemporaryDirectory() as tmp:
         folder = Path(tmp) / f"autograder-{lab}"
-        for rel in _tracked(root):
-            if rel.startswith(LEFT_OUT) or not (root / rel).is_file():
-                continue
-            dst = folder / rel
-            dst.parent.mkdir(parents=True, exist_ok=True)
-            dst.write_bytes((root / rel).read_bytes())
-            dst.chmod((root / rel).stat().st_mode & 0o777)
+        copy_tracked(root, folder, skip=LEFT_OUT)
         # Gradescope unpacks the zip into /autograder/source: setup.sh and run_autograder
         # sit at its root, beside the source they use
         for name, text in (("setup.sh", SETUP_SH), ("run_autograder",
