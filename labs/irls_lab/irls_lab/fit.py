@@ -265,31 +265,62 @@ def _weighted_solve_batch(H: Array, Z: Array, W: Array) -> Array:
     columns ``W^1/2 h_j`` and ``W^1/2 z`` of all B systems are orthogonalised
     together by modified Gram-Schmidt -- a loop over the p columns, each
     step one array operation over the B fits -- which gives the triangular
-    factor ``R`` (B, p, p) and ``c = Q^T W^1/2 z`` (B, p); then p
-    back-substitution steps.  Gram-Schmidt run on the right-hand side as on
-    a column is backward stable for least squares (Bjorck), like Householder
-    QR: the conditioning is that of ``W^1/2 H``.  Every reduction runs along
-    the last axis of a (B, N) array, so one fit (B = 1) rounds exactly as
-    each row of a batch does.  Raises LinAlgError when some fit's weighted
-    design is rank deficient.
+    factor ``R`` and ``c = Q^T W^1/2 z``; then p back-substitution steps.
+    Gram-Schmidt run on the right-hand side as on a column is backward
+    stable for least squares (Bjorck), like Householder QR: the conditioning
+    is that of ``W^1/2 H``.  Every reduction runs along the last axis of a
+    (B, N) array, so one fit (B = 1) rounds exactly as each row of a batch
+    does.  Raises LinAlgError when some fit's weighted design is rank
+    deficient.
     """
     raise NotImplementedError("_weighted_solve_batch is not written yet: replace this line with your code (its docstring is the spec)")
 
 
-def irls_batch(H: ArrayLike, Z: ArrayLike, kernel: KernelArg, tune: float,
-               theta0: ArrayLike | None = None, scale: str | float = "mad", iters: int = 50,
-               tol: float = 1e-10) -> IRLSBatch:
+def _per_fit(value: object, B: int, name: str, check: Callable[[object, str], object],
+             integer: bool = False) -> tuple[object, NDArray | None]:
+    """One setting for all B fits, or one per fit (given).
+
+    Returns ``(scalar, None)`` when ``value`` is a scalar or B equal entries,
+    else ``(None, array of shape (B,))``, every entry checked by ``check``.
+    """
+    if np.ndim(value) == 0:
+        return check(value, name), None
+    arr = np.asarray(value)
+    if arr.shape != (B,):
+        raise ValueError(f"{name} must be a scalar or have shape ({B},); got {arr.shape}")
+    if integer and not np.issubdtype(arr.dtype, np.integer):
+        raise ValueError(f"{name} must hold positive integers; got dtype {arr.dtype}")
+    for v in arr.tolist():
+        check(v, name)
+    if B and np.all(arr == arr[0]):
+        return check(arr.tolist()[0], name), None
+    return None, arr.astype(np.int64 if integer else float)
+
+
+def _tune_groups(tunes: Array) -> list[tuple[float, NDArray[np.intp]]]:
+    """The rows that share each distinct tune value, so that the weight function is
+    called once per value with a plain float, as :func:`irls` calls it (given)."""
+    vals, inv = np.unique(tunes, return_inverse=True)
+    return [(float(v), np.flatnonzero(inv == i)) for i, v in enumerate(vals)]
+
+
+def irls_batch(H: ArrayLike, Z: ArrayLike, kernel: KernelArg, tune: float | ArrayLike,
+               theta0: ArrayLike | None = None, scale: str | float = "mad",
+               iters: int | ArrayLike = 50, tol: float | ArrayLike = 1e-10) -> IRLSBatch:
     """:func:`irls` for B data sets that share one design, vectorised over the batch.
 
-    Row ``b`` of the result is ``irls(H, Z[b], kernel, tune, theta0[b], scale,
-    iters, tol)`` (to rounding: 1e-12 in ``theta`` and ``w``, the same sweep
-    count).  Every sweep works on the fits still running, all at once: their
-    residuals, scales, weights and one batched QR solve
-    (:func:`_weighted_solve_batch`).  A fit whose step falls below ``tol``
-    is frozen while the others go on; the loop over sweeps is the only
-    Python loop.  On the drills' 20,000 clean bench draws that is dozens of
-    times faster than a loop of :func:`irls` calls (``bench/labs_bench.py``
-    measures the ratio).
+    Row ``b`` of the result is ``irls(H, Z[b], kernel, tune[b], theta0[b],
+    scale, iters[b], tol[b])`` (to rounding: 1e-12 in ``theta`` and ``w``, the
+    same sweep count), where a scalar ``tune``, ``iters`` or ``tol`` stands
+    for the same value in every row.  Every sweep works on the fits still
+    running, all at once: their residuals, scales, weights and one batched
+    QR solve (:func:`_weighted_solve_batch`).  A fit whose step falls below
+    its ``tol``, or that reaches its sweep cap, is frozen while the others go
+    on; the loop over sweeps is the only Python loop over the batch (with
+    per-fit ``tune``, the weight function is called once per distinct value).
+    On the drills' 20,000 clean bench draws that is dozens of times faster
+    than a loop of :func:`irls` calls (``bench/labs_bench.py`` measures the
+    ratio).
 
     Not graded: the hidden suite never calls it, so writing it is an
     optional exercise in vectorising the loop you wrote for :func:`irls`.
@@ -301,19 +332,22 @@ def irls_batch(H: ArrayLike, Z: ArrayLike, kernel: KernelArg, tune: float,
     Z : array_like, shape (B, N), float64
         B data sets, one per row, measurement units.
     kernel : {"l2", "huber", "cauchy"}, Kernel or callable
-        As for :func:`irls`; a callable weight function is called on (B', N) arrays.
-    tune : float
-        Huber ``delta`` or Cauchy ``c``, whitened units, positive.
+        As for :func:`irls`; a callable weight function is called on (B', N)
+        arrays with a float ``tune``.
+    tune : float or array_like, shape (B,), float64
+        Huber ``delta`` or Cauchy ``c``, whitened units, positive: one for
+        every fit, or one per fit (a sweep over ``c`` on one data set is
+        ``Z`` repeated with a different ``tune`` in each row).
     theta0 : array_like, shape (p,) or (B, p), float64, optional
         One start for every fit, or one per fit.  Default: each data set's
         ordinary least-squares fit.
     scale : "mad" or float, optional
         ``"mad"`` re-estimates each fit's scale every sweep; a positive float
         fixes it for all (measurement units).
-    iters : int, optional
-        Maximum sweeps per fit (default 50).
-    tol : float, optional
-        Step tolerance per fit, model units (default 1e-10).
+    iters : int or array_like of int, shape (B,), optional
+        Maximum sweeps, for every fit or per fit (default 50).
+    tol : float or array_like, shape (B,), float64, optional
+        Step tolerance, for every fit or per fit, model units (default 1e-10).
 
     Returns
     -------
@@ -339,6 +373,16 @@ def irls_batch(H: ArrayLike, Z: ArrayLike, kernel: KernelArg, tune: float,
     >>> out.theta.round(3), out.sweeps
     (array([[1.1  , 1.848],
            [1.   , 2.   ]]), array([13,  1]))
+
+    The first data set three times: c = 1, c = 0.5, and c = 1 stopped after
+    two sweeps (the first fit's second iterate, (1.099, 1.851)):
+
+    >>> out = irls_batch(H, [[1, 3, 5, 0]] * 3, "cauchy", [1.0, 0.5, 1.0],
+    ...                  theta0=[1.0, 2.0], scale=1.0, iters=[50, 50, 2])
+    >>> out.theta.round(3), out.sweeps, out.converged
+    (array([[1.1  , 1.848],
+           [1.024, 1.964],
+           [1.099, 1.851]]), array([13,  7,  2]), array([ True,  True, False]))
     """
     raise NotImplementedError("irls_batch is not written yet: replace this line with your code (its docstring is the spec)")
 

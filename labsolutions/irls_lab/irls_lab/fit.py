@@ -304,58 +304,95 @@ def _weighted_solve_batch(H: Array, Z: Array, W: Array) -> Array:
     columns ``W^1/2 h_j`` and ``W^1/2 z`` of all B systems are orthogonalised
     together by modified Gram-Schmidt -- a loop over the p columns, each
     step one array operation over the B fits -- which gives the triangular
-    factor ``R`` (B, p, p) and ``c = Q^T W^1/2 z`` (B, p); then p
-    back-substitution steps.  Gram-Schmidt run on the right-hand side as on
-    a column is backward stable for least squares (Bjorck), like Householder
-    QR: the conditioning is that of ``W^1/2 H``.  Every reduction runs along
-    the last axis of a (B, N) array, so one fit (B = 1) rounds exactly as
-    each row of a batch does.  Raises LinAlgError when some fit's weighted
-    design is rank deficient.
+    factor ``R`` and ``c = Q^T W^1/2 z``; then p back-substitution steps.
+    Gram-Schmidt run on the right-hand side as on a column is backward
+    stable for least squares (Bjorck), like Householder QR: the conditioning
+    is that of ``W^1/2 H``.  Every reduction runs along the last axis of a
+    (B, N) array, so one fit (B = 1) rounds exactly as each row of a batch
+    does.  Raises LinAlgError when some fit's weighted design is rank
+    deficient.
     """
     ### BEGIN SOLUTION
+    # R is kept as separate (B,) arrays, not one (B, p, p) array: IRLS calls this once per
+    # sweep, often on a handful of slow fits, where each indexing step costs as much as the
+    # arithmetic.  The operations, and so every rounding, are those of the textbook loop.
     B, N = Z.shape
     p = H.shape[1]
     s = np.sqrt(W)
     cols = [H[:, j] * s for j in range(p)]               # W^1/2 h_j, (B, N) each
     rhs = Z * s
-    R = np.zeros((B, p, p))
-    c = np.empty((B, p))
+    diag, upper, c = [], {}, []
     with np.errstate(divide="ignore", invalid="ignore"):   # a zero column is caught below
         for j in range(p):
-            R[:, j, j] = np.sqrt(np.add.reduce(cols[j] * cols[j], axis=-1))
-            q = cols[j] / R[:, j, j, None]
+            rjj = np.sqrt(np.add.reduce(cols[j] * cols[j], axis=-1))
+            q = cols[j] / rjj[:, None]
             for k in range(j + 1, p):
-                R[:, j, k] = np.add.reduce(q * cols[k], axis=-1)
-                cols[k] = cols[k] - R[:, j, k, None] * q
-            c[:, j] = np.add.reduce(q * rhs, axis=-1)
-            rhs = rhs - c[:, j, None] * q
-    d = np.diagonal(R, axis1=1, axis2=2)
-    if not np.all(d.min(axis=1) > np.finfo(float).eps * max(N, p) * d.max(axis=1)):
+                upper[j, k] = np.add.reduce(q * cols[k], axis=-1)
+                cols[k] = cols[k] - upper[j, k][:, None] * q
+            c.append(np.add.reduce(q * rhs, axis=-1))
+            if j + 1 < p:                                 # the last update is never read
+                rhs = rhs - c[j][:, None] * q
+            diag.append(rjj)
+    lo, hi = diag[0], diag[0]
+    for d in diag[1:]:
+        lo, hi = np.minimum(lo, d), np.maximum(hi, d)
+    if not (lo > np.finfo(float).eps * max(N, p) * hi).all():
         raise _rank_deficient(p)                          # also catches a NaN from 0 / 0
     theta = np.empty((B, p))
     for i in range(p - 1, -1, -1):
-        acc = c[:, i].copy()
+        acc = c[i]
         for k in range(i + 1, p):
-            acc -= R[:, i, k] * theta[:, k]
-        theta[:, i] = acc / R[:, i, i]
+            acc = acc - upper[i, k] * theta[:, k]
+        theta[:, i] = acc / diag[i]
     return theta
     ### END SOLUTION
 
 
-def irls_batch(H: ArrayLike, Z: ArrayLike, kernel: KernelArg, tune: float,
-               theta0: ArrayLike | None = None, scale: str | float = "mad", iters: int = 50,
-               tol: float = 1e-10) -> IRLSBatch:
+def _per_fit(value: object, B: int, name: str, check: Callable[[object, str], object],
+             integer: bool = False) -> tuple[object, NDArray | None]:
+    """One setting for all B fits, or one per fit (given).
+
+    Returns ``(scalar, None)`` when ``value`` is a scalar or B equal entries,
+    else ``(None, array of shape (B,))``, every entry checked by ``check``.
+    """
+    if np.ndim(value) == 0:
+        return check(value, name), None
+    arr = np.asarray(value)
+    if arr.shape != (B,):
+        raise ValueError(f"{name} must be a scalar or have shape ({B},); got {arr.shape}")
+    if integer and not np.issubdtype(arr.dtype, np.integer):
+        raise ValueError(f"{name} must hold positive integers; got dtype {arr.dtype}")
+    for v in arr.tolist():
+        check(v, name)
+    if B and np.all(arr == arr[0]):
+        return check(arr.tolist()[0], name), None
+    return None, arr.astype(np.int64 if integer else float)
+
+
+def _tune_groups(tunes: Array) -> list[tuple[float, NDArray[np.intp]]]:
+    """The rows that share each distinct tune value, so that the weight function is
+    called once per value with a plain float, as :func:`irls` calls it (given)."""
+    vals, inv = np.unique(tunes, return_inverse=True)
+    return [(float(v), np.flatnonzero(inv == i)) for i, v in enumerate(vals)]
+
+
+def irls_batch(H: ArrayLike, Z: ArrayLike, kernel: KernelArg, tune: float | ArrayLike,
+               theta0: ArrayLike | None = None, scale: str | float = "mad",
+               iters: int | ArrayLike = 50, tol: float | ArrayLike = 1e-10) -> IRLSBatch:
     """:func:`irls` for B data sets that share one design, vectorised over the batch.
 
-    Row ``b`` of the result is ``irls(H, Z[b], kernel, tune, theta0[b], scale,
-    iters, tol)`` (to rounding: 1e-12 in ``theta`` and ``w``, the same sweep
-    count).  Every sweep works on the fits still running, all at once: their
-    residuals, scales, weights and one batched QR solve
-    (:func:`_weighted_solve_batch`).  A fit whose step falls below ``tol``
-    is frozen while the others go on; the loop over sweeps is the only
-    Python loop.  On the drills' 20,000 clean bench draws that is dozens of
-    times faster than a loop of :func:`irls` calls (``bench/labs_bench.py``
-    measures the ratio).
+    Row ``b`` of the result is ``irls(H, Z[b], kernel, tune[b], theta0[b],
+    scale, iters[b], tol[b])`` (to rounding: 1e-12 in ``theta`` and ``w``, the
+    same sweep count), where a scalar ``tune``, ``iters`` or ``tol`` stands
+    for the same value in every row.  Every sweep works on the fits still
+    running, all at once: their residuals, scales, weights and one batched
+    QR solve (:func:`_weighted_solve_batch`).  A fit whose step falls below
+    its ``tol``, or that reaches its sweep cap, is frozen while the others go
+    on; the loop over sweeps is the only Python loop over the batch (with
+    per-fit ``tune``, the weight function is called once per distinct value).
+    On the drills' 20,000 clean bench draws that is dozens of times faster
+    than a loop of :func:`irls` calls (``bench/labs_bench.py`` measures the
+    ratio).
 
     Not graded: the hidden suite never calls it, so writing it is an
     optional exercise in vectorising the loop you wrote for :func:`irls`.
@@ -367,19 +404,22 @@ def irls_batch(H: ArrayLike, Z: ArrayLike, kernel: KernelArg, tune: float,
     Z : array_like, shape (B, N), float64
         B data sets, one per row, measurement units.
     kernel : {"l2", "huber", "cauchy"}, Kernel or callable
-        As for :func:`irls`; a callable weight function is called on (B', N) arrays.
-    tune : float
-        Huber ``delta`` or Cauchy ``c``, whitened units, positive.
+        As for :func:`irls`; a callable weight function is called on (B', N)
+        arrays with a float ``tune``.
+    tune : float or array_like, shape (B,), float64
+        Huber ``delta`` or Cauchy ``c``, whitened units, positive: one for
+        every fit, or one per fit (a sweep over ``c`` on one data set is
+        ``Z`` repeated with a different ``tune`` in each row).
     theta0 : array_like, shape (p,) or (B, p), float64, optional
         One start for every fit, or one per fit.  Default: each data set's
         ordinary least-squares fit.
     scale : "mad" or float, optional
         ``"mad"`` re-estimates each fit's scale every sweep; a positive float
         fixes it for all (measurement units).
-    iters : int, optional
-        Maximum sweeps per fit (default 50).
-    tol : float, optional
-        Step tolerance per fit, model units (default 1e-10).
+    iters : int or array_like of int, shape (B,), optional
+        Maximum sweeps, for every fit or per fit (default 50).
+    tol : float or array_like, shape (B,), float64, optional
+        Step tolerance, for every fit or per fit, model units (default 1e-10).
 
     Returns
     -------
@@ -405,6 +445,16 @@ def irls_batch(H: ArrayLike, Z: ArrayLike, kernel: KernelArg, tune: float,
     >>> out.theta.round(3), out.sweeps
     (array([[1.1  , 1.848],
            [1.   , 2.   ]]), array([13,  1]))
+
+    The first data set three times: c = 1, c = 0.5, and c = 1 stopped after
+    two sweeps (the first fit's second iterate, (1.099, 1.851)):
+
+    >>> out = irls_batch(H, [[1, 3, 5, 0]] * 3, "cauchy", [1.0, 0.5, 1.0],
+    ...                  theta0=[1.0, 2.0], scale=1.0, iters=[50, 50, 2])
+    >>> out.theta.round(3), out.sweeps, out.converged
+    (array([[1.1  , 1.848],
+           [1.024, 1.964],
+           [1.099, 1.851]]), array([13,  7,  2]), array([ True,  True, False]))
     """
     ### BEGIN SOLUTION
     H = as_finite(H, "H", (None, None))
@@ -414,9 +464,10 @@ def irls_batch(H: ArrayLike, Z: ArrayLike, kernel: KernelArg, tune: float,
     if N < p:
         raise ValueError(f"H {H.shape} has fewer rows than parameters")
     weight = _weight_function(kernel)
-    tune = as_tune(tune, "tune")
+    tune, tunes = _per_fit(tune, B, "tune", as_tune)
     fixed = _check_scale(scale)
-    iters, tol = as_positive_int(iters, "iters"), _check_tol(tol)
+    cap, caps = _per_fit(iters, B, "iters", as_positive_int, integer=True)
+    tol, tols = _per_fit(tol, B, "tol", lambda v, _name: _check_tol(v))
     if theta0 is None:
         theta = _weighted_solve_batch(H, Z, np.ones((B, N)))
     else:
@@ -425,39 +476,66 @@ def irls_batch(H: ArrayLike, Z: ArrayLike, kernel: KernelArg, tune: float,
             raise ValueError(f"theta0 must have shape ({p},) or ({B}, {p}); got {t0.shape}")
         theta = np.array(np.broadcast_to(t0, (B, p)))
 
-    def weights_at(theta, Zs):
+    def weights_at(theta, Zs, groups):
         R = _residuals(H, Zs, theta)
         if fixed is not None:
-            s = np.full(R.shape[0], fixed)
+            s = None
+            U = R / fixed
         else:
             s = MAD_TO_SIGMA * np.median(np.abs(R - np.median(R, axis=1, keepdims=True)), axis=1)
             if np.any(s == 0.0):
                 raise ValueError(f"data set {int(np.flatnonzero(s == 0.0)[0])}: {_MAD_ZERO}")
-        W = np.asarray(weight(R / s[:, None], tune), dtype=float)
+            U = R / s[:, None]
+        if groups is None:
+            W = np.asarray(weight(U, tune), dtype=float)
+        else:
+            W = np.empty_like(U)
+            for t, rows in groups:
+                Wg = np.asarray(weight(U[rows], t), dtype=float)
+                if Wg.shape != (rows.size, N):
+                    raise ValueError(f"the weight function returned shape {Wg.shape}; "
+                                     f"expected {(rows.size, N)}")
+                W[rows] = Wg
         if W.shape != R.shape:
             raise ValueError(f"the weight function returned shape {W.shape}; expected {R.shape}")
-        if not np.all(np.isfinite(W)) or np.any(W < 0):
+        # finite and non-negative: the minimum is NaN or negative if any entry is, and the
+        # maximum is inf if any is (two method reductions: this runs once per sweep)
+        if W.size and not (W.min() >= 0.0 and W.max() < np.inf):
             raise ValueError("weights must be finite and non-negative")
         return W, s
 
     sweeps = np.zeros(B, dtype=np.int64)
     converged = np.zeros(B, dtype=bool)
-    running, Zr, Tr = np.arange(B), Z, theta.copy()     # the fits still going, their data
-    for sweep in range(1, iters + 1):
-        W, _s = weights_at(Tr, Zr)
+    last = cap if caps is None else int(caps.max())
+    # the fits still going: their rows, data, estimates and own settings
+    running, Zr, Tr = np.arange(B), Z, theta.copy()
+    tune_r, cap_r, tol_r = tunes, caps, (tol if tols is None else tols)
+    groups = None if tunes is None else _tune_groups(tunes)
+    for sweep in range(1, last + 1):
+        W, _s = weights_at(Tr, Zr, groups)
         new = _weighted_solve_batch(H, Zr, W)
-        done = np.max(np.abs(new - Tr), axis=1) < tol
+        done = np.abs(new - Tr).max(axis=1) < tol_r
+        stop = done if cap_r is None else done | (cap_r <= sweep)
         Tr = new
-        if np.any(done):                                # freeze them; go on with the rest
-            theta[running[done]] = Tr[done]
-            sweeps[running[done]] = sweep
-            converged[running[done]] = True
-            running, Zr, Tr = running[~done], Zr[~done], Tr[~done]
+        if stop.any():                                  # freeze them; go on with the rest
+            theta[running[stop]] = Tr[stop]
+            sweeps[running[stop]] = sweep
+            converged[running[stop]] = done[stop]
+            go = ~stop
+            running, Zr, Tr = running[go], Zr[go], Tr[go]
             if running.size == 0:
                 break
+            if tols is not None:
+                tol_r = tol_r[go]
+            if caps is not None:
+                cap_r = cap_r[go]
+            if tunes is not None:
+                tune_r = tune_r[go]
+                groups = _tune_groups(tune_r)
     theta[running] = Tr
-    sweeps[running] = iters
-    W, s = weights_at(theta, Z)
+    sweeps[running] = last
+    W, s = weights_at(theta, Z, None if tunes is None else _tune_groups(tunes))
+    s = np.full(B, fixed) if s is None else s
     return IRLSBatch(theta=theta, w=W, scale=s, sweeps=sweeps, converged=converged)
     ### END SOLUTION
 
