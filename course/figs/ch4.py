@@ -135,7 +135,7 @@ def basins():
     ax.set_title("the Cauchy cost at c = 0.2, along the slope", fontsize=9)
     cs = np.concatenate([np.linspace(0.2, 0.5, 13), np.linspace(0.5025, 0.53, 12),
                          np.linspace(0.55, 1.0, 10)])
-    pairs = [fb.basin_pair(float(cc)) for cc in cs]        # warm and cold Cauchy solves
+    pairs = fb.basin_pairs(cs)                  # warm and cold Cauchy solves, in one batch
     Ja = [p["J_a"] for p in pairs]
     Jb = [p["J_b"] for p in pairs]
     axc.plot(cs, Ja, color=GOOD, label="warm start (the Huber fit)")

@@ -460,40 +460,94 @@ def _basin_starts(preset):
     return huber, il.two_point_line(x, y, k, neighbour(k, x.size))
 
 
-@functools.lru_cache(maxsize=4096)
-def _cauchy_path(preset: str, c: float, start: int) -> np.ndarray:
-    """Every iterate of the converged Cauchy solve from one basin start, start row first.
+# (preset, c, sweeps, tol) -> basin pair: each is solved once per process, so the chapter's
+# tables, bisections and figures share their solves
+_PAIRS: dict[tuple[str, float, int, float], dict] = {}
+_PAIRS_MAX = 8192
 
-    A solve capped at ``m`` sweeps, or stopped at a looser tolerance, is a prefix of
-    this path (IRLS's iterates do not depend on when it will stop), so one solve
-    answers every cap and tolerance at this ``c``.
+
+def _settings(cs, sweeps, tol) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Widths, sweep caps and tolerances as three (M,) arrays (scalars broadcast)."""
+    cs = np.asarray(cs, dtype=float)
+    if cs.ndim != 1:
+        raise ValueError(f"cs must be a scalar or a 1-D array of widths; got shape {cs.shape}")
+    caps = np.asarray(sweeps)
+    if not np.issubdtype(caps.dtype, np.integer):
+        raise ValueError(f"sweeps must be integers; got {sweeps!r}")
+    caps, tols = (np.broadcast_to(a, cs.shape) for a in (caps.astype(np.int64),
+                                                         np.asarray(tol, dtype=float)))
+    return cs, caps, tols
+
+
+def basin_pairs(cs, sweeps=SWEEPS, tol=TOL, preset: str = "throw_one_outlier") -> list[dict]:
+    """:func:`basin_pair` at every width in ``cs``, the missing solves in one batch.
+
+    The warm and the cold Cauchy solve of every width not solved before in
+    this process go to one ``irls_lab.irls_batch`` call (a width per fit,
+    and a sweep cap and tolerance per fit), so a sweep over ``c`` costs about
+    as many IRLS sweeps as its slowest solve, not as all of them together.
+
+    Parameters
+    ----------
+    cs : array_like, shape (M,), float64
+        Cauchy widths, data units (> 0).
+    sweeps : int or array_like of int, shape (M,)
+        IRLS sweep cap of both solves at each width.
+    tol : float or array_like, shape (M,), float64
+        Step tolerance of both solves at each width.
+    preset : str
+        Which data (see :func:`preset_points`).
+
+    Returns
+    -------
+    list of dict
+        One :func:`basin_pair` record per width, in the order of ``cs``.
+
+    Examples
+    --------
+    >>> [round(p["gap"], 2) for p in basin_pairs([0.2, 0.5, 0.6])]
+    [4.42, 5.85, 0.0]
     """
-    x, y = preset_points(preset)
-    out = solve(il.line_design(x), y, "cauchy", c, _basin_starts(preset)[start])
-    return np.vstack([_basin_starts(preset)[start], out.theta_trace])
-
-
-def _stopped(path: np.ndarray, sweeps: int, tol: float) -> np.ndarray:
-    """Where IRLS with this sweep cap and step tolerance stops along a path."""
-    steps = np.max(np.abs(np.diff(path, axis=0)), axis=1)       # step of sweep i + 1
-    below = np.flatnonzero(steps < tol)
-    n = min(sweeps, below[0] + 1 if below.size else steps.size)
-    return path[n]
+    cs, caps, tols = _settings(cs, sweeps, tol)
+    keys = [(preset, float(c), int(m), float(t)) for c, m, t in zip(cs, caps, tols, strict=True)]
+    todo = list(dict.fromkeys(k for k in keys if k not in _PAIRS))
+    if todo:
+        if len(_PAIRS) + len(todo) > _PAIRS_MAX:
+            _PAIRS.clear()
+        x, y = preset_points(preset)
+        H = il.line_design(x)
+        starts = np.vstack(_basin_starts(preset))                  # warm, cold
+        n = len(todo)
+        two = lambda i: np.repeat([k[i] for k in todo], 2)           # noqa: E731
+        out = il.irls_batch(H, np.broadcast_to(y, (2 * n, y.size)), "cauchy", two(1),
+                            theta0=np.tile(starts, (n, 1)), scale=1.0, iters=two(2),
+                            tol=two(3))
+        for i, key in enumerate(todo):
+            a, b = 2 * i, 2 * i + 1
+            J = [il.robust_cost(H, y, out.theta[j], "cauchy", key[1]) for j in (a, b)]
+            _PAIRS[key] = {"theta_a": out.theta[a], "theta_b": out.theta[b], "J_a": J[0],
+                           "J_b": J[1], "gap": abs(J[0] - J[1]) / min(J),
+                           "sweeps_a": int(out.sweeps[a]), "sweeps_b": int(out.sweeps[b]),
+                           "converged": bool(out.converged[a] and out.converged[b])}
+    return [{k: (v.copy() if isinstance(v, np.ndarray) else v) for k, v in _PAIRS[key].items()}
+            for key in keys]
 
 
 def basin_pair(c: float, sweeps: int = SWEEPS, tol: float = TOL,
                preset: str = "throw_one_outlier") -> dict:
     """The bench's two Cauchy solves at width ``c`` (warm and cold start), as
-    ``irls_lab.basin_gap`` would return them with ``iters=sweeps, tol=tol``.
+    ``irls_lab.basin_gap`` returns them with ``iters=sweeps, tol=tol``.
 
-    Each start's converged path is solved once per ``c`` and kept, so a table
-    over caps and tolerances, a bisection and a figure share their solves.
+    One width of :func:`basin_pairs`: solved once per process and kept, so a
+    table, a bisection and a figure share their solves.
 
     Returns
     -------
     dict
         ``theta_a``, ``theta_b`` (ndarray (2,): warm, cold), ``J_a``, ``J_b``
-        (their Cauchy costs) and ``gap`` (``|J_a - J_b| / min``).
+        (their Cauchy costs), ``gap`` (``|J_a - J_b| / min``), ``sweeps_a``,
+        ``sweeps_b`` (IRLS sweeps of each solve) and ``converged`` (both
+        stopped on the step tolerance).
 
     Examples
     --------
@@ -501,14 +555,7 @@ def basin_pair(c: float, sweeps: int = SWEEPS, tol: float = TOL,
     >>> round(out["J_a"], 4), round(out["J_b"], 4), out["theta_b"].round(3)
     (0.4794, 2.5997, array([-88.706,  18.573]))
     """
-    if tol < TOL:
-        raise ValueError(f"tol below {TOL:g} is finer than the stored solves")
-    x, y = preset_points(preset)
-    H = il.line_design(x)
-    th = [_stopped(_cauchy_path(preset, float(c), s), sweeps, tol) for s in (0, 1)]
-    J = [il.robust_cost(H, y, t, "cauchy", c) for t in th]
-    return {"theta_a": th[0].copy(), "theta_b": th[1].copy(), "J_a": J[0], "J_b": J[1],
-            "gap": abs(J[0] - J[1]) / min(J)}
+    return basin_pairs([c], sweeps, tol, preset)[0]
 
 
 def capped_gap(c: float, sweeps: int = 40, tol: float = TOL,
@@ -522,6 +569,46 @@ def capped_gap(c: float, sweeps: int = 40, tol: float = TOL,
     (5.98, True)
     """
     return basin_pair(c, sweeps, tol, preset)["gap"]
+
+
+def capped_boundaries(sweeps, tol=TOL, lo: float = 0.2, hi: float = 1.5, gap: float = GAP_TOL,
+                      xtol=1e-6, preset: str = "throw_one_outlier") -> np.ndarray:
+    """:func:`capped_boundary` for several solver settings at once.
+
+    The bisections run in lockstep: at every step the midpoints of all the
+    brackets still wider than their ``xtol`` are solved in one batch
+    (:func:`basin_pairs`), and each bracket is halved exactly as
+    :func:`capped_boundary` halves it alone.
+
+    Parameters
+    ----------
+    sweeps : int or array_like of int, shape (K,)
+        Sweep cap of each bisection's solves.
+    tol, xtol : float or array_like, shape (K,)
+        Step tolerance of each bisection's solves, and its final bracket width.
+    lo, hi, gap, preset
+        As for :func:`capped_boundary`, shared by all.
+
+    Returns
+    -------
+    ndarray, shape (K,), float64
+        The midpoint of each final bracket.
+
+    Examples
+    --------
+    >>> capped_boundaries([40, SWEEPS], xtol=[1e-6, 1e-5]).round(4)
+    array([0.5364, 0.5282])
+    """
+    caps, tols, xtols = np.broadcast_arrays(np.atleast_1d(sweeps), np.asarray(tol, dtype=float),
+                                            np.asarray(xtol, dtype=float))
+    lo_ = np.full(caps.shape, float(lo))
+    hi_ = np.full(caps.shape, float(hi))
+    while np.any(live := hi_ - lo_ > xtols):
+        mid = 0.5 * (lo_[live] + hi_[live])
+        two = np.array([p["gap"] > gap for p in basin_pairs(mid, caps[live], tols[live], preset)])
+        lo_[live] = np.where(two, mid, lo_[live])
+        hi_[live] = np.where(two, hi_[live], mid)
+    return 0.5 * (lo_ + hi_)
 
 
 def capped_boundary(sweeps: int = 40, tol: float = TOL, lo: float = 0.2, hi: float = 1.5,
@@ -541,7 +628,7 @@ def capped_boundary(sweeps: int = 40, tol: float = TOL, lo: float = 0.2, hi: flo
     sweeps : int
         IRLS sweep cap of every solve (the lesson's bench: 40).
     tol : float
-        Step tolerance of every solve (at least ``TOL``).
+        Step tolerance of every solve.
     lo, hi : float
         Bracket on ``c`` (two basins at ``lo``, one at ``hi``).
     gap : float
@@ -561,10 +648,7 @@ def capped_boundary(sweeps: int = 40, tol: float = TOL, lo: float = 0.2, hi: flo
     >>> round(capped_boundary(40), 4)
     0.5364
     """
-    while hi - lo > xtol:
-        mid = 0.5 * (lo + hi)
-        lo, hi = (mid, hi) if capped_gap(mid, sweeps, tol, preset) > gap else (lo, mid)
-    return 0.5 * (lo + hi)
+    return float(capped_boundaries(sweeps, tol, lo, hi, gap, xtol, preset)[0])
 
 
 def fold(c_seed: float = 0.5, preset: str = "throw_one_outlier") -> tuple[float, np.ndarray]:

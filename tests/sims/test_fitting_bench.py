@@ -304,7 +304,7 @@ def test_a_sweep_cap_moves_the_boundary_above_the_fold():
 @pytest.mark.parametrize("c", [0.3, 0.5, 0.534, 0.6])
 @pytest.mark.parametrize("sweeps, tol", [(20, 1e-12), (40, 1e-12), (10_000, 1e-6), (10_000, 1e-12)])
 def test_a_capped_gap_is_the_labs_basin_gap_with_that_cap(c, sweeps, tol):
-    """One stored converged path answers every cap and tolerance: the same gap as a fresh solve."""
+    """The model's stored solve at each cap and tolerance: the same gap as the lab's fresh one."""
     x, y = fb.preset_points()
     g = il.basin_gap(il.line_design(x), y, c, *fb.basin_starts(), iters=sweeps, tol=tol)
     ref = g.gap
@@ -319,8 +319,8 @@ def test_basin_pair_is_the_labs_basin_gap():
     for key in ("J_a", "J_b", "gap"):
         assert out[key] == pytest.approx(get(key), rel=1e-9)
     assert np.allclose(out["theta_b"], get("theta_b"), atol=1e-9)
-    with pytest.raises(ValueError):
-        fb.basin_pair(0.6, tol=1e-20)
+    with pytest.raises(ValueError, match="tol must be positive"):
+        fb.basin_pair(0.6, tol=0.0)
 
 
 # ------------------------------------------------------- the browser contract
