@@ -14,12 +14,23 @@ The clean build *replaces* ``_build/`` (with an equivalent one).  ``--quick``
 skips it and reports the no-change rebuild and the last recorded execution
 times.  Prints through ``bench/run.py`` (``make bench``); asserts nothing.
 Alone: ``.venv/bin/python bench/run.py --only book``.
+
+One chapter, several times, without a build (``_build/`` untouched)::
+
+    .venv/bin/python bench/book_bench.py --chapter ch4_fitting_bench --repeats 3
+
+executes the page as the build does (a fresh kernel each time, cwd ``book/``)
+and prints every run's execution time and their median against the chapter's
+goal.  Compare two trees by running it in each, one after the other.
 """
 
 from __future__ import annotations
 
+import argparse
 import json
+import os
 import shutil
+import statistics
 import subprocess
 import sys
 import time
@@ -31,6 +42,7 @@ from course.paths import BUILD, ROOT
 
 CLEAN_GOAL = 45.0      # seconds, issue 9
 REBUILD_GOAL = 8.0
+CHAPTER_GOALS = {"ch4_fitting_bench": 10.0}   # seconds of execution, issue 14
 
 
 def _build() -> float:
@@ -73,3 +85,38 @@ def rows(quick: bool = False) -> list[Row]:
                               f"({fmt_seconds(serial)})" + ("" if clean else ", last build"),
                        met=None))
     return out
+
+
+def chapter_runs(page: str, repeats: int = 3) -> list[float]:
+    """Execute ``book/<page>.md`` ``repeats`` times as the build executes it (the build's own
+    worker, a fresh kernel each time); the execution times in seconds."""
+    from course.book.build import _execute
+
+    path = ROOT / "book" / f"{page}.md"
+    times = []
+    for _ in range(repeats):
+        _, _, seconds, error = _execute(str(path), 600)
+        if error:
+            raise RuntimeError(f"{page} failed to execute:\n{error[-2000:]}")
+        times.append(seconds)
+    return times
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description="Execute one chapter several times; print the median.")
+    ap.add_argument("--chapter", required=True, help="a page of book/, e.g. ch4_fitting_bench")
+    ap.add_argument("--repeats", type=int, default=3)
+    args = ap.parse_args(argv)
+    load0 = os.getloadavg()[0]
+    times = chapter_runs(args.chapter, args.repeats)
+    goal = CHAPTER_GOALS.get(args.chapter)
+    med = statistics.median(times)
+    print(f"{ROOT}: execute {args.chapter}, {args.repeats} runs: "
+          + ", ".join(f"{t:.2f} s" for t in times)
+          + f"; median {med:.2f} s" + (f" (goal <= {goal:.0f} s)" if goal else "")
+          + f"; load average {load0:.2f} -> {os.getloadavg()[0]:.2f}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
