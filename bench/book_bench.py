@@ -29,6 +29,7 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import resource
 import shutil
 import statistics
 import subprocess
@@ -87,19 +88,27 @@ def rows(quick: bool = False) -> list[Row]:
     return out
 
 
-def chapter_runs(page: str, repeats: int = 3) -> list[float]:
+def _children_cpu() -> float:
+    """CPU seconds (user + system) of this process's finished children: the kernels."""
+    ru = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return ru.ru_utime + ru.ru_stime
+
+
+def chapter_runs(page: str, repeats: int = 3) -> list[tuple[float, float]]:
     """Execute ``book/<page>.md`` ``repeats`` times as the build executes it (the build's own
-    worker, a fresh kernel each time); the execution times in seconds."""
+    worker, a fresh kernel each time).  Returns (execution seconds, kernel CPU seconds) per
+    run: on a shared machine the CPU time moves much less with the load than the wall time."""
     from course.book.build import _execute
 
     path = ROOT / "book" / f"{page}.md"
-    times = []
+    runs = []
     for _ in range(repeats):
+        cpu0 = _children_cpu()
         _, _, seconds, error = _execute(str(path), 600)
         if error:
             raise RuntimeError(f"{page} failed to execute:\n{error[-2000:]}")
-        times.append(seconds)
-    return times
+        runs.append((seconds, _children_cpu() - cpu0))
+    return runs
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -108,12 +117,13 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--repeats", type=int, default=3)
     args = ap.parse_args(argv)
     load0 = os.getloadavg()[0]
-    times = chapter_runs(args.chapter, args.repeats)
+    runs = chapter_runs(args.chapter, args.repeats)
     goal = CHAPTER_GOALS.get(args.chapter)
-    med = statistics.median(times)
+    med = statistics.median(t for t, _ in runs)
     print(f"{ROOT}: execute {args.chapter}, {args.repeats} runs: "
-          + ", ".join(f"{t:.2f} s" for t in times)
-          + f"; median {med:.2f} s" + (f" (goal <= {goal:.0f} s)" if goal else "")
+          + ", ".join(f"{t:.2f} s (kernel CPU {c:.2f} s)" for t, c in runs)
+          + f"; median {med:.2f} s, CPU {statistics.median(c for _, c in runs):.2f} s"
+          + (f" (goal <= {goal:.0f} s)" if goal else "")
           + f"; load average {load0:.2f} -> {os.getloadavg()[0]:.2f}")
     return 0
 
