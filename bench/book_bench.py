@@ -98,8 +98,9 @@ def chapter_runs(page: str, repeats: int = 3) -> list[tuple[float, float]]:
     """Execute ``book/<page>.md`` ``repeats`` times as the build executes it (the build's own
     worker, a fresh kernel each time).  Returns (execution seconds, kernel CPU seconds) per
     run: on a shared machine the CPU time moves much less with the load than the wall time."""
-    from course.book.build import _execute
+    from course.book.build import KERNEL_ENV, _execute
 
+    os.environ.update(KERNEL_ENV)            # one BLAS thread, Agg, fixed hash seed: the build's
     path = ROOT / "book" / f"{page}.md"
     runs = []
     for _ in range(repeats):
