@@ -14,6 +14,8 @@ import re
 
 import pytest
 
+pytest_plugins = ("background",)
+
 os.environ.setdefault("MPLBACKEND", "Agg")
 
 from course.paths import LEDGER_DIR, ROOT  # noqa: E402

@@ -10,11 +10,11 @@ warning that explains it.
 from __future__ import annotations
 
 import shutil
-import subprocess
 import sys
 from pathlib import Path
 
 import pytest
+from background import Command, Job
 from notebook_page import HEADER as NOTEBOOK_HEADER
 
 from course.paths import ROOT
@@ -84,32 +84,47 @@ CASES = {
 }
 
 
-def _build(tmp_path: Path, pages: dict[str, str]) -> subprocess.CompletedProcess:
-    """Build a book of ``pages`` (name -> body; the first is the root) as `make book` does."""
-    book = tmp_path / "book"
-    book.mkdir()
-    shutil.copy(ROOT / "_config.yml", book / "_config.yml")
-    (book / "book").mkdir()                              # the config names the bibliography
-    shutil.copy(ROOT / "book" / "references.bib", book / "book" / "references.bib")
-    names = list(pages)
-    toc = f"format: jb-book\nroot: {names[0]}\n"
-    if names[1:]:
-        toc += "chapters:\n" + "".join(f"  - file: {n}\n" for n in names[1:])
-    (book / "_toc.yml").write_text(toc)
-    for name, body in pages.items():
-        (book / f"{name}.md").write_text(HEADER + body)
-    (book / "dot.png").write_bytes(DOT)
-    jb = Path(sys.executable).parent / "jb"
-    return subprocess.run([str(jb), "build", str(book), "-W", "-n", "--keep-going"],
-                          capture_output=True, text=True, timeout=600)
+def _book(pages: dict[str, str]):
+    """A job's ``prepare``: a small book of ``pages`` (name -> body; the first is the root),
+    built as `make book` builds."""
+
+    def prepare(scratch: Path) -> Command:
+        book = scratch / "book"
+        book.mkdir()
+        shutil.copy(ROOT / "_config.yml", book / "_config.yml")
+        (book / "book").mkdir()                          # the config names the bibliography
+        shutil.copy(ROOT / "book" / "references.bib", book / "book" / "references.bib")
+        names = list(pages)
+        toc = f"format: jb-book\nroot: {names[0]}\n"
+        if names[1:]:
+            toc += "chapters:\n" + "".join(f"  - file: {n}\n" for n in names[1:])
+        (book / "_toc.yml").write_text(toc)
+        for name, body in pages.items():
+            (book / f"{name}.md").write_text(HEADER + body)
+        (book / "dot.png").write_bytes(DOT)
+        jb = Path(sys.executable).parent / "jb"
+        return Command([str(jb), "build", str(book), "-W", "-n", "--keep-going"], timeout=600)
+
+    return prepare
+
+
+SILENT = ["stderr_output", "missing_glue_key", "claim_fails"]
+GOOD = Job("build a good page", _book({"page": CASES["good"][0]}), weight=10)
+# on its own: a failing cell stops the build (raise_on_error), hiding later warnings
+FAILING = Job("build a failing cell", _book({"failing_cell": CASES["failing_cell"][0]}),
+              weight=5)
+# one book, a page each: -W --keep-going reports them all
+DEFECTS = Job("build three silent defects", _book(
+    {"index": "Three pages, one defect each.\n"} | {case: CASES[case][0] for case in SILENT}),
+    weight=10)
 
 
 @pytest.mark.slow
-def test_a_good_page_builds_and_shows_the_apparatus(tmp_path):
-    body, _ = CASES["good"]
-    proc = _build(tmp_path, {"page": body})
+@pytest.mark.background(GOOD.name)
+def test_a_good_page_builds_and_shows_the_apparatus():
+    proc = GOOD.result()
     assert proc.returncode == 0, proc.stdout[-3000:] + proc.stderr[-3000:]
-    html = (tmp_path / "book" / "_build" / "html" / "page.html").read_text()
+    html = (proc.scratch / "book" / "_build" / "html" / "page.html").read_text()
     for needle in ('id="equation-eq-gate-s"', 'id="equation-eq-gate-nis"',
                    'href="#equation-eq-gate-s"', "(1)", "(2)",   # numbered, referenced
                    'href="#fig-gate-dot"', "Fig. 1",             # {numref}
@@ -126,18 +141,16 @@ def _fails_for(proc, case):
 
 
 @pytest.mark.slow
-def test_a_failing_cell_fails_the_build(tmp_path):
-    # on its own: a failing cell stops the build (raise_on_error), hiding later warnings
-    proc = _build(tmp_path, {"failing_cell": CASES["failing_cell"][0]})
+@pytest.mark.background(FAILING.name)
+def test_a_failing_cell_fails_the_build():
+    proc = FAILING.result()
     assert _fails_for(proc, "failing_cell"), proc.stdout[-3000:] + proc.stderr[-3000:]
 
 
 @pytest.mark.slow
-def test_each_silent_defect_fails_the_build(tmp_path):
-    """Stray stderr, a missing glue key and a false claim: one book, a page each (-W
-    --keep-going reports them all), each warning on its own page."""
-    cases = ["stderr_output", "missing_glue_key", "claim_fails"]
-    proc = _build(tmp_path, {"index": "Three pages, one defect each.\n"}
-                  | {case: CASES[case][0] for case in cases})
-    missed = [case for case in cases if not _fails_for(proc, case)]
+@pytest.mark.background(DEFECTS.name)
+def test_each_silent_defect_fails_the_build():
+    """Stray stderr, a missing glue key and a false claim, each warning on its own page."""
+    proc = DEFECTS.result()
+    missed = [case for case in SILENT if not _fails_for(proc, case)]
     assert not missed, f"not reported: {missed}\n" + proc.stdout[-3000:] + proc.stderr[-3000:]

@@ -13,19 +13,18 @@
 
 from __future__ import annotations
 
-import ast
 import base64
 import hashlib
-import json
 import os
 import re
-import subprocess
 import sys
 from pathlib import Path
 
 import nbformat
 import pytest
+import reexecute
 import yaml
+from background import Command, Job
 
 from course.book import figures
 from course.book.build import CACHE
@@ -58,35 +57,51 @@ def test_every_registered_figure_is_shown_by_a_chapter():
     assert not orphans, f"figures no chapter shows: {orphans}"
 
 
-def test_each_figure_a_chapter_glued_equals_a_second_rendering(tmp_path):
+def _render_again(scratch: Path) -> Command:
+    return Command([sys.executable, "-m", "course.book.figures", "--out", str(scratch),
+                    "--only", *sorted(_shown_figures())], cwd=ROOT,
+                   env=dict(os.environ, MPLBACKEND="Agg"))
+
+
+RENDER_AGAIN = Job("render every shown figure again", _render_again, weight=15)
+
+
+@pytest.mark.background(RENDER_AGAIN.name)
+def test_each_figure_a_chapter_glued_equals_a_second_rendering():
     """The PNG a chapter glued equals a fresh `make figures` rendering, byte for byte."""
     glued = _glued_images()
     shown = _shown_figures()
     assert shown and shown <= set(glued), f"shown but not glued: {sorted(shown - set(glued))}"
-    subprocess.run([sys.executable, "-m", "course.book.figures", "--out", str(tmp_path),
-                    "--only", *sorted(shown)], check=True, cwd=ROOT, capture_output=True,
-                   env=dict(os.environ, MPLBACKEND="Agg"))
+    done = RENDER_AGAIN.result()
+    assert done.returncode == 0, done.stderr[-3000:]
     differ = [name for name in sorted(shown)
-              if hashlib.sha256((tmp_path / f"{name}.png").read_bytes()).digest()
+              if hashlib.sha256((done.scratch / f"{name}.png").read_bytes()).digest()
               != hashlib.sha256(glued[name]).digest()]
     assert not differ, f"figures that differ between two renderings: {differ}"
 
 
-@pytest.mark.slow
-def test_a_second_sphinx_pass_writes_identical_chapter_pages(tmp_path):
-    """The same executed notebooks, built again into another folder: the same bytes."""
+def _second_pass(scratch: Path) -> Command:
     config = yaml.safe_load((ROOT / "_config.yml").read_text())
     config.setdefault("execute", {})["cache"] = str(CACHE)       # read the build's cache
     config["bibtex_bibfiles"] = [str(ROOT / f) for f in config["bibtex_bibfiles"]]
-    (tmp_path / "_config.yml").write_text(yaml.safe_dump(config))
+    (scratch / "_config.yml").write_text(yaml.safe_dump(config))
     jb = Path(sys.executable).parent / "jb"
-    proc = subprocess.run([str(jb), "build", str(ROOT), "--config", str(tmp_path / "_config.yml"),
-                           "--path-output", str(tmp_path / "out"), "--builder", "html"],
-                          cwd=ROOT, capture_output=True, text=True, timeout=900,
-                          env=dict(os.environ, MPLBACKEND="Agg"))
-    assert proc.returncode == 0, proc.stdout[-2000:] + proc.stderr[-2000:]
-    assert "Executing notebook" not in proc.stdout, "the second pass executed a notebook"
-    again = tmp_path / "out" / "_build" / "html"
+    return Command([str(jb), "build", str(ROOT), "--config", str(scratch / "_config.yml"),
+                    "--path-output", str(scratch / "out"), "--builder", "html"],
+                   cwd=ROOT, env=dict(os.environ, MPLBACKEND="Agg"))
+
+
+SECOND_PASS = Job("a second Sphinx pass", _second_pass, weight=20)
+
+
+@pytest.mark.slow
+@pytest.mark.background(SECOND_PASS.name)
+def test_a_second_sphinx_pass_writes_identical_chapter_pages():
+    """The same executed notebooks, built again into another folder: the same bytes."""
+    done = SECOND_PASS.result()
+    assert done.returncode == 0, done.stdout[-2000:] + done.stderr[-2000:]
+    assert "Executing notebook" not in done.stdout, "the second pass executed a notebook"
+    again = done.scratch / "out" / "_build" / "html"
     pages = [f"book/{src.stem}.html" for src in CHAPTERS] + ["book/errata.html",
                                                             "book/ledger.html"]
     differ = [p for p in pages if _page(HTML / p) != _page(again / p)]
@@ -103,32 +118,12 @@ def _page(path: Path) -> bytes:
     return ASSET_CHECKSUM.sub(rb'\1"', path.read_bytes())
 
 
-RUNNER = r"""
-import json, sys, jupytext, nbclient
-nb = jupytext.read(sys.argv[1])
-nbclient.NotebookClient(nb, timeout=600, kernel_name="python3",
-                        resources={"metadata": {"path": sys.argv[2]}}).execute()
-for cell in nb.cells:
-    for out in cell.get("outputs", []):
-        if out.get("metadata", {}).get("scrapbook", {}).get("name") == "__ledger__":
-            print(out["data"]["application/papermill.record/text/plain"])
-"""
+CH0_AGAIN = reexecute.job("ch0_lying_filter", weight=11)
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("chapter", ["ch0"])
-def test_re_executing_a_chapter_reproduces_its_ledger(ledgers, chapter):
+@pytest.mark.background(CH0_AGAIN.name)
+def test_re_executing_chapter_0_reproduces_its_ledger(ledgers):
     """Executing the chapter again gives every non-measured number bit for bit."""
-    led = ledgers[chapter]
-    src = ROOT / f"{led['docname']}.md"
-    proc = subprocess.run([sys.executable, "-c", RUNNER, str(src), str(src.parent)],
-                          capture_output=True, text=True, cwd=ROOT, check=True,
-                          env=dict(os.environ, MPLBACKEND="Agg", OMP_NUM_THREADS="1",
-                                   OPENBLAS_NUM_THREADS="1"))
-    again = json.loads(ast.literal_eval(proc.stdout.strip().splitlines()[-1]))
-    first = {e["key"]: e for e in led["entries"]}
-    second = {e["key"]: e for e in again["entries"]}
-    assert first.keys() == second.keys()
-    differ = [k for k, e in first.items()
-              if e["status"] != "measured" and e["computed"] != second[k]["computed"]]
+    differ = reexecute.changed(ledgers["ch0"], reexecute.ledger(CH0_AGAIN.result()))
     assert not differ, f"values that changed between executions: {differ}"
