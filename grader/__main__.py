@@ -38,10 +38,18 @@ def parser() -> argparse.ArgumentParser:
     g.add_argument("--student-id", default=None,
                    help="seeds the randomised tests (default: the submission's name)")
 
-    b = sub.add_parser("batch", help="grade every subfolder or zip of a folder")
+    b = sub.add_parser("batch", help="grade every subfolder or zip of a folder, or an "
+                       "nbgrader course's submissions (--nbgrader-course)")
     _common(b)
-    b.add_argument("submissions", type=Path)
-    b.add_argument("--out", required=True, type=Path)
+    b.add_argument("submissions", type=Path, nargs="?",
+                   help="folder of submissions (not with --nbgrader-course)")
+    b.add_argument("--out", type=Path, help="results folder (required without "
+                   "--nbgrader-course)")
+    b.add_argument("--nbgrader-course", type=Path, default=None, metavar="DIR",
+                   help="grade DIR/submitted/<student>/<assignment>/ into DIR/autograded, "
+                        "DIR's gradebook and DIR/feedback, as nbgrader lays them out")
+    b.add_argument("--assignment", default=None,
+                   help="the nbgrader assignment name (default: the lab's name)")
     b.add_argument("--jobs", type=int, default=2)
     b.add_argument("--gradebook", default=None, help="nbgrader database, e.g. sqlite:///gradebook.db")
     b.add_argument("--course-id", default="default_course")
@@ -72,6 +80,18 @@ def main(argv: list[str] | None = None) -> int:
             return 0
         if args.cmd == "batch":
             from .batch import BatchOptions, run_batch
+            if args.nbgrader_course is not None:
+                if args.submissions is not None or args.out is not None:
+                    parser().error("--nbgrader-course reads and writes the course's own "
+                                   "folders: give no submissions folder and no --out")
+                from .nbgrader_course import run_course
+                return run_course(BatchOptions.from_args(args), args.nbgrader_course,
+                                  args.assignment)
+            if args.submissions is None or args.out is None:
+                parser().error("batch needs a submissions folder and --out "
+                               "(or --nbgrader-course DIR)")
+            if args.assignment is not None:
+                parser().error("--assignment goes with --nbgrader-course")
             return run_batch(BatchOptions.from_args(args))
         if args.cmd == "selftest":
             from .selftest import run_selftest

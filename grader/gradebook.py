@@ -12,6 +12,7 @@ from __future__ import annotations
 import os
 import sys
 import warnings
+from collections.abc import Mapping
 from datetime import UTC, datetime
 from pathlib import Path
 from typing import Any
@@ -35,8 +36,17 @@ def _alembic_on_path() -> None:
 
 
 def write_gradebook(db_url: str, lab: str, results_by_student: dict[str, dict[str, Any]],
-                    course_id: str = "default_course") -> int:
-    """``results_by_student``: {student_id: results.json dict}.  Returns the count written."""
+                    course_id: str = "default_course", assignment: str | None = None,
+                    timestamps: Mapping[str, datetime | None] | None = None) -> int:
+    """Write ``results_by_student`` ({student_id: results.json dict}); return the count written.
+
+    ``assignment`` is the gradebook's assignment name (default: the lab's).
+    ``timestamps`` gives each submission's hand-in time (naive UTC, as nbgrader's
+    ``parse_utc`` returns it; ``None``: no timestamp, as nbgrader records a
+    submission without ``timestamp.txt``); without it every submission is stamped
+    now.  An existing assignment, its due date and existing students' names are
+    left as they are.
+    """
     from nbgrader.api import Gradebook
 
     _alembic_on_path()
@@ -48,22 +58,28 @@ def write_gradebook(db_url: str, lab: str, results_by_student: dict[str, dict[st
         for t in res.get("tests", []):
             lines.setdefault(cell_name(t), t)
     nb = notebook_name(lab)
+    aid = assignment or lab
     now = datetime.now(UTC).strftime("%Y-%m-%d %H:%M:%S.%f %Z")
     with warnings.catch_warnings(), Gradebook(db_url, course_id=course_id) as gb:
         # nbgrader's own add_submission trips SQLAlchemy's autoflush warning
         # (harmless; the rows are written, as the read-back test shows)
         warnings.filterwarnings("ignore", message=".*not in session.*")
-        gb.update_or_create_assignment(lab)
-        gb.update_or_create_notebook(nb, lab)
+        gb.update_or_create_assignment(aid)
+        gb.update_or_create_notebook(nb, aid)
         for name, t in lines.items():              # every grade cell before any submission
-            gb.update_or_create_grade_cell(name, nb, lab, max_score=float(t["max_score"]),
+            gb.update_or_create_grade_cell(name, nb, aid, max_score=float(t["max_score"]),
                                            cell_type="code")
         for sid, res in sorted(results_by_student.items()):
             gb.update_or_create_student(sid)
-            gb.update_or_create_submission(lab, sid, timestamp=now)
+            if timestamps is None:
+                gb.update_or_create_submission(aid, sid, timestamp=now)
+            elif timestamps.get(sid) is not None:
+                gb.update_or_create_submission(aid, sid, timestamp=timestamps[sid])
+            else:
+                gb.update_or_create_submission(aid, sid)
             scored = {cell_name(t): float(t["score"]) for t in res.get("tests", [])}
             for name in lines:
-                g = gb.find_grade(name, nb, lab, sid)
+                g = gb.find_grade(name, nb, aid, sid)
                 g.auto_score = scored.get(name, 0.0)       # a missing line scores 0
                 g.needs_manual_grade = False
             gb.db.commit()
