@@ -3,6 +3,9 @@
 ``_build/release/student/`` (and ``student.zip``) holds
 
 * ``site/`` -- the built book (``_build/html``), read offline from ``site/index.html``;
+  its downloadable notebooks (``site/_sources/**.ipynb``) made readable in plain
+  Jupyter by :func:`course.release.notebooks.make_readable` (glued values pasted
+  into the text, a first cell saying re-running needs the instructor repository);
 * ``labs/<lab>/`` -- each lab's stub package, its public checks and ``pytest.ini``;
 * ``labs/<lab>/grader/noinv.py`` -- the static no-inverse check the public rules tests
   import (the same check the grader runs first; its runtime checks are not shipped);
@@ -26,7 +29,7 @@ from pathlib import Path
 from course.labs import LABS
 from course.paths import BUILD, HTML, ROOT
 
-from . import leaks
+from . import leaks, notebooks
 
 RELEASE = BUILD / "release"
 README = Path(__file__).with_name("student_readme.md")
@@ -90,6 +93,7 @@ def assemble(out: Path, site: Path = HTML, root: Path = ROOT) -> Path:
         shutil.rmtree(folder)
     folder.mkdir(parents=True)
     _copy_tree(site, folder / "site")
+    notebooks.make_readable(folder / "site")
     for lab in LABS:
         _copy_tree(root / "labs" / lab.name, folder / "labs" / lab.name)
     for lab in LABS:              # each lab folder self-contained: `pythonpath = .` finds it
