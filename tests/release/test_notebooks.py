@@ -119,3 +119,9 @@ def test_the_pasted_numbers_are_the_ones_the_pages_show(student):
         ours = Counter(p.text for p in pasted if p.kind == "text")
         assert sum(ours.values()) > 0 or "drills" in path.name
         assert ours == shown, f"{page.name}: ours only {ours - shown}, page only {shown - ours}"
+
+
+def test_the_module_example_holds():
+    import doctest
+    result = doctest.testmod(notebooks)
+    assert result.attempted > 0 and result.failed == 0
