@@ -6,8 +6,8 @@ nbgrader's own layout and bookkeeping, with our grader doing the grading:
   holding ``<lab>/`` as ``labs/<lab>/`` is laid out, as ``nbgrader collect`` or
   ``zip_collect`` leaves it), with the ``timestamp.txt`` nbgrader writes there;
 * the reports go to ``autograded/<student>/<assignment>/`` (``results.json``,
-  ``feedback.md``, ``grader.log``, and the ``timestamp.txt`` copied across, as
-  ``nbgrader autograde`` copies it).  A student already autograded is skipped
+  ``feedback.md``, ``grader.log``, and the ``timestamp.txt`` and
+  ``submission_secret.txt`` copied across, as ``nbgrader autograde`` copies them).  A student already autograded is skipped
   unless ``--force`` or unless the submitted timestamp is newer than the
   autograded one -- nbgrader's own rule;
 * the scores go into the course's gradebook (``gradebook.db`` unless
@@ -17,7 +17,7 @@ nbgrader's own layout and bookkeeping, with our grader doing the grading:
 * feedback goes to ``feedback/<student>/<assignment>/`` as
   ``nbgrader generate_feedback`` lays it out: ``<notebook>.html`` (the gradebook's
   pseudo-notebook is ``<lab>_autograder``, so ``<lab>_autograder.html``), the
-  ``timestamp.txt``, and our ``feedback.md``.
+  ``timestamp.txt`` and ``submission_secret.txt``, and our ``feedback.md``.
 
 The course's ``nbgrader_config.py`` is read with nbgrader's own
 ``CourseDirectory``, so a course that changes ``directory_structure``,
@@ -47,6 +47,9 @@ from .pipeline import GraderError, SandboxRefused
 __all__ = ["Submitted", "course_directory", "submitted", "feedback_html", "run_course"]
 
 TIMESTAMP = "timestamp.txt"
+#: nbgrader's bookkeeping files in a submission, carried into autograded/ and feedback/ as
+#: nbgrader carries them (``submission_secret.txt`` is written by ``nbgrader submit``).
+CARRIED = (TIMESTAMP, "submission_secret.txt")
 
 
 @dataclass(frozen=True)
@@ -129,8 +132,9 @@ def _write_feedback(cd, lab: str, assignment: str, sid: str, graded: Path) -> Pa
         results.get("output", "")
     (dest / "feedback.md").write_text(md)
     (dest / f"{notebook_name(lab)}.html").write_text(feedback_html(results, md, sid, assignment))
-    if (graded / TIMESTAMP).is_file():
-        shutil.copy2(graded / TIMESTAMP, dest / TIMESTAMP)
+    for name in CARRIED:
+        if (graded / name).is_file():
+            shutil.copy2(graded / name, dest / name)
     return dest
 
 
@@ -169,8 +173,9 @@ def run_course(opts: BatchOptions, course: Path, assignment: str | None = None) 
                 shutil.rmtree(dest)
             dest.parent.mkdir(parents=True, exist_ok=True)
             shutil.move(str(Path(staging) / sid), dest)
-            if (subs[sid].path / TIMESTAMP).is_file():
-                shutil.copy2(subs[sid].path / TIMESTAMP, dest / TIMESTAMP)
+            for name in CARRIED:
+                if (subs[sid].path / name).is_file():
+                    shutil.copy2(subs[sid].path / name, dest / name)
     graded = {sid: _step(cd, cd.autograded_directory, sid, aid) for sid in subs}
     results = {sid: json.loads((g / "results.json").read_text())
                for sid, g in graded.items() if (g / "results.json").is_file()}

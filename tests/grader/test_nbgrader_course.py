@@ -8,11 +8,14 @@ stub (late, by a known amount) and a partly-wrong package (no ``timestamp.txt``)
 
 from __future__ import annotations
 
+import contextlib
 import csv
+import io
 import json
 import os
 import subprocess
 import sys
+from dataclasses import replace
 from datetime import datetime, timedelta
 from pathlib import Path
 
@@ -39,6 +42,26 @@ def _stamp(folder: Path, when: datetime) -> None:
 def _cli(*args, cwd=ROOT):
     return subprocess.run([sys.executable, "-m", *args], capture_output=True, text=True,
                           cwd=cwd, env=_env(), timeout=900)
+
+
+def _grade_course(root: Path, *extra: str) -> str:
+    """The command line's ``batch --nbgrader-course`` parsed by the grader's own parser and
+    run in this process, with start-up and time limits generous enough for a loaded
+    machine (what is tested here is the course layout, not the limits); its summary line."""
+    from grader.__main__ import parser
+    from grader.batch import BatchOptions
+    from grader.limits import Limits
+    from grader.nbgrader_course import run_course
+
+    args = parser().parse_args(["batch", "--lab", "nis_lab", "--nbgrader-course", str(root),
+                                "--no-progress", *extra])
+    opts = replace(BatchOptions.from_args(args),
+                   limits=Limits(start_seconds=180.0, budget_seconds=300.0, test_seconds=120.0,
+                                 call_seconds=60.0, cpu_seconds=300))
+    out = io.StringIO()
+    with contextlib.redirect_stdout(out):
+        assert run_course(opts, args.nbgrader_course, args.assignment) == 0
+    return out.getvalue()
 
 
 def _export(course: Path) -> dict[str, dict[str, str]]:
@@ -69,11 +92,10 @@ def course(tmp_path_factory):
                                         email=f"{sid}@example.org")
     subs = root / "submitted"
     _stamp(make_submission(subs / "alice" / "nis_lab", base="ref"), ON_TIME)
+    (subs / "alice" / "nis_lab" / "submission_secret.txt").write_text("a-secret")  # submit's
     _stamp(make_submission(subs / "bob" / "nis_lab", base="stub"), LATE)
     make_submission(subs / "carol" / "nis_lab", base="ref", appended=PARTLY_WRONG)
-    r = _cli("grader", "batch", "--lab", "nis_lab", "--nbgrader-course", str(root),
-             "--jobs", "2", "--no-progress")
-    return root, r
+    return root, _grade_course(root, "--jobs", "2")
 
 
 def _results(root: Path, sid: str) -> dict:
@@ -81,9 +103,8 @@ def _results(root: Path, sid: str) -> dict:
 
 
 def test_the_batch_ran(course):
-    root, r = course
-    assert r.returncode == 0, r.stdout + r.stderr
-    assert "3 graded, 0 skipped, 0 grader errors" in r.stdout
+    root, out = course
+    assert "3 graded, 0 skipped, 0 grader errors" in out
     assert not list(root.glob(".grader-*"))                 # the staging folder is gone
 
 
@@ -134,10 +155,13 @@ def test_reports_and_feedback_are_where_nbgrader_keeps_them(course):
         stamp = (root / "submitted" / sid / "nis_lab" / "timestamp.txt").read_text()
         assert (root / "autograded" / sid / "nis_lab" / "timestamp.txt").read_text() == stamp
         assert (root / "feedback" / sid / "nis_lab" / "timestamp.txt").read_text() == stamp
+    assert (root / "feedback" / "alice" / "nis_lab" / "submission_secret.txt").read_text() \
+        == "a-secret"                                          # release_feedback reads it
 
 
 def test_rerun_skips_unless_resubmitted(course):
-    """nbgrader's rule: a graded student is skipped unless the submission is newer."""
+    """nbgrader's rule: a graded student is skipped unless the submission is newer (the
+    first rerun is the real command line; nothing is graded in it)."""
     root, _ = course
     results = {sid: root / "autograded" / sid / "nis_lab" / "results.json" for sid in STUDENTS}
     before = {sid: p.stat().st_mtime_ns for sid, p in results.items()}
@@ -152,10 +176,7 @@ def test_rerun_skips_unless_resubmitted(course):
         p.unlink() if p.is_file() else p.rmdir()
     (bob / "nis_lab").rmdir()
     _stamp(make_submission(bob, base="ref"), LATE + timedelta(hours=1))
-    r = _cli("grader", "batch", "--lab", "nis_lab", "--nbgrader-course", str(root),
-             "--no-progress", "--jobs", "1")
-    assert r.returncode == 0, r.stderr
-    assert "1 graded, 2 skipped" in r.stdout
+    assert "1 graded, 2 skipped, 0 grader errors" in _grade_course(root, "--jobs", "1")
     assert results["alice"].stat().st_mtime_ns == before["alice"]
     rows = _export(root)
     assert float(rows["bob"]["score"]) == pytest.approx(float(rows["alice"]["max_score"]))
