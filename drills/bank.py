@@ -1240,13 +1240,5 @@ assert len(BY_ID) == len(BANK), "duplicate question ids"
 def select(sources=("numbers",), only=None) -> list[Question]:
     """Rows of the given sources, optionally narrowed by ``only`` (ids or id
     prefixes, or source names)."""
-    rows = [q for q in BANK if q.source in sources] if sources else list(BANK)
-    if only:
-        wanted = []
-        for name in only:
-            hits = [q for q in BANK if q.id == name or q.id.startswith(name) or q.source == name]
-            if not hits:
-                raise KeyError(f"no drill row matches {name!r}; see `python -m drills list`")
-            wanted += [q for q in hits if q not in wanted]
-        rows = wanted
-    return rows
+    from .frozen import select_rows
+    return select_rows(BANK, sources, only)

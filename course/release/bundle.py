@@ -9,6 +9,10 @@
 * ``labs/<lab>/`` -- each lab's stub package, its public checks and ``pytest.ini``;
 * ``labs/<lab>/grader/noinv.py`` -- the static no-inverse check the public rules tests
   import (the same check the grader runs first; its runtime checks are not shipped);
+* ``drills/`` and ``pyproject.toml`` -- the drills studio (``pip install ./student``
+  gives ``python -m drills``), its bank frozen into ``drills/answers.json`` by the
+  instructor's tree (:mod:`drills.frozen`): the studio's modules without the live
+  bank and its solves, which need the reference labs;
 * ``README.md`` -- how to work a lab, check it, submit it, and the no-inverse rule.
 
 The bundle is built from an allow-list (never by copying the repository and
@@ -18,6 +22,7 @@ write the zip when it finds anything.
 
 from __future__ import annotations
 
+import json
 import os
 import shutil
 import subprocess
@@ -32,6 +37,34 @@ from course.paths import BUILD, HTML, ROOT
 from . import leaks, notebooks
 
 RELEASE = BUILD / "release"
+#: The drills studio's modules shipped as they are (the bank is replaced by the frozen
+#: one; ``bench`` and ``book`` compute with the reference and build the book's page).
+DRILLS_MODULES = ("__init__.py", "__main__.py", "check.py", "frozen.py", "history.py",
+                  "prompts.py", "sections.py", "session.py")
+PYPROJECT = """\
+[build-system]
+requires = ["setuptools>=61"]
+build-backend = "setuptools.build_meta"
+
+[project]
+name = "course-drills"
+version = "1.0"
+description = "The drills studio of Uncertainty, Least Squares & Robust Costs"
+requires-python = ">=3.10"
+dependencies = ["numpy", "platformdirs"]
+
+[project.optional-dependencies]
+plot = ["matplotlib"]
+
+[project.scripts]
+drills = "drills.__main__:main"
+
+[tool.setuptools]
+packages = ["drills"]
+
+[tool.setuptools.package-data]
+drills = ["answers.json"]
+"""
 README = Path(__file__).with_name("student_readme.md")
 #: Never copied, wherever they appear.
 SKIP_NAMES = {"__pycache__", ".pytest_cache", ".ipynb_checkpoints", ".DS_Store"}
@@ -102,8 +135,22 @@ def assemble(out: Path, site: Path = HTML, root: Path = ROOT) -> Path:
         (public / "__init__.py").write_text(
             '"""The public part of the grader: the static no-inverse check."""\n')
         shutil.copy2(root / "grader" / "noinv.py", public / "noinv.py")
+    _drills(folder / "drills", root)
+    (folder / "pyproject.toml").write_text(PYPROJECT)
     shutil.copy2(README, folder / "README.md")
     return folder
+
+
+def _drills(dst: Path, root: Path) -> None:
+    """The drills studio with its bank frozen (answers computed here, by the live bank)."""
+    from drills import frozen
+
+    dst.mkdir()
+    for name in DRILLS_MODULES:
+        shutil.copy2(root / "drills" / name, dst / name)
+    (dst / "bank.py").write_text(frozen.BANK_SHIM)
+    (dst / frozen.TABLE).write_text(json.dumps(frozen.table(), indent=1, ensure_ascii=False)
+                                    + "\n", encoding="utf-8")
 
 
 def build(out: Path = RELEASE, site: Path = HTML, root: Path = ROOT) -> Bundle:

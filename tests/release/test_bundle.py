@@ -21,7 +21,7 @@ def student(tmp_path_factory):
 
 def test_the_bundle_is_the_allow_list(student):
     top = sorted(p.name for p in student.iterdir())
-    assert top == ["README.md", "labs", "site"]
+    assert top == ["README.md", "drills", "labs", "pyproject.toml", "site"]
     assert sorted(p.name for p in (student / "labs").iterdir()) == sorted(x.name for x in LABS)
     assert not list(student.rglob("__pycache__"))
 
@@ -44,3 +44,44 @@ def test_a_lab_folder_runs_its_public_checks_alone(student, tmp_path, lab):
                           cwd=work, capture_output=True, text=True, timeout=300)
     assert proc.returncode == 0, proc.stdout[-3000:]
     assert " passed" in proc.stdout and "skipped" not in proc.stdout
+
+
+# The reference packages and the course's machinery: what the bundle's studio must not need.
+INSTRUCTOR_ONLY = ("irls_lab", "nis_lab", "wls_lab", "course", "grader", "scipy")
+
+
+def test_pip_install_gives_the_drills_studio_without_the_reference(student, tmp_path):
+    """``pip install ./student`` installs ``drills``; it runs its list and a scripted quiz
+    with every instructor-side package made unimportable, answering from the frozen table."""
+    import json
+
+    from drills import bank
+
+    assert not (student / "drills" / "bench.py").exists()
+    assert (student / "drills" / "bank.py").read_text().count("load_bank") >= 1
+    target = tmp_path / "site-packages"
+    proc = subprocess.run([sys.executable, "-m", "pip", "install", "--quiet", "--no-deps",
+                           "--no-build-isolation", "--no-index", "--target", str(target),
+                           str(student)], capture_output=True, text=True, timeout=600)
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    assert (target / "drills" / "answers.json").is_file()            # the package data
+    lesson = bank.BY_ID["nis-20x"]
+    answer = lesson.show(lesson.item().solution.value)
+    (tmp_path / "answers.txt").write_text(answer + "\n")
+    run = (f"import sys\nfor m in {INSTRUCTOR_ONLY!r}: sys.modules[m] = None\n"
+           f"sys.path.insert(0, {str(target)!r})\n"
+           "import drills.__main__ as m, drills.bank as b\n"
+           "assert b.__file__.startswith(sys.path[0]), b.__file__\n"
+           "m.main(sys.argv[1:])\n")
+    listed = subprocess.run([sys.executable, "-c", run, "list"], capture_output=True,
+                            text=True, cwd=tmp_path, timeout=300)
+    assert listed.returncode == 0, listed.stderr[-3000:]
+    assert [line.split()[0] for line in listed.stdout.splitlines()] == \
+        [q.id for q in bank.BANK]
+    quiz = subprocess.run([sys.executable, "-c", run, "quiz", "--only", "nis-20x", "--answers",
+                           "answers.txt", "--no-save", "--time-limit", "600"],
+                          capture_output=True, text=True, cwd=tmp_path, timeout=300)
+    assert quiz.returncode == 0, quiz.stderr[-3000:]
+    assert f"answer: {answer}" in quiz.stdout and "not right" not in quiz.stdout
+    table = json.loads((student / "drills" / "answers.json").read_text())
+    assert [q["id"] for q in table["questions"]] == [q.id for q in bank.BANK]
