@@ -7,9 +7,9 @@ nbgrader's own layout and bookkeeping, with our grader doing the grading:
   ``zip_collect`` leaves it), with the ``timestamp.txt`` nbgrader writes there;
 * the reports go to ``autograded/<student>/<assignment>/`` (``results.json``,
   ``feedback.md``, ``grader.log``, and the ``timestamp.txt`` and
-  ``submission_secret.txt`` copied across, as ``nbgrader autograde`` copies them).  A student already autograded is skipped
-  unless ``--force`` or unless the submitted timestamp is newer than the
-  autograded one -- nbgrader's own rule;
+  ``submission_secret.txt`` copied across, as ``nbgrader autograde`` copies
+  them).  A student already autograded is skipped unless ``--force`` or unless
+  the submitted timestamp is newer than the autograded one -- nbgrader's own rule;
 * the scores go into the course's gradebook (``gradebook.db`` unless
   ``nbgrader_config.py`` says otherwise) through :mod:`grader.gradebook`, with
   each submission's timestamp, so lateness, the formgrader's totals and
@@ -168,6 +168,8 @@ def run_course(opts: BatchOptions, course: Path, assignment: str | None = None) 
         rows.update(grade_all(todo, replace(opts, out=Path(staging)), progress))
         progress.close()
         for sid in todo:
+            if not (Path(staging) / sid).is_dir():
+                continue            # its job process died: a grader-error row, no reports
             dest = _step(cd, cd.autograded_directory, sid, aid)
             if dest.exists():
                 shutil.rmtree(dest)
