@@ -54,7 +54,9 @@ for m, cells in {1: ("3.841", "1.960", "9.000", "3.000"), 2: ("5.991", "2.448", 
 
 # The lesson's numbers this chapter finds wrong, or whose claims fail; each must carry a reason.
 ERRATA = {"dim3_r95", "dim6_r95", "we8_det_b", "we8_rel_mean", "dbg1_q_not_white",
-          "dbg1_rho_inflates"}
+          "dbg1_rho_inflates",
+          # the numbers drill's rows, judged by the drills bank (the Drills page carries the same)
+          "drill_flops_1515", "drill_nis_window_sd__2"}
 
 
 @pytest.fixture(scope="module")
@@ -214,5 +216,177 @@ def test_the_claims_carry_the_numbers_that_decide_them(ch5):
         assert key in claims and claims[key]["status"] == "holds", key
 
 
+def test_the_chapters_drill_rows_are_the_drills_pages(ch5, ledgers):
+    """The numbers drill's entries here equal the Drills page's, value for value and verdict."""
+    if "drills" not in ledgers:
+        pytest.skip("the Drills page ledger is not built")
+    dr = {e["key"]: e for e in ledgers["drills"]["entries"]}
+    ours = {k: e for k, e in ch5.items() if k.startswith("drill_")}
+    assert len(ours) >= 30, sorted(ours)
+    for key, e in ours.items():
+        other = dr[key[len("drill_"):]]
+        assert e["printed"] == other["printed"], key
+        assert e["computed"] == pytest.approx(other["computed"], rel=1e-12, abs=1e-15), key
+        assert e["status"] == other["status"], key
+
+
 def test_the_execution_time_is_measured(ch5):
     assert ch5["exec_s"]["status"] == "measured" and ch5["exec_s"]["computed"] > 0
+
+
+# -- every number the lesson prints in Chapter 5 is in the ledger ------------------------------
+
+# The number tokens of Chapters 3 and 4, plus one form this chapter uses: a mantissa with its power
+# of ten, "8.827\u00d710\u22124" (the superscript flattened into "10\u22124"), read as one number.
+NUMBER = re.compile(r"(?<![\w.])[-\u2212+]?\d(?:[\d,]*\d)?(?:\.\d+)?"
+                    r"(?:\s?\u00d7\s?10[-\u2212]?\d+)?")
+# Every distinct number token of the lesson's "Chapter 5: The Field Guide" (from its heading to the
+# end of the lesson), read once from the lesson's text (which is not part of the repository) and
+# re-read when the lesson is at hand.
+LESSON_TOKENS = (
+    "0", "0,1", "0.005", "0.0052", "0.01", "0.02", "0.022", "0.04", "0.05", "0.052", "0.0625",
+    "0.0997", "0.1", "0.10", "0.12", "0.125", "0.1465", "0.15", "0.2", "0.20", "0.2025", "0.2224",
+    "0.25", "0.2500", "0.283", "0.29", "0.2991", "0.3", "0.30", "0.3125", "0.40", "0.4225",
+    "0.447", "0.4794", "0.47943", "0.5", "0.52", "0.54", "0.559", "0.6", "0.60", "0.605", "0.6400",
+    "0.6745", "0.75", "0.8", "0.85", "0.854", "0.87758", "0.8776", "0.87762", "0.9", "0.9375",
+    "0.95", "0.99", "1", "1,515", "1,5153", "1,800", "1.0", "1.000", "1.00\u00d710\u22126",
+    "1.2 \u00d7 10\u22127", "1.25\u00d710\u22125", "1.3", "1.345", "1.3486", "1.4826", "1.5",
+    "1.51", "1.52", "1.58", "1.75", "1.781\u00d710\u22126", "1.8139", "1.8188", "1.9208", "1.96",
+    "1.962", "10", "10.0", "100", "1012", "104", "108", "11", "12", "12.59", "12.592", "125", "13",
+    "13.8411", "15", "1503", "16", "17", "18.4", "1805", "1809", "1936", "1960", "1964", "1966",
+    "1981", "1993", "1997", "2", "2,000", "2,2", "2,20000", "2,300", "2.0",
+    "2.0173\u00d710\u22123", "2.2 \u00d7 10\u221216", "2.25", "2.40", "2.4477", "2.448", "2.45",
+    "2.50", "2.5\u00d710\u22123", "2.5\u00d710\u22125", "2.90", "2.900\u00d710\u22123", "2.9957",
+    "20", "20,000", "200", "20000", "2001", "2004", "2009", "2012", "2017", "2019", "202", "2020",
+    "2021", "2022", "2024", "225", "25", "25.9912", "28.6", "28.8", "3", "3.0", "3.00",
+    "3.081\u00d710\u22124", "3.2", "3.5 \u00d7 109", "3.55", "3.8416", "30", "300", "31", "35",
+    "36", "37.8152", "4", "4 \u00d7 102", "4 \u00d7 109", "4.0\u00d710\u22124", "4.79432", "40",
+    "40,000", "400", "4\u00d710\u22124", "5", "5.746\u00d710\u22124", "5.7600", "5.991", "5.9915",
+    "50", "500", "5152", "53", "576", "6", "6,2", "60", "612.5923", "7", "7.2750",
+    "7.806\u00d710\u22127", "70", "71.4", "72", "7503", "8", "8.7758", "8.827\u00d710\u22124",
+    "8.835\u00d710\u22124", "85.4", "9", "9.00", "9.25", "95", "99", "99.73", "\u22120.02803",
+    "\u22120.05", "\u22120.20", "\u22120.45", "\u22120.50", "\u22120.65", "\u22120.80", "\u22122",
+    "\u22124.7943", "\u22128.835\u00d710\u22124",
+)
+
+# Years: of the works the cheat sheet and the reading list cite (Legendre 1805, Gauss 1809, ...).
+YEAR = re.compile(r"(18|19|20)\d\d")
+# Tokens made by the text extraction running adjacent table cells together (each cell is
+# ledgered on its own).
+RUN_TOGETHER = {
+    "13.8411": "dimension table: m = 1 run into its 95 % quantile 3.841 (dim1_c95)",
+    "25.9912": "dimension table: m = 2 run into 5.991 (dim2_c95)",
+    "37.8152": "dimension table: m = 3 run into 7.815 (dim3_c95)",
+    "612.5923": "dimension table: m = 6 run into 12.592 (dim6_c95)",
+    "1.51": "numbers drill: the answer 1.5 run into its arithmetic '1/\u03a6\u207b\u00b9(0.75)' "
+            "(drill_mad_factor)",
+}
+# Powers whose superscript the text lost: '0.022' is 0.02\u00b2.  The power itself is ledgered under
+# the key named, or the base is an input.
+FLATTENED = {
+    "0.022": "0.02\u00b2 = 4.0\u00d710\u207b\u2074, the range variance (we8_Sx_r)",
+    "0.0052": "0.005\u00b2 = 2.5\u00d710\u207b\u2075, the bearing variance (we8_Sx_t)",
+    "0.052": "0.05\u00b2 = 2.5\u00d710\u207b\u00b3, the cross-beam variance (we8_cross_sq)",
+    "0.87762": "0.8776\u00b2 in the range term of \u03a3y[0,0] (we8_t_range)",
+    "4.79432": "4.7943\u00b2 in the bearing term of \u03a3y[0,0] (we8_t_bear)",
+    "0.12": "0.1\u00b2 = 0.01, the weak prior's share (we6_weak_info)",
+    "202": "20\u00b2 = 400, the tight prior's share and the NIS of a 20\u00d7 lie (we6_tight_info)",
+    "0.52": "0.5\u00b2 = 0.25 (we5_u1sq)",
+    "1.52": "1.5\u00b2 = 2.25 (we5_u0sq)",
+    "1.962": "1.96\u00b2 = 3.8416 (a_c196)",
+    "0.54": "0.5\u2074 = w^s = 0.0625 (cs_ws)",
+    "53": "5\u00b3 = 125, the Schur speed-up (B_schur)",
+    "7503": "750\u00b3 over 150\u00b3, the Schur speed-up (B_schur)",
+    "1503": "750\u00b3 over 150\u00b3, the Schur speed-up (B_schur)",
+    "5152": "1,515\u00b2 \u00d7 8 B = 18.4 MB, its '1,' cut off (drill_bytes_slam__1)",
+    "1,5153": "1,515\u00b3 = 3.5\u00d710\u2079 (B_n3)",
+    "104": "\u03ba(H) = 10\u2074, the drill's input",
+    "108": "\u03ba\u00b2 = 10\u2078: eight digits lost (we6_kappa2_digits)",
+    "1012": "eigenvalues 'around 10\u00b9\u00b2': the size of a symptom, not a result",
+}
+NOT_RESULTS = {
+    # inputs the lesson states
+    "0.40": "the observed 40 cm error, an input of the opening and of worked example 9",
+    "40": "the same 40 cm",
+    "17": "a 17\u00b0 bearing, an input (we8_bias_ratio_17deg is its result)",
+    "0.95": "a confidence level, a setting",
+    "0.99": "a confidence level, a setting",
+    "95": "the 95 % level, a setting",
+    "99.73": "the 3\u03c3 level of the dimension table, a setting",
+    "0.02": "the reported 2 cm, and the lidar's range sigma: inputs",
+    "0.005": "the bearing sigma, 5 mrad: an input",
+    "0.04": "an entry of worked example 5's S, (20 cm)\u00b2: the drill's data",
+    "50": "50 Hz, N = 50 and 50 % inliers: inputs",
+    "60": "the 60 m range of the bias example, an input",
+    "200": "200 landmarks, an input",
+    "300": "N = 300 innovations, an input",
+    "500": "500 landmarks, an input",
+    "0.9": "the top of the lesson's '0.6\u20130.9' autocorrelation band, a threshold it states",
+    "99": "'one block owning 99 % of the cost', a threshold it states",
+    # labels and code
+    "7": "a section number (section 7)",
+    "11": "the subscript of \u03a3y,11",
+    "12": "1e-12, the floor in the lesson's IRLS code",
+    "0,1": "the interval [0,1] of the weights, in a code comment",
+    "2,2": "an array shape in a code comment",
+    "6,2": "an array shape in a code comment",
+    "2,300": "an array shape in a code comment",
+    "2,20000": "an array shape in a code comment",
+}
+
+
+def chapter5_text():
+    lines = SEED.read_text(encoding="utf8").splitlines()
+    start = next(i for i, ln in enumerate(lines) if ln.startswith("Chapter 5: The Field"))
+    return "\n".join(lines[start:])
+
+
+def token_value(token):
+    """'1,515' -> 1515.0; '8.827\u00d710\u22124' -> 8.827e-4; '4 \u00d7 109' -> 4e9."""
+    t = token.replace("\u2212", "-").replace(",", "").replace(" ", "")
+    if "\u00d7" in t:
+        mant, power = t.split("\u00d7")
+        return float(mant) * 10.0 ** int(power[2:])
+    return float(t)
+
+
+def test_token_value_reads_the_lessons_notation():
+    assert token_value("8.827\u00d710\u22124") == pytest.approx(8.827e-4, rel=1e-15)
+    assert token_value("4 \u00d7 109") == pytest.approx(4e9, rel=1e-15)
+    assert token_value("\u22121,000") == -1000.0
+
+
+@pytest.mark.skipif(not SEED.exists(), reason="the source lesson is not on this machine")
+def test_the_token_list_is_the_lessons():
+    assert sorted({m.group(0) for m in NUMBER.finditer(chapter5_text())}) == sorted(LESSON_TOKENS)
+
+
+def test_the_exemptions_name_tokens_the_lesson_prints():
+    exempt = set(RUN_TOGETHER) | set(FLATTENED) | set(NOT_RESULTS)
+    assert exempt <= set(LESSON_TOKENS), sorted(exempt - set(LESSON_TOKENS))
+    assert not set(RUN_TOGETHER) & set(FLATTENED) and not set(FLATTENED) & set(NOT_RESULTS)
+
+
+def test_every_number_the_lesson_prints_is_ledgered(ch5):
+    """A token counts as ledgered when some entry's printed value is it; a per-cent entry also
+    covers the same number as a fraction, and the reverse."""
+    printed = [(e["printed_value"], e["unit"]) for e in ch5.values()
+               if e["printed_value"] is not None]
+    exempt = set(RUN_TOGETHER) | set(FLATTENED) | set(NOT_RESULTS)
+    missing = set()
+    for t in set(LESSON_TOKENS) - exempt:
+        if YEAR.fullmatch(t):
+            continue
+        v = abs(token_value(t))
+        if not any(math.isclose(v * f, abs(p), rel_tol=1e-12, abs_tol=1e-15)
+                   for p, unit in printed for f in ((1.0, 0.01, 100.0) if unit == "%" else (1.0,))):
+            missing.add(t)
+    assert not missing, f"lesson numbers with no ledger entry: {sorted(missing, key=token_value)}"
+
+
+def test_no_exempt_token_is_ledgered_after_all(ch5):
+    """An exemption is for a number that is not a result: one the ledger prints is not exempt."""
+    printed = {e["printed_value"] for e in ch5.values() if e["printed_value"] is not None}
+    numbers = {t for t in FLATTENED | NOT_RESULTS if re.fullmatch(r"[^,]*|\d{1,3}(,\d{3})+", t)}
+    wrongly = {t for t in numbers if token_value(t) in printed}
+    assert not wrongly, sorted(wrongly)
