@@ -1,13 +1,30 @@
 """The static half of the no-inverse rule: read the submission's AST.
 
-Flags, as *violations*: any reference (a call, an alias, an import) to
-``numpy.linalg.inv``/``pinv``, ``scipy.linalg.inv``/``pinv``/``pinvh`` under
-any import alias or assignment alias; ``.I`` on an ``np.matrix``;
-``** -1`` on an ``np.matrix``; ``matrix_power(A, -k)``.  Flags for *review*
-(no penalty, a person should look): dynamic attribute access and dynamic code
-(``getattr`` with a computed name, ``importlib``, ``__import__``,
-``eval``/``exec``/``compile``, ``__dict__``/``vars`` on a module).  Parsing
-only -- nothing of the submission runs here.
+Flags, as *violations* (they cost the inverse penalty): any reference (a call,
+an alias, an import, a dotted string such as ``attrgetter("linalg.inv")``) to
+``inv``/``pinv``/``pinvh``/``tensorinv`` of ``numpy.linalg`` or
+``scipy.linalg`` or a private module under them; ``.I`` or ``** -1`` on an
+``np.matrix``; ``matrix_power(A, -k)``; LAPACK's inverse routines
+(``getri``, ``potri``, ``trtri``, ... by attribute, import or name string, as
+``get_lapack_funcs`` takes them); an inverse assembled from a factorisation
+(``V @ diag(1/w) @ V.T`` from ``eigh``, ``eig`` or ``svd``: a matrix product
+of the factors alone with a reciprocal in it); and a solve (``solve``,
+``lstsq``, ``solve_triangular``, ``cho_solve``, ``lu_solve``) whose
+right-hand side is ``eye(n)``/``identity(n)`` -- unless the solve sits in a
+function whose documented output is a covariance
+(:data:`~grader.sandbox.spy.COVARIANCE_OUTPUTS`) or in a helper only those
+call, where that inverse is the answer.
+
+Flags for *review* (no penalty by itself; an instructor looks): dynamic
+attribute access and dynamic code (``getattr`` with a computed name,
+``operator.attrgetter`` of a computed name, ``importlib``, ``__import__``,
+``eval``/``exec``/``compile``, ``__dict__``/``vars`` on a module); private
+linalg modules (``_umath_linalg``, ``_flapack``, ...); and every route to the
+grader's own machinery inside the sandbox -- ``sys.modules``, frames,
+closures and code objects (``__closure__``, ``cell_contents``,
+``__wrapped__``, ``__globals__``, ``f_back``, ...), ``gc``, ``ctypes`` and
+imports of ``grader``.  Parsing only -- nothing of the submission runs here;
+the run-time half is the worker's spy (:mod:`grader.sandbox.spy`).
 
 The same checker judges the public rules check a student runs
 (``labs/<lab>/tests/test_<lab>_rules.py``, through :func:`check_package`)
@@ -18,10 +35,28 @@ the two always agree.
 from __future__ import annotations
 
 import ast
+import re
 from dataclasses import dataclass, field
 from pathlib import Path
 
-BANNED = {"inv", "pinv", "pinvh"}
+from .sandbox.spy import COVARIANCE_OUTPUTS
+
+BANNED = {"inv", "pinv", "pinvh", "tensorinv"}
+#: LAPACK's inverse routines, with or without their type prefix
+LAPACK_INVERSE = re.compile(r"^[sdcz]?(getri|potri|trtri|sytri|hetri|pptri)$")
+#: private modules under numpy.linalg / scipy.linalg that hold raw inverse routines
+PRIVATE_LINALG = ("_umath_linalg", "_flapack", "_clapack", "_batched_linalg", "cython_lapack",
+                  "_linalg")
+SOLVES = {"solve", "lstsq", "solve_triangular", "cho_solve", "lu_solve"}
+IDENTITY_MAKERS = {"eye", "identity"}
+FACTORISATIONS = {"eigh", "eig", "svd"}
+#: attributes that reach into functions, frames and closures (the spy's wrappers)
+INTROSPECTION = {"__closure__", "cell_contents", "__wrapped__", "__code__", "__globals__",
+                 "__builtins__", "__kwdefaults__", "__defaults__", "f_back", "f_locals",
+                 "f_globals", "gi_frame", "tb_frame", "__self__"}
+#: modules whose import is a route to the grader's machinery
+MACHINERY = {"gc", "ctypes", "cffi", "grader", "sandbox", "_ctypes"}
+SYS_MACHINERY = {"modules", "_getframe", "meta_path", "settrace", "setprofile", "path_hooks"}
 LIB_ROOTS = ("numpy", "scipy")
 MATRIX_MAKERS = {"numpy.matrix", "numpy.asmatrix", "numpy.mat", "numpy.matlib.matrix"}
 DYNAMIC_CALLS = {"getattr", "__import__", "eval", "exec", "compile", "vars", "globals",
@@ -45,19 +80,67 @@ class NoInvReport:
     unparsable: list[str] = field(default_factory=list)
 
 
+@dataclass
+class _Pending:
+    """An identity right-hand side, judged once every file's call graph is known."""
+
+    finding: Finding
+    function: str | None                   # the enclosing function, None at module level
+
+
+@dataclass
+class _Graph:
+    """Calls between the submission's functions, by name, across all its files."""
+
+    calls: dict[str | None, set[str]] = field(default_factory=dict)
+    pending: list[_Pending] = field(default_factory=list)
+
+    def reachable(self, roots: frozenset[str]) -> set[str]:
+        seen, todo = set(roots), list(roots)
+        while todo:
+            for callee in self.calls.get(todo.pop(), ()):
+                if callee not in seen:
+                    seen.add(callee)
+                    todo.append(callee)
+        return seen
+
+
+def _lib(qual: str | None) -> list[str]:
+    """The parts of a qualified name under numpy/scipy, else []."""
+    parts = (qual or "").split(".")
+    return parts if parts[0] in LIB_ROOTS else []
+
+
 def _banned_name(qual: str | None) -> bool:
-    if not qual:
-        return False
-    parts = qual.split(".")
-    return parts[0] in LIB_ROOTS and parts[-1] in BANNED and "linalg" in parts[:-1]
+    parts = _lib(qual)
+    return bool(parts) and parts[-1] in BANNED and any("linalg" in p for p in parts[:-1])
+
+
+def _lapack_name(qual: str | None) -> bool:
+    parts = _lib(qual)
+    return len(parts) > 1 and bool(LAPACK_INVERSE.match(parts[-1]))
+
+
+def _private_module(qual: str | None) -> str | None:
+    parts = _lib(qual)
+    hit = [p for p in parts if p in PRIVATE_LINALG]
+    return ".".join(parts[:parts.index(hit[0]) + 1]) if hit else None
+
+
+DOTTED = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*(\.[A-Za-z_][A-Za-z0-9_]*)*$")
 
 
 class _Visitor(ast.NodeVisitor):
-    def __init__(self, path: str, report: NoInvReport) -> None:
+    def __init__(self, path: str, report: NoInvReport, graph: _Graph | None = None) -> None:
         self.path = path
         self.report = report
+        self.graph = graph if graph is not None else _Graph()
         self.alias: dict[str, str] = {}        # local name -> qualified name
         self.matrices: set[str] = set()        # names bound to an np.matrix
+        self.eyes: set[str] = set()            # names bound to eye(n) / identity(n)
+        self.factors: set[str] = set()         # names bound to the outputs of eigh/eig/svd
+        self.functions: list[str] = []         # the enclosing function definitions
+        self.assembled: set[int] = set()       # lines already flagged as an assembled inverse
 
     # name resolution ---------------------------------------------------------
     def qual(self, node: ast.AST) -> str | None:
@@ -74,6 +157,30 @@ class _Visitor(ast.NodeVisitor):
     def review(self, node: ast.AST, what: str) -> None:
         self.report.review.append(Finding(self.path, getattr(node, "lineno", 0), what))
 
+    def _machinery_import(self, node: ast.AST, name: str) -> None:
+        if name.split(".")[0] in MACHINERY:
+            self.review(node, f"imports {name} (a route to the grader's own machinery)")
+        if name.split(".")[0] == "sys" and name.split(".")[-1] in SYS_MACHINERY:
+            self.review(node, f"imports {name} (a route to the grader's own machinery)")
+        if (priv := _private_module(name)) is not None:
+            self.review(node, f"imports the private module {priv}")
+        if _lapack_name(name):
+            self.flag(node, f"imports the LAPACK inverse routine {name}")
+
+    # functions: the call graph that decides where an identity right-hand side is allowed
+    def visit_FunctionDef(self, node: ast.FunctionDef | ast.AsyncFunctionDef) -> None:
+        self.functions.append(node.name)
+        try:
+            self.generic_visit(node)
+        finally:
+            self.functions.pop()
+
+    visit_AsyncFunctionDef = visit_FunctionDef      # type: ignore[assignment]
+
+    @property
+    def function(self) -> str | None:
+        return self.functions[-1] if self.functions else None
+
     # imports -----------------------------------------------------------------
     def visit_Import(self, node: ast.Import) -> None:
         for a in node.names:
@@ -86,6 +193,7 @@ class _Visitor(ast.NodeVisitor):
                 self.review(node, f"imports {a.name} (dynamic imports)")
             if _banned_name(a.name):
                 self.flag(node, f"imports {a.name}")
+            self._machinery_import(node, a.name)
         self.generic_visit(node)
 
     def visit_ImportFrom(self, node: ast.ImportFrom) -> None:
@@ -93,6 +201,7 @@ class _Visitor(ast.NodeVisitor):
         if node.level:                        # relative import: the student's own code
             self.generic_visit(node)
             return
+        self._machinery_import(node, mod)
         for a in node.names:
             local = a.asname or a.name
             if a.name == "*":
@@ -105,6 +214,10 @@ class _Visitor(ast.NodeVisitor):
             self.alias[local] = q
             if _banned_name(q):
                 self.flag(node, f"imports {q}")
+            elif _lapack_name(q):
+                self.flag(node, f"imports the LAPACK inverse routine {q}")
+            elif mod.split(".")[0] in ("sys", *MACHINERY) or _private_module(q):
+                self._machinery_import(node, q)
             if mod.split(".")[0] == "importlib" or a.name == "import_module":
                 self.review(node, f"imports {q} (dynamic imports)")
         self.generic_visit(node)
@@ -113,13 +226,24 @@ class _Visitor(ast.NodeVisitor):
     def visit_Assign(self, node: ast.Assign) -> None:
         q = self.qual(node.value)
         is_matrix = self._is_matrix(node.value)
+        is_eye = self._is_eye(node.value)
+        factorised = (isinstance(node.value, ast.Call)
+                      and _lib(self.qual(node.value.func))[-1:] in ([f] for f in FACTORISATIONS))
         for t in node.targets:
             if isinstance(t, ast.Name):
                 if q:
                     self.alias[t.id] = q
                 if is_matrix:
                     self.matrices.add(t.id)
+                (self.eyes.add if is_eye else self.eyes.discard)(t.id)
+            elif isinstance(t, (ast.Tuple, ast.List)) and factorised:
+                self.factors.update(e.id for e in t.elts if isinstance(e, ast.Name))
         self.generic_visit(node)
+
+    def _is_eye(self, node: ast.AST) -> bool:
+        if isinstance(node, ast.Call):
+            return _lib(self.qual(node.func))[-1:] in (["eye"], ["identity"])
+        return isinstance(node, ast.Name) and node.id in self.eyes
 
     def _is_matrix(self, node: ast.AST) -> bool:
         if isinstance(node, ast.Call) and self.qual(node.func) in MATRIX_MAKERS:
@@ -131,6 +255,15 @@ class _Visitor(ast.NodeVisitor):
         q = self.qual(node)
         if _banned_name(q):
             self.flag(node, f"uses {q}")
+        elif _lapack_name(q):
+            self.flag(node, f"uses the LAPACK inverse routine {q}")
+        elif node.attr in INTROSPECTION:
+            self.review(node, f"reads .{node.attr} (looks inside functions, frames or "
+                        "closures, where the grader's spy lives)")
+        elif q and q.split(".")[0] == "sys" and node.attr in SYS_MACHINERY:
+            self.review(node, f"uses {q} (a route to the grader's own machinery)")
+        elif (priv := _private_module(q)) is not None and priv == q:
+            self.review(node, f"uses the private module {priv}")
         elif node.attr == "I" and self._is_matrix(node.value):
             self.flag(node, "np.matrix(...).I (matrix inverse)")
         elif node.attr == "__dict__" and (self.qual(node.value) or "").split(".")[0] in LIB_ROOTS:
@@ -145,13 +278,62 @@ class _Visitor(ast.NodeVisitor):
     def visit_BinOp(self, node: ast.BinOp) -> None:
         if isinstance(node.op, ast.Pow) and self._is_matrix(node.left) and _negative(node.right):
             self.flag(node, "np.matrix ** -1 (matrix inverse)")
+        if isinstance(node.op, ast.MatMult):
+            self._assembled_inverse(node)
         self.generic_visit(node)
+
+    def visit_Constant(self, node: ast.Constant) -> None:
+        """Names in strings: ``attrgetter("linalg.inv")``, ``get_lapack_funcs(("getri",))``."""
+        text = node.value
+        if isinstance(text, str) and len(text) < 200 and DOTTED.match(text):
+            parts = text.split(".")
+            if len(parts) > 1 and parts[-1] in BANNED and any("linalg" in p for p in parts):
+                self.flag(node, f"names an inverse in a string: {text!r}")
+            elif LAPACK_INVERSE.match(parts[-1]):
+                self.flag(node, f"names the LAPACK inverse routine {parts[-1]!r}")
+            elif any(p in PRIVATE_LINALG for p in parts) and len(parts) > 1 \
+                    or parts[0] in ("_umath_linalg", "_flapack", "_batched_linalg"):
+                self.review(node, f"names a private linalg module in a string: {text!r}")
+            elif parts[0] == "grader" or parts[-1] in INTROSPECTION:
+                self.review(node, f"names the grader's machinery in a string: {text!r}")
+
+    def _assembled_inverse(self, node: ast.BinOp) -> None:
+        """``V @ diag(1 / w) @ V.T``: a product of a factorisation's outputs and nothing
+        else, with a reciprocal in it, is that matrix's inverse."""
+        if not self.factors or node.lineno in self.assembled:
+            return
+        names, reciprocal = set(), False
+        for sub in ast.walk(node):
+            if isinstance(sub, ast.Name) and isinstance(sub.ctx, ast.Load):
+                if not _lib(self.alias.get(sub.id)):
+                    names.add(sub.id)
+            elif isinstance(sub, ast.BinOp) and (isinstance(sub.op, ast.Div) or (
+                    isinstance(sub.op, ast.Pow) and _negative(sub.right))):
+                reciprocal = True
+            elif isinstance(sub, ast.Call) and _lib(self.qual(sub.func))[-1:] == ["reciprocal"]:
+                reciprocal = True
+        if reciprocal and names and names <= self.factors:
+            self.assembled.add(node.lineno)
+            self.flag(node, "an inverse assembled from a factorisation "
+                      f"({' @ '.join(sorted(names))} with a reciprocal)")
 
     def visit_Call(self, node: ast.Call) -> None:
         fq = self.qual(node.func)
         fname = node.func.id if isinstance(node.func, ast.Name) else None
+        callee = fname or (node.func.attr if isinstance(node.func, ast.Attribute) else None)
+        if callee:
+            self.graph.calls.setdefault(self.function, set()).add(callee)
         if fq and fq.endswith("matrix_power") and len(node.args) >= 2 and _negative(node.args[1]):
             self.flag(node, "matrix_power with a negative exponent (an inverse)")
+        if _lib(fq)[-1:] in ([s] for s in SOLVES):
+            rhs = node.args[1:] + [k.value for k in node.keywords if k.arg in ("b", "B")]
+            if any(self._is_eye(a) for a in rhs):
+                self.graph.pending.append(_Pending(Finding(
+                    self.path, node.lineno, f"{fq.split('.')[-1]}(..., identity) "
+                    "(solving against the identity is an inverse)"), self.function))
+        if fq in ("operator.attrgetter", "operator.methodcaller") and not all(
+                isinstance(a, ast.Constant) for a in node.args):
+            self.review(node, f"dynamic access: {fq}(...) of a computed name")
         if fname in DYNAMIC_CALLS or (fq or "").endswith("import_module"):
             target = fname or fq
             if fname == "getattr" and len(node.args) >= 2:
@@ -160,6 +342,9 @@ class _Visitor(ast.NodeVisitor):
                     base = self.qual(node.args[0])
                     if name.value in BANNED and (base is None or base.split(".")[0] in LIB_ROOTS):
                         self.flag(node, f"getattr(..., {name.value!r})")
+                    elif name.value in INTROSPECTION:
+                        self.review(node, f"getattr(..., {name.value!r}) (looks inside "
+                                    "functions, frames or closures)")
                     self.generic_visit(node)
                     return
             if fname not in ("locals", "globals", "vars") or node.args:
@@ -178,6 +363,7 @@ def _negative(node: ast.AST) -> bool:
 def check_sources(sources: dict[str, str]) -> NoInvReport:
     """Check ``{path: source text}``; every file is parsed, none is run."""
     report = NoInvReport()
+    graph = _Graph()
     for path, text in sorted(sources.items()):
         try:
             tree = ast.parse(text, filename=path)
@@ -185,9 +371,12 @@ def check_sources(sources: dict[str, str]) -> NoInvReport:
             report.unparsable.append(path)
             continue
         try:
-            _Visitor(path, report).visit(tree)
+            _Visitor(path, report, graph).visit(tree)
         except RecursionError:
             report.unparsable.append(path)
+    allowed = graph.reachable(COVARIANCE_OUTPUTS)
+    report.violations += [p.finding for p in graph.pending if p.function not in allowed]
+    report.violations.sort(key=lambda f: (f.path, f.line))
     return report
 
 

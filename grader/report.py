@@ -30,34 +30,67 @@ def _clip(text: str, limit: int = OUTPUT_LIMIT) -> str:
     return text[:limit] + f"\n[... truncated, {len(text) - limit} more characters]\n"
 
 
+#: what the worker's spy counts, in the student's words (see grader.sandbox.spy)
+SPY_COUNTS = ("inv/pinv (also reached through a private module, a thread or an unwrapped "
+              "function), a LAPACK inverse routine (getri, potri, trtri), or a solve whose "
+              "right-hand side is the identity matrix outside a function that returns a "
+              "covariance")
+PENALTY_HEAD = ("Costs the inverse penalty ({penalty:g} points, taken once; this rule costs "
+                "{penalty:g} points whatever the number of findings). Solve with a "
+                "factorisation instead (Cholesky or QR, then triangular solves):")
+NO_CHARGE = "  (nothing is taken: the rest of the submission scored 0)"
+REVIEW_HEAD = ("Flagged for review: no points are taken for these; an instructor will look "
+               "at them, because they are ways to hide an inverse or to reach the grader:")
+TAMPERED = ("the grader's inverse counter inside the sandbox was changed or bypassed while "
+            "your code ran")
+
+
 def rules_line(rep: NoInvReport, spy_calls: int, penalty: float, charge: bool) -> dict[str, Any]:
     """The results line of the no-inverse rule: ``-penalty`` when an inverse was found and
-    ``charge`` (there is something to take it from), else 0; review flags cost nothing."""
+    ``charge`` (there is something to take it from), else 0; review flags cost nothing.
+
+    ``spy_calls`` is the worker's count as :func:`grader.sandbox.spy.decode` reads it: the
+    inverses it saw, plus the mark of a spy that was tampered with (a review flag).  Each
+    finding is listed under what it does -- the penalty or a review -- in the output and,
+    for programs, in ``extra_data`` (``{"penalty": [...], "review": [...]}``)."""
+    from .sandbox.spy import decode
+
+    calls, tampered = decode(spy_calls)
     found = [str(f) for f in rep.violations]
-    if spy_calls:
-        found.append(f"the worker saw {spy_calls} call(s) to an inverse from your code")
+    if calls:
+        found.append(f"while your code ran, the worker saw {calls} computation(s) of an "
+                     f"inverse: {SPY_COUNTS}")
+    review = [str(f) for f in rep.review] + ([TAMPERED] if tampered else [])
     failed = bool(found) and charge
     lines = []
     if found:
-        lines.append(f"Explicit inverses found (solve with a factorisation instead; "
-                     f"this rule costs {penalty:g} points):")
-        lines += [f"  {x}" for x in found[:LISTED]]
-    if rep.review:
-        lines.append("Flagged for review by an instructor (no penalty by itself):")
-        lines += [f"  {x}" for x in rep.review[:LISTED]]
+        lines.append(PENALTY_HEAD.format(penalty=penalty))
+        lines += [f"  [penalty] {x}" for x in found[:LISTED]]
+        if len(found) > LISTED:
+            lines.append(f"  ... and {len(found) - LISTED} more")
+        if not charge:
+            lines.append(NO_CHARGE)
+    if review:
+        lines.append(REVIEW_HEAD)
+        lines += [f"  [review, no penalty] {x}" for x in review[:LISTED]]
+        if len(review) > LISTED:
+            lines.append(f"  ... and {len(review) - LISTED} more")
     if rep.unparsable:
-        lines.append("Files that could not be parsed: " + ", ".join(rep.unparsable))
+        lines.append("Files that could not be parsed (read by nobody; no penalty): "
+                     + ", ".join(rep.unparsable))
     if not lines:
         lines.append("No explicit inverse found.")
     return {
-        "name": "No-inverse rule: no inv/pinv/pinvh, no np.matrix .I or ** -1",
+        "name": "No-inverse rule: no inv/pinv/pinvh, no np.matrix .I or ** -1, no LAPACK "
+                "inverse, no solve against the identity",
         "score": -penalty if failed else 0.0,
         "max_score": 0.0,
         "status": "failed" if failed else "passed",
         "output": "\n".join(lines),
         "output_format": "text",
         "visibility": "visible",
-        "tags": ["rule", "no-inv"] + (["review"] if rep.review else []),
+        "tags": ["rule", "no-inv"] + (["review"] if review else []),
+        "extra_data": {"penalty": found, "review": review, "charged": failed},
     }
 
 
@@ -124,7 +157,7 @@ def feedback_markdown(lab: str, results: dict[str, Any]) -> str:
         for t in rows:
             mark = "PASS" if t["status"] == "passed" else "FAIL"
             lines.append(f"- **{mark}** {t['name']} ({t['score']:g}/{t['max_score']:g})")
-            if t.get("output") and t["status"] != "passed":
+            if t.get("output") and (t["status"] != "passed" or "review" in t.get("tags", [])):
                 for ln in t["output"].strip().splitlines()[:20]:
                     lines.append(f"  > {ln.replace('```', chr(39) * 3)}")
         lines.append("")
