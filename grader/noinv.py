@@ -13,7 +13,7 @@ of the factors alone with a reciprocal in it); and a solve (``solve``,
 right-hand side is ``eye(n)``/``identity(n)`` -- unless the solve sits in a
 function whose documented output is a covariance
 (:data:`~grader.sandbox.spy.COVARIANCE_OUTPUTS`) or in a helper only those
-call, where that inverse is the answer.
+call (by name, across the submission's files), where that inverse is the answer.
 
 Flags for *review* (no penalty by itself; an instructor looks): dynamic
 attribute access and dynamic code (``getattr`` with a computed name,
@@ -95,11 +95,19 @@ class _Graph:
     calls: dict[str | None, set[str]] = field(default_factory=dict)
     pending: list[_Pending] = field(default_factory=list)
 
-    def reachable(self, roots: frozenset[str]) -> set[str]:
+    def charged(self, allowed: frozenset[str]) -> set[str | None]:
+        """Where an identity right-hand side is an inverse: module level, every public
+        function outside ``allowed``, and whatever those call, not passing through
+        ``allowed`` (a helper only covariance outputs call is theirs)."""
+        roots: set[str | None] = {None} | {f for f in self.calls if f is not None
+                                           and not f.startswith("_") and f not in allowed}
+        roots |= {p.function for p in self.pending
+                  if p.function and not p.function.startswith("_")
+                  and p.function not in allowed}
         seen, todo = set(roots), list(roots)
         while todo:
             for callee in self.calls.get(todo.pop(), ()):
-                if callee not in seen:
+                if callee not in seen and callee not in allowed:
                     seen.add(callee)
                     todo.append(callee)
         return seen
@@ -374,8 +382,8 @@ def check_sources(sources: dict[str, str]) -> NoInvReport:
             _Visitor(path, report, graph).visit(tree)
         except RecursionError:
             report.unparsable.append(path)
-    allowed = graph.reachable(COVARIANCE_OUTPUTS)
-    report.violations += [p.finding for p in graph.pending if p.function not in allowed]
+    charged = graph.charged(COVARIANCE_OUTPUTS)
+    report.violations += [p.finding for p in graph.pending if p.function in charged]
     report.violations.sort(key=lambda f: (f.path, f.line))
     return report
 

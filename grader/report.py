@@ -35,9 +35,9 @@ SPY_COUNTS = ("inv/pinv (also reached through a private module, a thread or an u
               "function), a LAPACK inverse routine (getri, potri, trtri), or a solve whose "
               "right-hand side is the identity matrix outside a function that returns a "
               "covariance")
-PENALTY_HEAD = ("Costs the inverse penalty ({penalty:g} points, taken once; this rule costs "
-                "{penalty:g} points whatever the number of findings). Solve with a "
-                "factorisation instead (Cholesky or QR, then triangular solves):")
+PENALTY_HEAD = ("Costs the inverse penalty: this rule costs {penalty:g} points, taken once "
+                "however many findings there are. Solve with a factorisation instead "
+                "(Cholesky or QR, then triangular solves):")
 NO_CHARGE = "  (nothing is taken: the rest of the submission scored 0)"
 REVIEW_HEAD = ("Flagged for review: no points are taken for these; an instructor will look "
                "at them, because they are ways to hide an inverse or to reach the grader:")

@@ -176,10 +176,10 @@ def _wrap(fn: Callable[..., Any], kind: str) -> Callable[..., Any]:
             return fn(*a, **k)                       # the library's own call inside a wrapper
         local.depth = depth + 1
         try:
-            student, called = _from_student(caller, state["sub_root"])
-            if student and (not solver or (_identity_rhs(a, k)
-                                           and called not in COVARIANCE_OUTPUTS)):
-                next(counter)
+            if not solver or _identity_rhs(a, k):     # the cheap test first: most solves
+                student, called = _from_student(caller, state["sub_root"])
+                if student and (not solver or called not in COVARIANCE_OUTPUTS):
+                    next(counter)
             return fn(*a, **k)
         finally:
             local.depth = depth

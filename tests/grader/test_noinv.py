@@ -123,3 +123,134 @@ def test_public_and_hidden_rules_agree_on_a_real_inverse(tmp_path):
     assert hidden.violations
     for finding in hidden.violations:                   # the same lines, named the same way
         assert str(finding) in out
+
+
+# --------------------------------------------------------------------------
+# issue 11: the second red team's evasions, and the correct code beside them
+# --------------------------------------------------------------------------
+
+EVASIONS = {
+    "solve against eye": "import numpy as np\ndef nis(y, S):\n"
+                         "    return y @ np.linalg.solve(S, np.eye(len(S))) @ y\n",
+    "lstsq against a named identity": "import numpy as np\ndef nis(y, S):\n"
+                                      "    I = np.identity(len(S))\n"
+                                      "    return y @ np.linalg.lstsq(S, I)[0] @ y\n",
+    "cho_solve against eye": "import numpy as np\nfrom scipy.linalg import cho_factor, "
+                             "cho_solve\ndef nees(e, P):\n"
+                             "    return e @ cho_solve(cho_factor(P), b=np.eye(2)) @ e\n",
+    "identity solve in a helper of nis": (
+        "import numpy as np\nimport scipy.linalg as sla\n"
+        "def _inv(L):\n    return sla.solve_triangular(L, np.eye(len(L)), lower=True)\n"
+        "def nis(y, S):\n    Li = _inv(np.linalg.cholesky(S))\n    return y @ Li.T @ Li @ y\n"),
+    "identity solve at module level": "import numpy as np\nA = np.linalg.solve(S, np.eye(3))\n",
+    "lapack attribute": "from scipy.linalg import lapack\nout = lapack.dgetri(lu, piv)\n",
+    "lapack import": "from scipy.linalg.lapack import dpotri\n",
+    "get_lapack_funcs string": "import scipy.linalg as sla\n"
+                               "f, = sla.get_lapack_funcs(('trtri',), (A,))\n",
+    "eigh assembled": "import numpy as np\nw, V = np.linalg.eigh(S)\n"
+                      "Si = V @ np.diag(1.0 / w) @ V.T\n",
+    "eigh by division": "import numpy as np\nw, V = np.linalg.eigh(S)\nSi = (V / w) @ V.T\n",
+    "svd pseudo-inverse": "import numpy as np\nU, s, Vt = np.linalg.svd(A)\n"
+                          "Ai = Vt.T @ np.diag(s ** -1) @ U.T\n",
+    "attrgetter string": "import operator\nimport numpy as np\n"
+                         "f = operator.attrgetter('linalg._umath_linalg.inv')(np)\n",
+    "private attribute": "import numpy as np\nf = np.linalg._umath_linalg.inv\n",
+    "tensorinv": "import numpy as np\nx = np.linalg.tensorinv(A, ind=1)\n",
+}
+ROUTES = {
+    "closure": "import numpy as np\nf = np.linalg.solve.__closure__[0].cell_contents\n",
+    "getattr closure": "g = getattr(f, '__closure__')\n",
+    "sys.modules": "import sys\nspy = sys.modules['grader.sandbox.spy']\n",
+    "from sys import modules": "from sys import modules\n",
+    "grader import": "from grader.sandbox import spy\n",
+    "gc": "import gc\nobjs = gc.get_objects()\n",
+    "ctypes": "import ctypes\n",
+    "frames": "import sys\nf = sys._getframe(1).f_back\n",
+    "private module import": "from numpy.linalg import _umath_linalg\n",
+    "computed attrgetter": "import operator\nimport numpy as np\n"
+                           "f = operator.attrgetter('linalg.' + 'i' + 'nv')(np)\n",
+    "private module by string": "import importlib\nm = importlib.import_module("
+                                "'numpy.linalg._umath_linalg')\n",
+}
+CORRECT = {
+    "identity solve inside wls (a covariance output)": (
+        "import numpy as np\nimport scipy.linalg as sla\n"
+        "def wls(H, z):\n    L = np.linalg.cholesky(H.T @ H)\n"
+        "    Li = sla.solve_triangular(L, np.eye(len(L)), lower=True)\n"
+        "    return Li.T @ Li @ (H.T @ z), Li.T @ Li\n"),
+    "identity solve in a helper only covariance outputs call": (
+        "import numpy as np\nimport scipy.linalg as sla\n"
+        "def _cov(R):\n    Ri = sla.solve_triangular(R, np.eye(R.shape[1]))\n"
+        "    return Ri @ Ri.T\n"
+        "def _fit(A, b):\n    R = np.linalg.qr(A, mode='r')\n    return _cov(R)\n"
+        "def wls_sqrt(H, z, sigma):\n    return _fit(H / sigma, z / sigma)\n"
+        "def kalman_update(x, P, z, H, R):\n    return x, _cov(np.linalg.cholesky(P).T)\n"),
+    "eigh as a solve": "import numpy as np\ndef nis(y, S):\n    w, V = np.linalg.eigh(S)\n"
+                       "    u = V.T @ y\n    return float(u @ (u / w))\n",
+    "eigh solve in one line": "import numpy as np\nw, V = np.linalg.eigh(S)\n"
+                              "x = V @ ((V.T @ b) / w)\n",
+    "svd least squares": "import numpy as np\nU, s, Vt = np.linalg.svd(A, full_matrices=False)\n"
+                         "x = Vt.T @ ((U.T @ b) / s)\n",
+    "eigh reconstruction": "import numpy as np\nw, V = np.linalg.eigh(S)\n"
+                           "S2 = V @ np.diag(w) @ V.T\n",
+    "weights on a diagonal": "import numpy as np\nW = np.diag(1.0 / sigma ** 2)\nx = H.T @ W @ H\n",
+    "eye in a Joseph form": "import numpy as np\nA = np.eye(n) - K @ H\nP2 = A @ P @ A.T\n",
+    "solve(assume_a='pos') into a local named inv": (
+        "import scipy.linalg as sla\ndef f(S, b):\n    inv = sla.solve(S, b, assume_a='pos')\n"
+        "    return inv\n"),
+    "cho_solve with a matrix right-hand side": (
+        "from scipy.linalg import cho_factor, cho_solve\nK = cho_solve(cho_factor(S), H @ P).T\n"),
+    "threads": "from concurrent.futures import ThreadPoolExecutor\n",
+    "the words in a docstring": '"""Never call inv or getri here; no _umath_linalg."""\n',
+}
+
+
+@pytest.mark.parametrize("name", sorted(EVASIONS))
+def test_checker_charges_each_evasion(name):
+    rep = check_sources({"pkg/__init__.py": EVASIONS[name]})
+    assert rep.violations, f"missed: {name}"
+
+
+@pytest.mark.parametrize("name", sorted(ROUTES))
+def test_checker_flags_each_route_to_the_spy_for_review(name):
+    rep = check_sources({"pkg/__init__.py": ROUTES[name]})
+    assert rep.review, f"not flagged: {name}"
+    assert not rep.violations, [str(f) for f in rep.violations]
+
+
+@pytest.mark.parametrize("name", sorted(CORRECT))
+def test_checker_passes_correct_code_beside_the_evasions(name):
+    rep = check_sources({"pkg/__init__.py": CORRECT[name]})
+    assert not rep.violations and not rep.review, \
+        [str(f) for f in rep.violations + rep.review]
+
+
+def test_identity_helper_called_from_a_non_covariance_function_is_charged():
+    """The same helper, called from wls only: allowed; called from nis as well: charged."""
+    helper = CORRECT["identity solve in a helper only covariance outputs call"]
+    assert not check_sources({"p/a.py": helper}).violations
+    rep = check_sources({"p/a.py": helper, "p/b.py": "def nis(y, S):\n    return _cov(S)\n"})
+    assert [f.line for f in rep.violations] == [4] and "identity" in rep.violations[0].what
+
+
+def test_fairness_corpus_and_references_are_clean_statically():
+    """Every correct solution of the fairness corpus (issue 10), and each reference, passes
+    the checker with no violation and no review flag; the corpus's inverse entries are
+    charged."""
+    import fairness
+
+    from course.labs import lab as lab_record
+    from grader.noinv import package_sources
+
+    for lab in ("nis_lab", "wls_lab", "irls_lab"):
+        base = package_sources(lab_record(lab).package_dir)
+        for name, patches in fairness.entries(lab).items():
+            src = dict(base)
+            for rel, text in patches.items():
+                src[f"{lab}/{rel}"] += "\n" + text
+            rep = check_sources(src)
+            if name.startswith("inverse"):
+                assert rep.violations, (lab, name)
+            else:
+                assert not rep.violations and not rep.review, \
+                    (lab, name, [str(f) for f in rep.violations + rep.review])
