@@ -14,7 +14,6 @@ import csv
 import importlib
 import json
 import multiprocessing as mp
-import re
 import sys
 import time
 import traceback
@@ -27,15 +26,13 @@ from typing import TextIO
 
 from course.labs import lab as lab_record
 
+from . import ids
 from .launch import sandbox_available, zygote_possible
 from .limits import Limits
 from .pipeline import GraderError, Options, SandboxRefused, grade
 from .workers import Zygote
 
 __all__ = ["BatchOptions", "Row", "student_id", "list_submissions", "grade_all", "run_batch"]
-
-SAFE_ID = re.compile(r"[^A-Za-z0-9._@+-]")
-MAX_ID = 120
 
 
 @dataclass(frozen=True)
@@ -77,25 +74,14 @@ class Row:
 
 
 def student_id(entry: Path) -> str:
-    """A submission's student id: its name without ``.zip``, made safe for a folder name."""
-    name = entry.name.removesuffix(".zip")
-    return (SAFE_ID.sub("_", name).strip("._") or "student")[:MAX_ID]
+    """A submission's student id: its name without ``.zip``, NFC, escaped (see grader.ids)."""
+    return ids.student_id(entry.name)
 
 
 def list_submissions(folder: Path) -> dict[str, Path]:
-    """``{student id: submission}`` for every subfolder and ``.zip`` of ``folder``."""
-    ids: dict[str, Path] = {}
-    for p in sorted(Path(folder).iterdir()):
-        if p.name.startswith(".") or p.is_symlink():
-            continue
-        if not (p.is_dir() or (p.is_file() and p.suffix == ".zip")):
-            continue
-        sid = student_id(p)
-        if sid in ids:
-            raise GraderError(f"two submissions map to the student id {sid!r}: "
-                              f"{ids[sid].name} and {p.name}")
-        ids[sid] = p
-    return ids
+    """``{student id: submission}`` for every subfolder and ``.zip`` of ``folder``; ids that
+    collide are told apart (``~2``), never fatal (the roster says so, see grader.ids)."""
+    return ids.read_roster(folder).entries
 
 
 # --------------------------------------------------------------------------
@@ -210,8 +196,10 @@ def run_batch(opts: BatchOptions) -> int:
     if not opts.unsafe_no_sandbox and (why := sandbox_available()) is not None:
         raise SandboxRefused(f"no sandbox can be made here ({why}); "
                              "refusing to run student code (see --unsafe-no-sandbox)")
-    subs = list_submissions(opts.submissions)
+    roster = ids.read_roster(opts.submissions)
+    subs = roster.entries
     opts.out.mkdir(parents=True, exist_ok=True)
+    _write_rows(opts.out / "ids.csv", roster.rows())
     rows: dict[str, Row] = {}
     todo: dict[str, Path] = {}
     for sid, path in subs.items():
@@ -232,6 +220,8 @@ def run_batch(opts: BatchOptions) -> int:
     print(f"{opts.lab}: {count['graded']} graded, {count['skipped']} skipped, "
           f"{count['grader-error']} grader errors in {time.monotonic() - t0:.1f} s "
           f"-> {opts.out / 'scores.csv'}")
+    for line in roster.summary():                  # every renamed and every skipped entry
+        print(line)
     if opts.gradebook:
         from .gradebook import write_gradebook
         results = {sid: json.loads((opts.out / sid / "results.json").read_text())
@@ -242,10 +232,14 @@ def run_batch(opts: BatchOptions) -> int:
 
 
 def _write_csv(path: Path, rows: Mapping[str, Row]) -> None:
-    with open(path, "w", newline="") as f:
-        w = csv.writer(f)
-        w.writerow([f.name for f in fields(Row)])
-        for sid in sorted(rows):
-            r = rows[sid]
-            w.writerow([sid, f"{r.score:g}", f"{r.max_score:g}", r.status, f"{r.seconds:.2f}",
-                        r.note])
+    out = [[f.name for f in fields(Row)]]
+    for sid in sorted(rows):
+        r = rows[sid]
+        out.append([ids.csv_cell(sid), f"{r.score:g}", f"{r.max_score:g}", r.status,
+                    f"{r.seconds:.2f}", ids.csv_cell(r.note)])
+    _write_rows(path, out)
+
+
+def _write_rows(path: Path, rows: list[list[str]]) -> None:
+    with open(path, "w", newline="", encoding="utf-8") as f:
+        csv.writer(f).writerows(rows)
