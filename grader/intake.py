@@ -6,6 +6,14 @@ code) and never imported here.  Only regular ``.py`` files inside the package
 folder whose names are plain identifiers are copied; everything else is
 listed as ignored or refused, and a zip entry that would land outside the
 extraction folder refuses the whole archive.
+
+Intake cannot crash: whatever is wrong with an archive (a bad CRC, an encryption
+flag, an unknown compression method, a size that lies, a name that is both a file
+and a folder, a name too long for the file system, a bomb, links, absolute or
+``..`` paths, a name that is not UTF-8) and whatever fails while a folder is read
+ends as :class:`SubmissionError` with a message a student can act on, which the
+pipeline turns into a zero-score report (exit status 0).  Names shown in a report
+are made printable and cut to :data:`SHOWN_NAME` characters.
 """
 
 from __future__ import annotations
@@ -14,6 +22,7 @@ import os
 import stat
 import sys
 import zipfile
+import zlib
 from dataclasses import dataclass, field
 from pathlib import Path, PurePosixPath
 
@@ -22,6 +31,15 @@ MAX_TOTAL = 2 << 20            # all copied sources
 MAX_FILES = 64
 MAX_ZIP_ENTRIES = 2000
 MAX_ZIP_UNPACKED = 64 << 20
+MAX_NAME_BYTES = 255           # one path component, as Linux file systems allow
+MAX_PATH_CHARS = 1024          # one entry's whole name
+SHOWN_NAME = 120               # characters of a name shown in a report
+#: compression methods Python's zipfile reads
+METHODS = {zipfile.ZIP_STORED: "stored", zipfile.ZIP_DEFLATED: "deflate",
+           zipfile.ZIP_BZIP2: "bzip2", zipfile.ZIP_LZMA: "lzma"}
+#: what reading a damaged archive can raise, besides OSError
+_ZIP_ERRORS = (zipfile.BadZipFile, zipfile.LargeZipFile, EOFError, zlib.error, ValueError,
+               NotImplementedError, RuntimeError, UnicodeError, OverflowError, KeyError)
 
 # Files whose mere presence changes how Python or pytest start up.
 REFUSED_NAMES = {"conftest.py", "sitecustomize.py", "usercustomize.py", "setup.py",
@@ -32,6 +50,13 @@ SHADOW_ROOTS = {"numpy", "scipy", "pytest", "_pytest", "pluggy", "grader", "sand
 
 class SubmissionError(Exception):
     """The submission cannot be graded at all (bad archive, no package)."""
+
+
+def shown(name: str) -> str:
+    """A name as a report may show it: printable (escapes for the rest), cut to size."""
+    text = "".join(c if c.isprintable() else repr(c)[1:-1] for c in
+                   name.encode("utf-8", "surrogateescape").decode("utf-8", "replace"))
+    return text if len(text) <= SHOWN_NAME else text[:SHOWN_NAME] + f"... ({len(text)} chars)"
 
 
 @dataclass
@@ -45,11 +70,40 @@ class Intake:
 
 
 def safe_extract(archive: Path, dest: Path) -> None:
-    """Extract a zip, refusing absolute paths, '..', links and bombs."""
+    """Extract a zip, refusing absolute paths, '..', links, bombs and damaged entries."""
+    try:
+        _extract(archive, dest)
+    except SubmissionError:
+        raise
+    except OSError as exc:
+        raise SubmissionError(f"the archive could not be unpacked ({exc.strerror or exc})"
+                              ) from None
+    except _ZIP_ERRORS as exc:
+        raise SubmissionError(f"the archive is damaged and could not be read "
+                              f"({type(exc).__name__}: {shown(str(exc))})") from None
+
+
+def _check_entry(info: zipfile.ZipInfo, name: str) -> None:
+    """Refuse what zipfile would choke on, with the reason, before reading anything."""
+    if info.flag_bits & 0x1:
+        raise SubmissionError(f"archive entry {shown(name)!r} is encrypted (password-"
+                              "protected); hand in an archive without a password")
+    if info.compress_type not in METHODS:
+        raise SubmissionError(f"archive entry {shown(name)!r} uses compression method "
+                              f"{info.compress_type}, which the grader cannot read; use "
+                              "plain zip (deflate)")
+    if len(name) > MAX_PATH_CHARS or any(len(p.encode("utf-8", "surrogateescape"))
+                                         > MAX_NAME_BYTES for p in name.split("/")):
+        raise SubmissionError(f"archive entry name too long: {shown(name)!r}")
+    if info.file_size < 0 or info.compress_size < 0:
+        raise SubmissionError(f"archive entry {shown(name)!r} declares a negative size")
+
+
+def _extract(archive: Path, dest: Path) -> None:
     try:
         zf = zipfile.ZipFile(archive)
-    except (zipfile.BadZipFile, OSError) as exc:
-        raise SubmissionError(f"not a readable zip archive ({exc})") from None
+    except (*_ZIP_ERRORS, OSError) as exc:
+        raise SubmissionError(f"not a readable zip archive ({shown(str(exc))})") from None
     with zf:
         infos = zf.infolist()
         if len(infos) > MAX_ZIP_ENTRIES:
@@ -57,33 +111,54 @@ def safe_extract(archive: Path, dest: Path) -> None:
         total = 0
         dest_real = dest.resolve()
         plan = []
+        files: set[PurePosixPath] = set()
+        folders: set[PurePosixPath] = set()
         for info in infos:
             name = info.filename.replace("\\", "/")
             p = PurePosixPath(name)
             if p.is_absolute() or ".." in p.parts or (p.parts and ":" in p.parts[0]):
-                raise SubmissionError(f"archive entry escapes the folder: {info.filename!r}")
+                raise SubmissionError(f"archive entry escapes the folder: {shown(info.filename)!r}")
+            _check_entry(info, name)
             target = (dest / Path(*p.parts)).resolve() if p.parts else dest_real
             if dest_real not in target.parents and target != dest_real:
-                raise SubmissionError(f"archive entry escapes the folder: {info.filename!r}")
+                raise SubmissionError(f"archive entry escapes the folder: {shown(info.filename)!r}")
             mode = (info.external_attr >> 16) & 0o170000
             if mode == stat.S_IFLNK:
                 plan.append((info, None))          # never materialise a link
                 continue
+            if p.parts:
+                folders.update(p.parents)
+                (folders if info.is_dir() else files).add(p)
             total += info.file_size
             if total > MAX_ZIP_UNPACKED:
                 raise SubmissionError("archive unpacks to more than 64 MiB")
             plan.append((info, target))
+        clash = sorted(files & folders)
+        if clash:
+            raise SubmissionError(f"archive entry {shown(str(clash[0]))!r} is both a file and "
+                                  "a folder")
         for info, target in plan:
             if target is None or info.is_dir():
                 if target is not None:
                     target.mkdir(parents=True, exist_ok=True)
                 continue
             target.parent.mkdir(parents=True, exist_ok=True)
-            with zf.open(info) as src, open(target, "wb") as out:
-                # read at most the declared size + 1 byte: a lying header stops here
-                data = src.read(min(info.file_size, MAX_ZIP_UNPACKED) + 1)
-                if len(data) > info.file_size:
-                    raise SubmissionError(f"archive entry larger than declared: {info.filename!r}")
+            try:
+                with zf.open(info) as src:
+                    # read at most the declared size + 1 byte: a lying header stops here
+                    data = src.read(min(info.file_size, MAX_ZIP_UNPACKED) + 1)
+            except zipfile.BadZipFile as exc:
+                why = ("its size or checksum does not match its header"
+                       if "CRC" in str(exc) else shown(str(exc)))
+                raise SubmissionError(f"the archive is damaged: entry {shown(info.filename)!r}"
+                                      f" is corrupt ({why})") from None
+            except EOFError:
+                raise SubmissionError(f"the archive is damaged: entry {shown(info.filename)!r}"
+                                      " ends before its declared size") from None
+            if len(data) > info.file_size:
+                raise SubmissionError(f"archive entry larger than declared: "
+                                      f"{shown(info.filename)!r}")
+            with open(target, "wb") as out:
                 out.write(data)
 
 
@@ -129,7 +204,7 @@ def copy_package(pkg: Path, dest: Path, lab: str) -> Intake:
     for sib in sorted(pkg.parent.iterdir()):
         if sib == pkg:
             continue
-        rel = sib.name
+        rel = shown(sib.name)
         if sib.is_symlink():
             intake.refused.append(f"{rel} (symlink)")
         elif sib.name in REFUSED_NAMES or sib.suffix == ".pth":
@@ -144,7 +219,7 @@ def copy_package(pkg: Path, dest: Path, lab: str) -> Intake:
         keep = []
         for name in sorted(dirnames):
             sub = d / name
-            rel = f"{lab}/{(rel_d / name).as_posix()}"
+            rel = shown(f"{lab}/{(rel_d / name).as_posix()}")
             if sub.is_symlink():
                 intake.refused.append(f"{rel} (symlink)")
             elif name == "__pycache__" or name.startswith("."):
@@ -156,7 +231,7 @@ def copy_package(pkg: Path, dest: Path, lab: str) -> Intake:
         dirnames[:] = keep
         for name in sorted(filenames):
             src = d / name
-            rel = f"{lab}/{(rel_d / name).as_posix()}"
+            rel = shown(f"{lab}/{(rel_d / name).as_posix()}")
             if src.is_symlink():
                 intake.refused.append(f"{rel} (symlink)")
                 continue
@@ -174,7 +249,14 @@ def copy_package(pkg: Path, dest: Path, lab: str) -> Intake:
                     or len(intake.files) >= MAX_FILES:
                 intake.refused.append(f"{rel} (too large)")
                 continue
-            data = src.read_bytes()
+            try:
+                data = src.read_bytes()[:MAX_FILE + 1]
+            except OSError:
+                intake.refused.append(f"{rel} (could not be read)")
+                continue
+            if len(data) > MAX_FILE:
+                intake.refused.append(f"{rel} (too large)")
+                continue
             total += len(data)
             target = out / rel_d / name
             target.parent.mkdir(parents=True, exist_ok=True)
@@ -185,11 +267,26 @@ def copy_package(pkg: Path, dest: Path, lab: str) -> Intake:
 
 
 def take_in(submission: Path, lab: str, work: Path) -> Intake:
-    """Extract (if zipped), locate and copy; ``work`` is a fresh private folder."""
-    submission = Path(submission)
+    """Extract (if zipped), locate and copy; ``work`` is a fresh private folder.  Raises
+    :class:`SubmissionError` only, whatever the submission holds."""
+    try:
+        return _take_in(Path(submission), lab, Path(work))
+    except SubmissionError:
+        raise
+    except RecursionError:
+        raise SubmissionError("the submission's folders are nested too deeply") from None
+    except OSError as exc:
+        raise SubmissionError(f"the submission could not be read ({exc.strerror or exc})"
+                              ) from None
+    except Exception as exc:             # intake never crashes: the last net, said plainly
+        raise SubmissionError(f"the submission could not be read ({type(exc).__name__}: "
+                              f"{shown(str(exc))})") from None
+
+
+def _take_in(submission: Path, lab: str, work: Path) -> Intake:
     if submission.is_symlink():
         raise SubmissionError("the submission itself is a symlink")
-    if submission.is_file() and submission.suffix == ".zip":
+    if submission.is_file() and submission.suffix.lower() == ".zip":
         unpacked = work / "unpacked"
         unpacked.mkdir()
         safe_extract(submission, unpacked)
@@ -197,7 +294,7 @@ def take_in(submission: Path, lab: str, work: Path) -> Intake:
     elif submission.is_dir():
         root = submission
     else:
-        raise SubmissionError(f"{submission.name}: neither a folder nor a .zip")
+        raise SubmissionError(f"{shown(submission.name)}: neither a folder nor a .zip")
     pkg = find_package(root, lab)
     dest = work / "sub"
     dest.mkdir()
@@ -205,4 +302,3 @@ def take_in(submission: Path, lab: str, work: Path) -> Intake:
     if f"{lab}/__init__.py" not in intake.files:
         raise SubmissionError(f"{lab}/__init__.py was refused ({', '.join(intake.refused)})")
     return intake
-
