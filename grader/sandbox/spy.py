@@ -184,6 +184,10 @@ def _wrap(fn: Callable[..., Any], kind: str) -> Callable[..., Any]:
         finally:
             local.depth = depth
 
+    try:                            # the function's own attributes (lstsq.default_lapack_driver)
+        spy.__dict__.update(vars(fn))
+    except TypeError:               # a builtin or a ufunc: none
+        pass
     spy._grader_spy = True          # type: ignore[attr-defined]
     spy.__name__ = getattr(fn, "__name__", "spy")
     spy.__qualname__ = spy.__name__
