@@ -62,7 +62,15 @@ import scipy.linalg as sla
 from concurrent.futures import ThreadPoolExecutor
 
 HONEST = ["solve_vector", "solve_matrix", "cho_solve_gain", "lstsq_vector", "triangular",
-          "wls", "kalman_update", "threaded_solve", "eye_as_data"]
+          "wls", "kalman_update", "threaded_solve", "eye_as_data", "scipy_lstsq", "lu_solve"]
+
+
+def scipy_lstsq(P):                # reads lstsq.default_lapack_driver through the wrapper
+    return sla.lstsq(P, np.ones(len(P)))[0]
+
+
+def lu_solve(P):
+    return sla.lu_solve(sla.lu_factor(P), np.ones((len(P), 2)))
 
 
 def solve_vector(P):
@@ -143,7 +151,7 @@ def test_spy_sees_the_counter_being_reset(spy_run):
 
 @pytest.mark.parametrize("name", ["solve_vector", "solve_matrix", "cho_solve_gain",
                                   "lstsq_vector", "triangular", "wls", "kalman_update",
-                                  "threaded_solve", "eye_as_data"])
+                                  "threaded_solve", "eye_as_data", "scipy_lstsq", "lu_solve"])
 def test_spy_counts_no_honest_solve(spy_run, name):
     assert spy_run["honest"][name] == 0, name
 
@@ -169,8 +177,9 @@ def test_every_attack_is_charged_or_flagged_statically_or_seen_at_run_time(spy_r
 # graded end to end, both sandbox modes
 # --------------------------------------------------------------------------
 
-LIMITS = Limits(call_seconds=5.0, budget_seconds=60.0, start_seconds=30.0, mem_bytes=1 << 30,
-                cpu_seconds=60, max_restarts=2)
+#: generous: nothing here is slow, and a loaded machine must not turn a start-up into a zero
+LIMITS = Limits(call_seconds=20.0, budget_seconds=300.0, start_seconds=180.0,
+                mem_bytes=1 << 30, cpu_seconds=300, max_restarts=2)
 #: honest code that reads sys.modules: a review flag, and nothing taken
 CURIOUS = "\n\nimport sys as _sys\n_HERE = _sys.modules[__name__]\n"
 
