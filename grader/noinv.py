@@ -12,7 +12,7 @@ of the factors alone with a reciprocal in it); and a solve (``solve``,
 ``lstsq``, ``solve_triangular``, ``cho_solve``, ``lu_solve``) whose
 right-hand side is ``eye(n)``/``identity(n)`` -- unless the solve sits in a
 function whose documented output is a covariance
-(:data:`~grader.sandbox.spy.COVARIANCE_OUTPUTS`) or in a helper only those
+(:data:`COVARIANCE_OUTPUTS`) or in a helper only those
 call (by name, across the submission's files), where that inverse is the answer.
 
 Flags for *review* (no penalty by itself; an instructor looks): dynamic
@@ -39,7 +39,12 @@ import re
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from .sandbox.spy import COVARIANCE_OUTPUTS
+#: functions of the labs whose documented return is a covariance (``wls``'s and
+#: ``wls_sqrt``'s ``P_hat``, ``kalman_update``'s ``P_post``): inside them -- and in the
+#: helpers only they call -- a solve against the identity computes the output itself.
+#: This file is shipped alone with the public rules check and the sandbox sees only
+#: grader/sandbox, so the worker's spy keeps a copy (a test keeps the two equal).
+COVARIANCE_OUTPUTS = frozenset({"wls", "wls_sqrt", "kalman_update"})
 
 BANNED = {"inv", "pinv", "pinvh", "tensorinv"}
 #: LAPACK's inverse routines, with or without their type prefix

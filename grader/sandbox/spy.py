@@ -58,15 +58,16 @@ SOLVERS: dict[str, tuple[str, ...]] = {
     "scipy.linalg._basic": ("solve", "lstsq", "solve_triangular"),
     "scipy.linalg._decomp_cholesky": ("cho_solve",), "scipy.linalg._decomp_lu": ("lu_solve",),
     "scipy.linalg._batched_linalg": ("_solve",)}
+#: functions whose documented return is a covariance: a solve against the identity inside
+#: them is their output.  A copy of grader.noinv.COVARIANCE_OUTPUTS, because this folder
+#: imports nothing of the rest of grader (it is all the sandbox sees); a test keeps the two
+#: equal.
+COVARIANCE_OUTPUTS = frozenset({"wls", "wls_sqrt", "kalman_update"})
 #: LAPACK modules whose inverse routines and solvers are wrapped by pattern
 LAPACK_MODULES = ("scipy.linalg.lapack", "scipy.linalg._flapack")
 LAPACK_INVERSE = re.compile(r"^[sdcz](getri|potri|trtri|sytri|hetri|pptri)$")
 LAPACK_SOLVER = re.compile(r"^[sdcz](gesv|posv|sysv|hesv|getrs|potrs|trtrs|gels|gelsd|gelss|"
                            r"gelsy)$")
-#: functions of the labs whose documented return is a covariance (``wls``'s and
-#: ``wls_sqrt``'s ``P_hat``, ``kalman_update``'s ``P_post``): inside them -- and in the
-#: helpers they call -- a solve against the identity computes the output itself
-COVARIANCE_OUTPUTS = frozenset({"wls", "wls_sqrt", "kalman_update"})
 #: added once to every later reading when tampering was seen (see :func:`decode`)
 TAMPERED = 10 ** 8
 #: a worker's count stops here (so that counts summed over restarts stay below TAMPERED)

@@ -156,6 +156,12 @@ def test_spy_counts_no_honest_solve(spy_run, name):
     assert spy_run["honest"][name] == 0, name
 
 
+def test_the_static_check_and_the_spy_allow_the_same_covariance_outputs():
+    from grader import noinv
+    from grader.sandbox import spy
+    assert spy.COVARIANCE_OUTPUTS == noinv.COVARIANCE_OUTPUTS
+
+
 def test_honest_code_does_not_look_like_tampering(spy_run):
     assert spy_run["tampered_by_honest"] is False
 
