@@ -171,16 +171,17 @@ def _wrap(fn: Callable[..., Any], kind: str) -> Callable[..., Any]:
     counter, state, local, solver = _counter, _state, _local, kind == "solver"
 
     def spy(*a: Any, **k: Any) -> Any:
+        if solver and not _identity_rhs(a, k):        # most solves: nothing to count
+            return fn(*a, **k)
         caller = sys._getframe(1)
         depth = getattr(local, "depth", 0)
         if depth and not caller.f_code.co_filename.startswith(state["sub_root"]):
             return fn(*a, **k)                       # the library's own call inside a wrapper
         local.depth = depth + 1
         try:
-            if not solver or _identity_rhs(a, k):     # the cheap test first: most solves
-                student, called = _from_student(caller, state["sub_root"])
-                if student and (not solver or called not in COVARIANCE_OUTPUTS):
-                    next(counter)
+            student, called = _from_student(caller, state["sub_root"])
+            if student and (not solver or called not in COVARIANCE_OUTPUTS):
+                next(counter)
             return fn(*a, **k)
         finally:
             local.depth = depth
