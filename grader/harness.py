@@ -34,9 +34,9 @@ import numpy as np
 from .failures import StudentFailure, StudentRaised
 from .sandbox.channel import FnRef
 
-__all__ = ["FnRef", "Mismatch", "Credit", "student_seed", "rng_for", "as_float", "as_array",
-           "as_tuple", "first", "expect_scalar", "expect_array", "expect_answer", "expect_bool",
-           "expect_raises"]
+__all__ = ["FnRef", "Mismatch", "Credit", "student_seed", "content_digest", "rng_for",
+           "as_float", "as_array", "as_tuple", "first", "expect_scalar", "expect_array",
+           "expect_answer", "expect_bool", "expect_raises"]
 
 
 class Mismatch(AssertionError):
@@ -92,9 +92,28 @@ class Credit:
         return [m for _, ok, m in self.parts if not ok]
 
 
-def student_seed(lab: str, student_id: str) -> int:
-    """The per-student seed: answers to randomised tests cannot be shared."""
-    h = hashlib.sha256(f"uncertainty-course:{lab}:{student_id}".encode()).digest()
+def content_digest(sources: dict[str, str]) -> str:
+    """A digest of a submission's files (path and text of each, in path order).
+
+    The same files give the same digest wherever and whenever they are graded;
+    any change to any file (a renamed one too) gives another.
+    """
+    h = hashlib.sha256()
+    for rel in sorted(sources):
+        data = sources[rel].encode("utf-8", errors="replace")
+        h.update(f"{len(rel)}:{rel}:{len(data)}:".encode() + data)
+    return h.hexdigest()
+
+
+def student_seed(lab: str, student_id: str, content: str = "") -> int:
+    """The seed of a submission's randomised tests: from the student and the submission's files.
+
+    ``content`` is :func:`content_digest` of the submission.  Two students never
+    share inputs (answers cannot be passed on), a re-grade of the same files is
+    reproducible, and changed code meets new inputs (answers learned from one
+    submission's hidden tests are worthless to the next).
+    """
+    h = hashlib.sha256(f"uncertainty-course:{lab}:{student_id}:{content}".encode()).digest()
     return int.from_bytes(h[:8], "big")
 
 

@@ -8,7 +8,9 @@ copy of the submission's whitelisted files at ``/sub``.  Nothing else of the
 host exists in there: not the repository, the virtual environment, the
 hidden suites, the reference solutions, ``/home`` or ``/root``.  It has no
 network, its own PID namespace (so every process it starts dies with it) and
-a private, size-capped ``/tmp``.
+a private ``/tmp`` capped in bytes and (as root) in files.  bubblewrap's own
+command line, which the sandbox can read as ``/proc/1/cmdline``, names no
+host path: its options arrive through a file descriptor.
 """
 
 from __future__ import annotations
@@ -22,6 +24,7 @@ import sys
 import sysconfig
 from functools import lru_cache
 from pathlib import Path
+from typing import NamedTuple
 
 from course.labs import NAMES as REFERENCE_PACKAGES
 
@@ -129,12 +132,40 @@ def _parents(p: Path) -> list[Path]:
     return [q for q in reversed(p.parents) if str(q) != "/"]
 
 
+class BwrapCommand(NamedTuple):
+    """bubblewrap's options (the sandbox's layout: host paths) and the command it runs."""
+
+    options: list[str]
+    command: list[str]
+
+    def argv(self, fd: int) -> list[str]:
+        """The command line when the options come through ``fd`` (see :func:`options_fd`)."""
+        return [self.options[0], "--args", str(fd), *self.command]
+
+
+def options_fd(cmd: BwrapCommand) -> int:
+    """A sealed in-memory file holding bubblewrap's options, NUL-separated (``--args FD``).
+
+    Inside the sandbox bubblewrap itself is PID 1, and its command line is
+    readable there (``/proc/1/cmdline``): passed this way, the host's paths
+    (the repository, the virtual environment, the submission's folder) never
+    appear on it.  The caller passes the fd to the child and closes it.
+    """
+    fd = os.memfd_create("bwrap-options", os.MFD_CLOEXEC)
+    os.write(fd, b"".join(a.encode() + b"\0" for a in cmd.options[1:]))
+    os.lseek(fd, 0, os.SEEK_SET)
+    return fd
+
+
 def bwrap_command(args: list[str], sub_dir: Path | None, limits: Limits,
-                  entry: str = "worker", extra_caps: tuple[str, ...] = ()) -> list[str]:
-    """The bubblewrap command line that runs ``sandbox.<entry>`` on ``args``.
+                  entry: str = "worker", extra_caps: tuple[str, ...] = ()) -> BwrapCommand:
+    """The bubblewrap options and command that run ``sandbox.<entry>`` on ``args``.
 
     ``sub_dir`` is bound read-only at ``/sub``; without one (the zygote) an
-    empty ``/sub`` is made, and each forked child mounts its own.
+    empty ``/sub`` is made, and each forked child mounts its own.  As root the
+    worker also keeps ``CAP_SYS_ADMIN`` until it drops to its own uid, to mount
+    its own ``/tmp`` with a cap on files (``nr_inodes``), which bubblewrap's
+    ``--size`` cannot set (:func:`grader.sandbox.confine.private_tmp`).
     """
     bwrap = shutil.which("bwrap")
     if bwrap is None:
@@ -170,13 +201,16 @@ def bwrap_command(args: list[str], sub_dir: Path | None, limits: Limits,
                 "--size", str(limits.tmp_bytes), "--perms", "1777", "--tmpfs", "/tmp",
                 "--chdir", "/tmp"])
     if os.geteuid() == 0:
-        # root outside: keep only what the worker needs to drop to its own uid
-        cmd.extend(["--cap-drop", "ALL", "--cap-add", "CAP_SETUID", "--cap-add", "CAP_SETGID"])
+        # root outside: keep only what the worker needs to mount its /tmp and drop to its
+        # own uid (which clears every capability)
+        cmd.extend(["--cap-drop", "ALL", "--cap-add", "CAP_SETUID", "--cap-add", "CAP_SETGID",
+                    "--cap-add", "CAP_SYS_ADMIN"])
         for cap in extra_caps:
-            cmd.extend(["--cap-add", cap])
+            if cap != "CAP_SYS_ADMIN":
+                cmd.extend(["--cap-add", cap])
     for k, v in box_env().items():
         cmd.extend(["--setenv", k, v])
-    return cmd + entry_argv(python, entry, args)
+    return BwrapCommand(cmd, entry_argv(python, entry, args))
 
 
 PROBE_SECONDS = 20.0

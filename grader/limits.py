@@ -3,8 +3,13 @@
 A hidden test states its own deadline in its ``grade`` marker; a public
 check, and a hidden test that states none, gets :attr:`Limits.test_seconds`.
 Within a test every call to the student's code has at most
-:attr:`Limits.call_seconds`, and all calls of one submission together at
-most :attr:`Limits.budget_seconds`.
+:attr:`Limits.call_seconds` (every frame sent or received in it, and every
+reference callback it asks for, included), all calls of one submission
+together at most :attr:`Limits.budget_seconds`, and the submission as a
+whole -- its imports, restarts and calls, from its worker's first start --
+at most :attr:`Limits.wall_seconds`.  Once the budget or the wall time is
+spent, or the worker has been restarted :attr:`Limits.max_restarts` times,
+every remaining call fails at once.
 """
 
 from __future__ import annotations
@@ -28,6 +33,9 @@ class Limits:
     call_seconds: float = 10.0        # one call to the student's code
     test_seconds: float = 30.0        # one test, unless its marker says otherwise
     budget_seconds: float = 60.0      # wall time of all calls of one submission
+    wall_seconds: float = 120.0       # the whole submission: imports, restarts and calls
+    callback_iters: int = 100_000     # most iterations a reference callback may be asked for
+    tmp_inodes: int = 4_096           # files + folders the private /tmp may hold
     output_bytes: int = 20_000        # student output kept for feedback
     log_output_bytes: int = 4_000     # output of hidden tests kept in grader.log (instructor)
     max_restarts: int = 4             # fresh workers after a crash, per submission

@@ -75,6 +75,7 @@ class Options:
     limits: Limits = field(default_factory=Limits)
     public_tests: Path | None = None       # default: labs/<lab>/tests of this checkout
     zygote: Zygote | None = None           # a batch job's warm sandbox, or None
+    seed: int | None = None                # default: from the student id and the files
 
 
 @dataclass(frozen=True)
@@ -110,6 +111,7 @@ class Job:
     limits: Limits
     public_tests: Path | None
     zygote: Zygote | None
+    seed: int | None = None                # an explicit seed (else student_seed of id + files)
 
 
 @dataclass(frozen=True)
@@ -156,7 +158,7 @@ def resolve(lab: str, submission: Path, out_dir: Path, opts: Options) -> Job:
                opts.student_id or submission.name.removesuffix(".zip"), sandboxed,
                opts.hidden_visibility or record.hidden_visibility, opts.limits,
                Path(public) if Path(public).is_dir() else None,
-               opts.zygote if sandboxed else None)
+               opts.zygote if sandboxed else None, opts.seed)
 
 
 def require_sandbox(answer: bool = True) -> None:
@@ -217,21 +219,23 @@ def run_suites(job: Job, session: Session, ref: ModuleType, got: Received) -> Su
     """The hidden suite and the public checks, in this process, calling the worker."""
     import pytest
 
-    from .harness import student_seed
     from .labproxy import proxy_for, serving
     from .plugin import GraderPlugin
     from .reference import memoized
 
     hidden = job.suite_dir
     plugin = GraderPlugin(session=session, reference=ref,
-                          seed_value=student_seed(job.lab.name, job.student_id),
+                          seed_value=seed_of(job, got),
                           suite_dir=hidden, public_points=job.lab.public_points,
                           hidden_visibility=job.visibility, test_seconds=job.limits.test_seconds)
-    args = ["-c", str(TRUSTED_INI), "--rootdir", str(HERE), *PYTEST_ARGS, str(hidden)]
+    args = ["-c", str(TRUSTED_INI), "--rootdir", str(HERE), *PYTEST_ARGS]
     if job.public_tests is not None:
-        # the public rules check is left out: the rules line charges the same finding once
+        # The public checks first, in a worker of their own (Session.begin_hidden): what
+        # their output shows the student was printed before any hidden input existed.
+        # The public rules check is left out: the rules line charges the same finding once.
         args += [str(job.public_tests), "--ignore",
                  str(job.public_tests / job.lab.rules_check.name)]
+    args.append(str(hidden))
     package_dir = got.intake.package_dir if got.intake else None
     with (_pytest_environment(), serving(proxy_for(job.lab.name, ref), session, package_dir),
           memoized(ref, job.lab.memoize)):
@@ -244,6 +248,15 @@ def run_suites(job: Job, session: Session, ref: ModuleType, got: Received) -> Su
         errors.append(f"{plugin.collected} tests collected but "
                       f"{plugin.collected - len(lost)} reported")
     return SuiteRun(tuple(plugin.outcomes.values()), tuple(errors))
+
+
+def seed_of(job: Job, got: Received) -> int:
+    """The randomised tests' seed: ``job.seed`` if given, else from the student and the files."""
+    from .harness import content_digest, student_seed
+
+    if job.seed is not None:
+        return int(job.seed)
+    return student_seed(job.lab.name, job.student_id, content_digest(got.sources))
 
 
 def fail_closed(run: SuiteRun) -> SuiteRun:

@@ -200,6 +200,8 @@ class GraderPlugin:
     @pytest.hookimpl(wrapper=True)
     def pytest_runtest_call(self, item: pytest.Item) -> Generator[None, Any, Any]:
         out = self.outcomes[item.nodeid]
+        if out.hidden:
+            self.session.begin_hidden()       # the public checks' worker is never reused
         self.session.phase = "hidden" if out.hidden else "public"
         self.session.deadline = time.monotonic() + out.timeout
         try:

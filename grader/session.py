@@ -30,6 +30,7 @@ from .failures import (
     StudentTimeout,
     raised,
 )
+from .gates import Gate, Refused
 from .limits import Limits
 from .sandbox.channel import FnRef, ProtocolError
 from .sandbox.protocol import (
@@ -44,6 +45,7 @@ from .sandbox.protocol import (
     ReplyError,
     exception_name,
 )
+from .watchdog import Expired, deadline
 from .workers import CallTimeout, ForkedWorker, ProcessWorker, Worker, WorkerDied, Zygote
 
 __all__ = ["Session", "OutputLog"]
@@ -134,6 +136,9 @@ class Session:
         self.events: list[str] = []      # instructor log
         self.phase = "import"            # set per test by the plugin
         self.deadline: float | None = None
+        self.began: float | None = None  # the first worker's start (the wall-time limit)
+        self.stopped: str | None = None  # why every further call fails at once
+        self.hidden = False              # the hidden tests have begun (begin_hidden)
         self._import_from = 0            # the output's size when the worker started
 
     # -- lifecycle -------------------------------------------------------
@@ -147,6 +152,8 @@ class Session:
         if self.worker is not None or self.import_error is not None:
             return self
         self._import_from = self.output.size()   # all it prints before its greeting: import
+        if self.began is None:
+            self.began = time.monotonic()
         if self.zygote is not None and self.zygote.alive():
             try:
                 self.worker = ForkedWorker(self.lab, self.sub_root, self.output.capture,
@@ -159,6 +166,21 @@ class Session:
         self.worker = ProcessWorker(self.lab, self.sub_root, self.output.capture, self.limits,
                                     sandboxed=self.sandboxed, preimport=self.preimport).start()
         return self
+
+    def begin_hidden(self) -> None:
+        """The hidden tests begin: from here on in a fresh worker, never the public checks'.
+
+        The public checks run first, in a worker of their own, so nothing a
+        hidden test passes can reach the output a student sees; and whatever
+        any later worker prints while importing is hidden-test output too.
+        """
+        if self.hidden:
+            return
+        self.hidden = True
+        if self.worker is not None and self.calls:
+            self.worker.close()
+            self.worker, self.hello = None, None
+            self.start()                     # not a restart: nothing crashed
 
     def close(self) -> None:
         if self.worker is not None:
@@ -174,8 +196,8 @@ class Session:
     def _greet(self, w: Worker) -> None:
         """Wait for the worker's greeting: the package imported, or why not."""
         try:
-            with self.output.span("import", start=self._import_from):
-                hello = w.recv(w.start_deadline(), Hello, ImportFailed)
+            with self.output.span("hidden" if self.hidden else "import", start=self._import_from):
+                hello = w.recv(min(w.start_deadline(), self._wall_end()), Hello, ImportFailed)
         except CallTimeout:
             raise self._import_failed("importing the package took too long") from None
         except WorkerDied as exc:
@@ -193,6 +215,7 @@ class Session:
             raise StudentImportFailed(self.import_error)
         if self.worker is None:
             if self.restarts >= self.limits.max_restarts:
+                self._stop("the worker was restarted too often (it crashed or hung each time)")
                 raise StudentCrashed("too many restarts")
             self.restarts += 1
             self.hello = None
@@ -204,12 +227,29 @@ class Session:
         return w
 
     # -- calls ---------------------------------------------------------------
+    def _wall_end(self) -> float:
+        """When the submission as a whole must be done (monotonic)."""
+        began = self.began if self.began is not None else time.monotonic()
+        return began + self.limits.wall_seconds
+
+    def _stop(self, why: str) -> None:
+        """From now on every call fails at once; the instructor's log says why, once."""
+        if self.stopped is None:
+            self.stopped = why
+            self.events.append(f"grading stopped early: {why}; every further call fails at once")
+
     def _limit(self, timeout: float | None) -> float:
-        """Seconds this call may take: its own limit, the budget left, the test's deadline."""
+        """Seconds this call may take: its own limit, the budget left, the test's deadline,
+        the submission's wall time."""
         left = self.limits.budget_seconds - self.used
         if left <= 0:
+            self._stop("the time budget of the submission's calls is used up")
             raise BudgetExhausted("budget used up")
-        limit = min(timeout or self.limits.call_seconds, left)
+        wall = self._wall_end() - time.monotonic()
+        if wall <= 0:
+            self._stop("the submission's wall time is used up")
+            raise BudgetExhausted("wall time used up")
+        limit = min(timeout or self.limits.call_seconds, left, wall)
         if self.deadline is not None:
             limit = min(limit, max(self.deadline - time.monotonic(), MIN_CALL_SECONDS))
         return limit
@@ -224,15 +264,17 @@ class Session:
         limit = self._limit(timeout)          # after the greeting, which the budget does not pay
         allowed = set(patch) | _ref_names(list(args), set()) | _ref_names(kwargs, set())
         allowed.discard(fn)                   # never the reference of the function under test
+        gate = Gate(allowed, [list(args), kwargs], self.limits.callback_iters)
         t0 = time.monotonic()
+        end = t0 + limit                      # every frame and callback of this call by then
         self.calls += 1
         try:
             with self.output.span(self.phase):
-                w.send(Call(fn, list(args), kwargs, tuple(patch)))
-                answer = w.recv(t0 + limit, Reply, ErrorReply, Callback)
+                w.send(Call(fn, list(args), kwargs, tuple(patch)), end)
+                answer = w.recv(end, Reply, ErrorReply, Callback)
                 while isinstance(answer, Callback):
-                    self._answer(w, answer, allowed)
-                    answer = w.recv(t0 + limit, Reply, ErrorReply, Callback)
+                    self._answer(w, answer, gate, end)
+                    answer = w.recv(end, Reply, ErrorReply, Callback)
         except CallTimeout:
             self.worker = None
             self.events.append(f"{fn}(): timed out after {limit:.1f} s; worker killed")
@@ -267,17 +309,32 @@ class Session:
                 return getattr(mod, name)
         return None
 
-    def _answer(self, w: Worker, msg: Callback, allowed: set[str]) -> None:
-        """Answer one callback -- only for a function this call may ask about."""
-        fn = self.reference_function(msg.fn) if msg.fn in allowed else None
-        if fn is None:
-            w.send(CallbackError("RuntimeError", "callback not allowed"))
-            return
+    def _answer(self, w: Worker, msg: Callback, gate: Gate, end: float) -> None:
+        """Answer one callback -- only a question this call may ask (:class:`Gate`), and only
+        before the call's deadline: the reference's time is the call's time."""
+        fn = self.reference_function(msg.fn)
         try:
-            reply: CallbackReply | CallbackError = CallbackReply(fn(*msg.args, **msg.kwargs))
+            gate.check(msg.fn, fn, msg.args, msg.kwargs)
+        except Refused as exc:
+            self.events.append(f"{msg.fn}: {exc}")
+            w.send(CallbackError("RuntimeError", str(exc)), end)
+            return
+        assert fn is not None
+        left = end - time.monotonic()
+        if left <= 0:
+            w.kill()
+            raise CallTimeout("the call's deadline passed while it asked the reference")
+        try:
+            with deadline(left):
+                value = fn(*msg.args, **msg.kwargs)
+            reply: CallbackReply | CallbackError = CallbackReply(value)
+            gate.learn(value)
+        except Expired:
+            w.kill()
+            raise CallTimeout(f"the reference's {msg.fn} ran past the call's deadline") from None
         except Exception as exc:
             reply = CallbackError(exception_name(exc), str(exc)[:200])
         try:
-            w.send(reply)
+            w.send(reply, end)
         except ProtocolError:
-            w.send(CallbackError("ValueError", "reference value too large"))
+            w.send(CallbackError("ValueError", "reference value too large"), end)

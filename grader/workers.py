@@ -24,7 +24,16 @@ from pathlib import Path
 
 import numpy as np
 
-from .launch import BOX_SUB, HERE, _real, box_env, bwrap_command, entry_argv, host_runtime_path
+from .launch import (
+    BOX_SUB,
+    HERE,
+    _real,
+    box_env,
+    bwrap_command,
+    entry_argv,
+    host_runtime_path,
+    options_fd,
+)
 from .limits import Limits
 from .sandbox import channel
 from .sandbox.protocol import Files, Message, WorkerConfig, decode
@@ -70,12 +79,18 @@ def next_uid() -> int:
 
 def worker_config(limits: Limits, sub_root: str, preimport: tuple[str, ...] = (),
                   uid: int | None = None, tmp_bytes: int | None = None) -> WorkerConfig:
-    """The one place a worker's configuration is built from the :class:`Limits`."""
+    """The one place a worker's configuration is built from the :class:`Limits`.
+
+    ``tmp_bytes`` set: the worker (or the zygote's child) mounts its own ``/tmp``
+    of that size holding at most :attr:`Limits.tmp_inodes` files and folders.
+    """
     return WorkerConfig(sub_root=sub_root, preimport=preimport,
                         mem_bytes=limits.mem_bytes, cpu_seconds=limits.cpu_seconds,
                         fsize_bytes=limits.fsize_bytes, nofile=limits.nofile,
                         nproc=limits.nproc if uid is not None else None,
-                        tmp_bytes=tmp_bytes, uid=uid)
+                        tmp_bytes=tmp_bytes,
+                        tmp_inodes=limits.tmp_inodes if tmp_bytes is not None else None,
+                        uid=uid)
 
 
 class Worker:
@@ -106,17 +121,24 @@ class Worker:
         return "exited or was killed"
 
     # -- the channel, with deadlines ---------------------------------------------
-    def _waiter(self, deadline: float) -> channel.Wait:
+    def _waiter(self, deadline: float, write: bool = False) -> channel.Wait:
+        """A wait hook for the channel: until ``fd`` is readable (writable), the worker
+        exits, or ``deadline`` passes (:class:`CallTimeout`)."""
+        def ready(fd: int, timeout: float) -> bool:
+            r, w, _ = select.select([] if write else [fd], [fd] if write else [], [], timeout)
+            return bool(r or w)
+
         def wait(fd: int) -> None:
             while True:
                 left = deadline - time.monotonic()
                 if left <= 0:
-                    raise CallTimeout("no answer before the deadline")
-                if select.select([fd], [], [], min(left, POLL_SECONDS))[0]:
+                    raise CallTimeout("the worker did not read or answer before the deadline"
+                                      if write else "no answer before the deadline")
+                if ready(fd, min(left, POLL_SECONDS)):
                     return
                 if self._exited():
                     # exited: drain whatever is buffered, then EOF
-                    if select.select([fd], [], [], 0)[0]:
+                    if not write and ready(fd, 0):
                         return
                     raise EOFError("worker exited")
         return wait
@@ -132,12 +154,22 @@ class Worker:
             self.kill()
             raise WorkerDied(self._death_reason(exc)) from None
 
-    def send(self, msg: Message) -> None:
-        """Send one message (its encoding is checked by :func:`channel.encode`)."""
+    def send(self, msg: Message, deadline: float | None = None) -> None:
+        """Send one message before ``deadline`` (monotonic; default: one call's time from
+        now).  Its encoding is checked by :func:`channel.encode`; a worker that stops
+        reading (a full pipe) is killed when the deadline passes (:class:`CallTimeout`)."""
         data = channel.encode(msg.wire())
+        if deadline is None:
+            deadline = time.monotonic() + self.limits.call_seconds
         try:
-            channel.write_frame(self._fds()[1], data)
-        except OSError as exc:
+            fd = self._fds()[1]
+            if os.get_blocking(fd):
+                os.set_blocking(fd, False)     # the wait hook, not the kernel, decides how long
+            channel.write_frame(fd, data, self._waiter(deadline, write=True))
+        except CallTimeout:
+            self.kill()
+            raise
+        except (OSError, EOFError) as exc:
             self.kill()
             raise WorkerDied(self._death_reason(exc)) from None
 
@@ -162,20 +194,28 @@ class ProcessWorker(Worker):
         self.proc: subprocess.Popen[bytes] | None = None
 
     def start(self) -> ProcessWorker:
+        fds: tuple[int, ...] = ()
         if self.sandboxed:
+            root = os.geteuid() == 0
             cfg = worker_config(self.limits, BOX_SUB, self.preimport,
-                                uid=next_uid() if os.geteuid() == 0 else None)
-            cmd = bwrap_command([self.lab, cfg.to_json()], self.sub_dir, self.limits)
-            env, cwd = {}, None
+                                uid=next_uid() if root else None,
+                                tmp_bytes=self.limits.tmp_bytes if root else None)
+            box = bwrap_command([self.lab, cfg.to_json()], self.sub_dir, self.limits)
+            fds = (options_fd(box),)
+            cmd, env, cwd = box.argv(fds[0]), {}, None
         else:
             cfg = worker_config(self.limits, str(self.sub_dir), self.preimport)
             cmd = entry_argv(_real(sys.executable), "worker", [self.lab, cfg.to_json()],
                              root=str(HERE), runtime=host_runtime_path())
             env, cwd = box_env(), str(self.sub_dir)
-        with open(self.capture, "ab") as out:
-            self.proc = subprocess.Popen(cmd, stdin=subprocess.PIPE, stdout=subprocess.PIPE,
-                                         stderr=out, env=env, cwd=cwd, close_fds=True,
-                                         start_new_session=True)
+        try:
+            with open(self.capture, "ab") as out:
+                self.proc = subprocess.Popen(cmd, stdin=subprocess.PIPE, stdout=subprocess.PIPE,
+                                             stderr=out, env=env, cwd=cwd, close_fds=True,
+                                             pass_fds=fds, start_new_session=True)
+        finally:
+            for fd in fds:
+                os.close(fd)
         self.started = time.monotonic()
         return self
 
@@ -234,11 +274,16 @@ class Zygote:
     def start(self) -> Zygote:
         ours, theirs = socket.socketpair(socket.AF_UNIX, socket.SOCK_STREAM)
         cfg = worker_config(self.limits, BOX_SUB, self.preimport)
-        cmd = bwrap_command([cfg.to_json()], None, self.limits, entry="zygote",
+        box = bwrap_command([cfg.to_json()], None, self.limits, entry="zygote",
                             extra_caps=("CAP_SYS_ADMIN", "CAP_KILL"))
-        self.proc = subprocess.Popen(cmd, stdin=theirs.fileno(), stdout=subprocess.DEVNULL,
-                                     stderr=subprocess.DEVNULL, env={}, close_fds=True,
-                                     start_new_session=True)
+        fd = options_fd(box)
+        try:
+            self.proc = subprocess.Popen(box.argv(fd), stdin=theirs.fileno(),
+                                         stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+                                         env={}, close_fds=True, pass_fds=(fd,),
+                                         start_new_session=True)
+        finally:
+            os.close(fd)
         theirs.close()
         self.sock = ours
         return self
@@ -313,7 +358,7 @@ class ForkedWorker(Worker):
         files = {path.relative_to(self.sub_dir).as_posix():
                  np.frombuffer(path.read_bytes(), dtype=np.uint8)
                  for path in sorted(self.sub_dir.rglob("*.py"))}
-        self.send(Files(files))
+        self.send(Files(files), self.start_deadline())
         return self
 
     def _fds(self) -> tuple[int, int]:

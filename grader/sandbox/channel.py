@@ -252,12 +252,22 @@ def decode(payload: bytes, blob_data: bytes) -> Any:
 # --------------------------------------------------------------------------
 
 def write_frame(fd: int, data: bytes, wait: Wait | None = None) -> None:
-    """Write one encoded frame; ``wait(fd)`` blocks until writable or raises."""
+    """Write one encoded frame; ``wait(fd)`` blocks until writable or raises.
+
+    With a ``wait`` hook the descriptor should be non-blocking: a write then
+    takes what the pipe has room for and the hook decides how long to wait for
+    the rest, so a reader that stops reading cannot hold the writer past its
+    deadline (a blocking write of a chunk larger than the pipe's free space
+    would wait for the reader with no deadline at all).
+    """
     view = memoryview(data)
     while view:
         if wait is not None:
             wait(fd)
-        n = os.write(fd, view[:CHUNK])
+        try:
+            n = os.write(fd, view[:CHUNK])
+        except BlockingIOError:
+            continue                       # no room after all: wait again
         view = view[n:]
 
 

@@ -61,8 +61,34 @@ def set_limits(cfg: WorkerConfig) -> None:
     signal.signal(signal.SIGXFSZ, signal.SIG_IGN)
 
 
+def tmp_options(cfg: WorkerConfig) -> str:
+    """The tmpfs options of a private /tmp: its size and how many files it may hold.
+
+    An empty file costs no bytes of a tmpfs's ``size`` but an inode and a
+    dentry of the host's kernel memory; ``nr_inodes`` is what bounds those.
+    """
+    opts = f"size={cfg.tmp_bytes},mode=1777"
+    if cfg.tmp_inodes is not None:
+        opts += f",nr_inodes={int(cfg.tmp_inodes)}"
+    return opts
+
+
+def private_tmp(cfg: WorkerConfig) -> None:
+    """As root inside bubblewrap (CAP_SYS_ADMIN kept for this): a /tmp of our own over
+    bubblewrap's, capped in bytes and in files, and the working directory moved into it."""
+    if cfg.tmp_bytes is None or os.getuid() != 0:
+        return
+    import ctypes
+    libc = ctypes.CDLL(None, use_errno=True)
+    if libc.mount(b"tmpfs", b"/tmp", b"tmpfs", ctypes.c_ulong(2 | 4),    # MS_NOSUID | MS_NODEV
+                  tmp_options(cfg).encode()) != 0:
+        raise SystemExit(f"could not mount /tmp: {os.strerror(ctypes.get_errno())}")
+    os.chdir("/tmp")
+
+
 def confine(cfg: WorkerConfig) -> None:
-    """All of the above, in the order that works: uid first, then no new privileges, then limits."""
+    """All of the above, in the order that works: /tmp, uid, no new privileges, limits."""
+    private_tmp(cfg)
     drop_privileges(cfg.uid)
     no_new_privs()
     set_limits(cfg)

@@ -307,8 +307,8 @@ class WorkerConfig:
 
     Sizes in bytes, times in seconds; ``None`` leaves a limit as it is.
     ``uid`` is the unprivileged user the worker drops to (root outside the
-    sandbox only); ``tmp_bytes`` sizes the private ``/tmp`` a zygote's child
-    mounts for itself.
+    sandbox only); ``tmp_bytes`` and ``tmp_inodes`` size the private ``/tmp``
+    a worker (as root) or a zygote's child mounts for itself.
     """
 
     sub_root: str                           # the folder holding <lab>/ (put first on sys.path)
@@ -319,6 +319,7 @@ class WorkerConfig:
     nofile: int | None = None               # RLIMIT_NOFILE
     nproc: int | None = None                # RLIMIT_NPROC (meaningful once uid is dropped)
     tmp_bytes: int | None = None
+    tmp_inodes: int | None = None           # files + folders in that /tmp (tmpfs nr_inodes)
     uid: int | None = None
 
     def to_json(self) -> str:

@@ -29,7 +29,7 @@ import struct
 import sys
 
 from . import channel, worker
-from .confine import drop_privileges, no_new_privs, set_limits
+from .confine import drop_privileges, no_new_privs, set_limits, tmp_options
 from .protocol import Files, WorkerConfig, decode
 
 CLONE_NEWNS, CLONE_NEWUTS, CLONE_NEWIPC, CLONE_NEWPID = 0x20000, 0x4000000, 0x8000000, 0x20000000
@@ -70,7 +70,7 @@ def _child(lab: str, cfg: WorkerConfig, req: int, rep: int, out: int, life: int)
     libc.prctl(PR_SET_PDEATHSIG, signal.SIGKILL, 0, 0, 0)
     _mount(None, "/", None, MS_REC | MS_PRIVATE)
     _mount("tmpfs", "/sub", "tmpfs", MS_NOSUID | MS_NODEV, "size=8m,mode=0755")
-    _mount("tmpfs", "/tmp", "tmpfs", MS_NOSUID | MS_NODEV, f"size={cfg.tmp_bytes},mode=1777")
+    _mount("tmpfs", "/tmp", "tmpfs", MS_NOSUID | MS_NODEV, tmp_options(cfg))
     _mount("proc", "/proc", "proc", MS_NOSUID | MS_NODEV | MS_NOEXEC)
     files = decode(channel.read_frame(req), Files)  # the submission, straight from the grader
     assert isinstance(files, Files)
