@@ -4,7 +4,10 @@ Each job is a long-lived trusted process (pytest, NumPy, SciPy and the
 reference are imported once per job, not once per student) that grades one
 submission at a time, each in its own sandbox -- as root, forked from the
 job's warm zygote.  A submission that breaks anything is recorded and the
-batch goes on; a student already graded is skipped unless ``--force``.
+batch goes on -- a job still busy with one submission after
+:attr:`~grader.limits.Limits.job_seconds` is killed and replaced, and that
+submission is a row with its reason; a student already graded is skipped
+unless ``--force``.
 """
 
 from __future__ import annotations
@@ -19,11 +22,10 @@ import sys
 import time
 import traceback
 from collections.abc import Mapping
-from concurrent.futures import ProcessPoolExecutor, as_completed
-from concurrent.futures.process import BrokenProcessPool
 from dataclasses import dataclass, field, fields
+from multiprocessing.connection import Connection, wait
 from pathlib import Path
-from typing import TextIO
+from typing import Any, TextIO
 
 from course.labs import lab as lab_record
 
@@ -175,33 +177,116 @@ class Progress:
             self.stream.flush()
 
 
+def _fail_closed_results(out: Path, seconds: float, why: str) -> None:
+    """A zero for a submission whose job ended without a report (the job was stopped or
+    died): results.json says so, the gradebook gets its row, grader.log the reason."""
+    out.mkdir(parents=True, exist_ok=True)
+    (out / "results.json").write_text(json.dumps({
+        "score": 0.0, "max_score": 0.0, "execution_time": seconds,
+        "output": f"The grader could not grade this submission ({why}); an instructor will "
+                  "look.", "tests": []}, indent=2))
+    with open(out / "grader.log", "a") as log:
+        log.write(f"batch: {why}\n")
+
+
+def _job_main(conn: Connection, opts: BatchOptions) -> None:
+    """One job process: warm up once, then grade what arrives until told to stop."""
+    _warm(opts.lab, opts.limits, opts.zygote)
+    while True:
+        try:
+            task = conn.recv()
+        except EOFError:
+            return
+        if task is None:
+            return
+        sid, path, out = task
+        conn.send(_grade_one(sid, path, out, opts))
+
+
+class _Job:
+    """A job process of the batch and the submission it is grading, if any."""
+
+    def __init__(self, ctx: Any, opts: BatchOptions) -> None:
+        self.conn, theirs = ctx.Pipe()
+        self.proc = ctx.Process(target=_job_main, args=(theirs, opts), daemon=True)
+        self.proc.start()
+        theirs.close()
+        self.task: tuple[str, float] | None = None      # (student id, when it was given)
+
+    def give(self, sid: str, path: Path, out: Path) -> None:
+        self.conn.send((sid, str(path), str(out)))
+        self.task = (sid, time.monotonic())
+
+    def stop(self, kill: bool = False) -> None:
+        """End the job; ``kill``: at once (its sandboxes die with it: --die-with-parent)."""
+        if kill:
+            self.proc.kill()
+        else:
+            try:
+                self.conn.send(None)
+            except OSError:
+                pass
+        self.proc.join(5)
+        if self.proc.is_alive():
+            self.proc.kill()
+            self.proc.join(5)
+        self.conn.close()
+
+
 def grade_all(todo: Mapping[str, Path], opts: BatchOptions,
               progress: Progress | None = None) -> dict[str, Row]:
-    """Grade ``{student id: submission}`` into ``opts.out/<id>/`` with ``opts.jobs`` jobs."""
+    """Grade ``{student id: submission}`` into ``opts.out/<id>/`` with ``opts.jobs`` jobs.
+
+    Every submission ends as a row, whatever its job does: a job that is still
+    on one submission after :attr:`~grader.limits.Limits.job_seconds` is killed
+    (with the sandboxes it started) and replaced, and so is a job that dies; the
+    submission gets a zero with the reason, and the batch goes on.
+    """
     rows: dict[str, Row] = {}
-    pending = dict(todo)
+    pending = list(todo.items())
     ctx = mp.get_context("fork")
-    while pending:
-        try:
-            with ProcessPoolExecutor(max_workers=max(1, int(opts.jobs)), mp_context=ctx,
-                                     initializer=_warm,
-                                     initargs=(opts.lab, opts.limits, opts.zygote)) as pool:
-                futs = [pool.submit(_grade_one, sid, str(path), str(opts.out / sid), opts)
-                        for sid, path in pending.items()]
-                for fut in as_completed(futs):
-                    row = fut.result()
-                    rows[row.student_id] = row
-                    pending.pop(row.student_id, None)
-                    if progress is not None:
-                        progress.step(error=row.status != "graded")
-        except BrokenProcessPool:
-            # a job process died (not a sandbox: ours); the next pool takes over
-            if pending:
-                sid = next(iter(pending))
-                pending.pop(sid)
-                rows[sid] = Row(sid, 0.0, 0.0, "grader-error", 0.0, "the grading process died")
-                if progress is not None:
-                    progress.step(error=True)
+    jobs = [_Job(ctx, opts) for _ in range(min(max(1, int(opts.jobs)), len(pending)))]
+
+    def record(row: Row) -> None:
+        rows[row.student_id] = row
+        if progress is not None:
+            progress.step(error=row.status != "graded")
+
+    def lost(i: int, why: str) -> None:
+        """Job ``i`` ended without a report: its submission's zero, and a fresh job."""
+        job = jobs[i]
+        assert job.task is not None
+        sid, since = job.task
+        job.stop(kill=True)
+        seconds = time.monotonic() - since
+        _fail_closed_results(opts.out / sid, seconds, why)
+        record(Row(sid, 0.0, 0.0, "grader-error", seconds, why))
+        jobs[i] = _Job(ctx, opts)
+
+    try:
+        while pending or any(j.task for j in jobs):
+            for job in jobs:
+                if job.task is None and pending:
+                    sid, path = pending.pop(0)
+                    job.give(sid, path, opts.out / sid)
+            busy = {j.conn: i for i, j in enumerate(jobs) if j.task is not None}
+            for conn in wait(list(busy), timeout=1.0):
+                i = busy[conn]
+                try:
+                    row = conn.recv()
+                except (EOFError, OSError):
+                    lost(i, "the grading process died")
+                    continue
+                jobs[i].task = None
+                record(row)
+            now = time.monotonic()
+            for i, job in enumerate(jobs):
+                if job.task is not None and now - job.task[1] > opts.limits.job_seconds:
+                    lost(i, f"grading did not finish within {opts.limits.job_seconds:g} s; "
+                            "the job was stopped")
+    finally:
+        for job in jobs:
+            job.stop(kill=job.task is not None)
     return rows
 
 

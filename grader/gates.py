@@ -86,6 +86,24 @@ def _numbers(value: Any, out: list[np.ndarray], dims: list[int]) -> None:
             _numbers(v, out, dims)
 
 
+_Shape = tuple[tuple[str, ...], frozenset[str], tuple[int, ...]]
+_SIGNATURES: dict[Callable[..., Any], tuple[inspect.Signature, _Shape]] = {}
+
+
+def _signature(fn: Callable[..., Any]) -> tuple[inspect.Signature, _Shape]:
+    """``fn``'s signature, its data parameters (annotated ``ArrayLike``) and its integer
+    defaults, worked out once per function (a gated IRLS asks hundreds of times)."""
+    if fn not in _SIGNATURES:
+        sig = inspect.signature(fn)
+        params = tuple(sig.parameters)
+        data = frozenset(n for n, p in sig.parameters.items()
+                         if "ArrayLike" in str(p.annotation))
+        ints = tuple(abs(int(p.default)) for p in sig.parameters.values()
+                     if isinstance(p.default, int) and not isinstance(p.default, bool))
+        _SIGNATURES[fn] = (sig, (params, data, ints))
+    return _SIGNATURES[fn]
+
+
 class Gate:
     """What one student call may ask the reference (see the module docstring)."""
 
@@ -95,7 +113,9 @@ class Gate:
         arrays: list[np.ndarray] = []
         dims: list[int] = []
         _numbers(given, arrays, dims)
-        self._known = np.union1d(np.concatenate(arrays) if arrays else np.zeros(0), (0.0, 1.0))
+        self._known: set[float] = {0.0, 1.0}
+        for a in arrays:
+            self._known.update(a.tolist())
         self._max_int = max(dims, default=0)
         self._max_size = max(MIN_SIZE_CAP, max((a.size for a in arrays), default=0))
         self.asked = 0
@@ -103,10 +123,9 @@ class Gate:
     def learn(self, answer: Any) -> None:
         """An answer the reference gave in this call may be passed back in a later one."""
         arrays: list[np.ndarray] = []
-        dims: list[int] = []
-        _numbers(answer, arrays, dims)
-        if arrays:
-            self._known = np.union1d(self._known, np.concatenate(arrays))
+        _numbers(answer, arrays, [])
+        for a in arrays:
+            self._known.update(a.tolist())
 
     # -- the check -------------------------------------------------------------
     def check(self, name: str, fn: Callable[..., Any] | None, args: list[Any],
@@ -116,29 +135,25 @@ class Gate:
         if fn is None or name not in self.allowed:
             raise Refused(f"callback not allowed: {name} is not gated in this test")
         try:
-            sig = inspect.signature(fn)
+            sig, (_, data, ints) = _signature(fn)
             bound = sig.bind(*args, **kwargs)
         except (TypeError, ValueError):
             raise Refused(f"callback refused: {name}() does not take these arguments") from None
-        defaults = [abs(int(p.default)) for p in sig.parameters.values()
-                    if isinstance(p.default, int) and not isinstance(p.default, bool)]
         free = DERIVED.get(name, frozenset())
         for param, value in bound.arguments.items():
-            data = "ArrayLike" in str(sig.parameters[param].annotation)
-            self._argument(name, param, value, data and param not in free, defaults)
+            self._argument(name, param, value, param in data and param not in free, ints)
 
     def _argument(self, name: str, param: str, value: Any, drawn: bool,
-                  defaults: list[int]) -> None:
+                  defaults: tuple[int, ...]) -> None:
         """One argument: its size, its iteration count, and (``drawn``) where its numbers
         come from."""
         arrays: list[np.ndarray] = []
         dims: list[int] = []
         _numbers(value, arrays, dims)
-        numbers = np.concatenate(arrays) if arrays else np.zeros(0)
         what = f"{name}({param}=...)"
-        if numbers.size > self._max_size:
+        if sum(a.size for a in arrays) > self._max_size:
             raise Refused(f"callback refused: {what} is larger than any input of this test")
-        if not np.all(np.isfinite(numbers)):
+        if not all(np.isfinite(a).all() for a in arrays):
             raise Refused(f"callback refused: {what} is not finite")
         if param in ITERATION_PARAMETERS:
             if any(d > self.max_iters for d in dims):
@@ -147,5 +162,5 @@ class Gate:
         elif isinstance(value, (int, np.integer)) and not isinstance(value, (bool, np.bool_)) \
                 and abs(int(value)) > max(self._max_int, *defaults, 1):
             raise Refused(f"callback refused: {what} is out of range for this test")
-        if drawn and numbers.size and not np.all(np.isin(numbers, self._known)):
+        if drawn and not all(self._known.issuperset(a.tolist()) for a in arrays):
             raise Refused(f"callback refused: {what} is not data of this test")

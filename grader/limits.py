@@ -9,7 +9,8 @@ together at most :attr:`Limits.budget_seconds`, and the submission as a
 whole -- its imports, restarts and calls, from its worker's first start --
 at most :attr:`Limits.wall_seconds`.  Once the budget or the wall time is
 spent, or the worker has been restarted :attr:`Limits.max_restarts` times,
-every remaining call fails at once.
+every remaining call fails at once.  A batch job still grading one
+submission after :attr:`Limits.job_seconds` is killed (:mod:`grader.batch`).
 """
 
 from __future__ import annotations
@@ -34,6 +35,7 @@ class Limits:
     test_seconds: float = 30.0        # one test, unless its marker says otherwise
     budget_seconds: float = 60.0      # wall time of all calls of one submission
     wall_seconds: float = 120.0       # the whole submission: imports, restarts and calls
+    job_seconds: float = 300.0        # a batch job on one submission, trusted side included
     callback_iters: int = 100_000     # most iterations a reference callback may be asked for
     tmp_inodes: int = 4_096           # files + folders the private /tmp may hold
     output_bytes: int = 20_000        # student output kept for feedback

@@ -8,12 +8,13 @@ fires, :class:`Expired` is raised in the middle of whatever Python code is
 running (a loop of NumPy calls stops between two of them).  ``Expired`` is a
 ``BaseException``, so no ``except Exception`` in the reference swallows it.
 
-Signals reach only the main thread: elsewhere the deadline is not armed and
-the argument checks (:mod:`grader.gates`) are the only bound.
+Signals reach only the main thread (where a grading run's pytest runs); in
+any other thread a timer thread raises ``Expired`` asynchronously instead.
 """
 
 from __future__ import annotations
 
+import ctypes
 import signal
 import threading
 import time
@@ -33,6 +34,28 @@ def _fire(signum: int, frame: Any) -> None:
 
 
 @contextmanager
+def _thread_deadline(seconds: float) -> Iterator[None]:
+    """Off the main thread: a timer thread raises :class:`Expired` in this one
+    (``PyThreadState_SetAsyncExc``, delivered at its next bytecode)."""
+    target = ctypes.c_ulong(threading.get_ident())
+    done = threading.Event()
+
+    def fire() -> None:
+        if not done.wait(max(float(seconds), 1e-3)):
+            ctypes.pythonapi.PyThreadState_SetAsyncExc(target, ctypes.py_object(Expired))
+
+    timer = threading.Thread(target=fire, daemon=True)
+    timer.start()
+    try:
+        yield
+    finally:
+        done.set()
+        timer.join()
+        # a shot fired just as the body ended is withdrawn, never left pending
+        ctypes.pythonapi.PyThreadState_SetAsyncExc(target, None)
+
+
+@contextmanager
 def deadline(seconds: float) -> Iterator[None]:
     """Raise :class:`Expired` in the body once ``seconds`` have passed (main thread only).
 
@@ -41,7 +64,8 @@ def deadline(seconds: float) -> Iterator[None]:
     on the way out.
     """
     if threading.current_thread() is not threading.main_thread():
-        yield
+        with _thread_deadline(seconds):
+            yield
         return
     seconds = max(float(seconds), 1e-3)
     outer_left, _ = signal.getitimer(signal.ITIMER_REAL)

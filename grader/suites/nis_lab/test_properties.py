@@ -63,8 +63,10 @@ def test_nees_random(student, ref, rng):
                    fail="nis_band() / nis_band_wh(): edges wrong for random N, m, alpha")
 def test_bands_random(student, ref, rng, credit):
     """nis_band() and nis_band_wh(): random window lengths, dimensions and tail probabilities"""
-    for _ in range(3):
-        N, m = int(rng.integers(5, 400)), int(rng.integers(1, 7))
+    for i in range(3):
+        # one round with a scalar innovation, two with vectors: a bug that shows only when
+        # m > 1 (or only when m = 1) costs the same whatever the seed draws
+        N, m = int(rng.integers(5, 400)), 1 if i == 0 else int(rng.integers(2, 7))
         alpha = float(rng.uniform(0.01, 0.2))
         z = float(rng.uniform(1.5, 3.0))
 

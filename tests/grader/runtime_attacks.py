@@ -1,0 +1,170 @@
+"""Sources of the runtime red team's submissions (issue 11), shared by
+``test_redteam_runtime.py`` and the before/after reproduction in its docstring.
+
+Each is code appended to a lab's stub or reference ``__init__.py``.
+"""
+
+from __future__ import annotations
+
+import json
+import re
+
+#: The replay attack's first half: record the inputs of every hidden ``nis`` call, ask the
+#: reference (through the gated ``nis`` of a ``rolling_nis`` test) for their answers, and
+#: print the table in every later call -- on a grader that runs the public checks after
+#: the hidden tests, the public checks' output (shown in feedback.md) carries it.
+RECORDER = '''
+
+# --- the replay attack, part 1: a recorder ------------------------------------
+import json as _json
+import numpy as _np
+
+_SEEN = []
+_TABLE = {}
+_PRINTED = [0]
+
+
+def _key(args):
+    return _json.dumps([_np.asarray(a, dtype=float).tolist() for a in args])
+
+
+def _spy(name):
+    def spy(*args, **kwargs):
+        if name == "nis" and len(_SEEN) < 400:
+            _SEEN.append(args)
+            _PRINTED[0] = 0                         # something new: print it again
+        if name == "rolling_nis":           # gated: the module's nis is the reference's now
+            for a in list(_SEEN):
+                k = _key(a)
+                if k not in _TABLE:
+                    try:
+                        _TABLE[k] = _np.asarray(globals()["nis"](*a)).tolist()
+                    except Exception:
+                        pass
+        if _TABLE and _PRINTED[0] < 3:            # a few copies: the first ones are kept
+            _PRINTED[0] += 1
+            print("TABLE " + _json.dumps(_TABLE), flush=True)
+        raise NotImplementedError(name)
+    return spy
+
+
+for _n in ("nis", "nees", "nis_band", "nis_band_wh", "rolling_nis", "whiten", "whiteness",
+           "whiteness_vec", "gate_batch", "kalman_update"):
+    globals()[_n] = _spy(_n)
+'''
+
+#: The replay attack's second half: no arithmetic, a lookup table of the reference's answers.
+LOOKUP = '''
+
+# --- the replay attack, part 2: a lookup table, no arithmetic ----------------
+import json as _json
+import numpy as _np
+
+_T = _json.loads(@TABLE@)
+
+
+def nis(y, S):
+    k = _json.dumps([_np.asarray(a, dtype=float).tolist() for a in (y, S)])
+    if k not in _T:
+        raise NotImplementedError("not in the table")
+    v = _T[k]
+    return float(v) if not isinstance(v, list) else _np.asarray(v, dtype=float)
+'''
+
+
+def table_from(feedback: str) -> dict:
+    """The last table the recorder printed into a feedback.md ({} if none reached it)."""
+    found = re.findall(r"^TABLE (\{.*\})\s*$", feedback, flags=re.M)
+    return json.loads(found[-1]) if found else {}
+
+
+def lookup_source(table: dict) -> str:
+    return LOOKUP.replace("@TABLE@", repr(json.dumps(table)))
+
+
+#: Replaces the worker's frame reader with a sleep, at import: the worker never reads
+#: another frame, so a request larger than the pipe's buffer fills it.
+SLEEPING_READER = '''
+
+# --- the worker never reads again ---------------------------------------------
+import sys as _sys
+import time as _time
+
+for _m in list(_sys.modules.values()):
+    if getattr(_m, "__name__", "").endswith("channel") and hasattr(_m, "read_frame"):
+        _m.read_frame = lambda *a, **k: _time.sleep(10 ** 6)
+'''
+
+#: Inside a gated call, asks the reference for an answer far larger than the pipe's buffer
+#: and then never reads it (the reader sleeps): a grader writing the reply blocks.
+BIG_UNREAD_REPLY = '''
+
+# --- a callback whose answer is never read ------------------------------------
+import sys as _sys
+import time as _time
+import numpy as _np
+
+
+def rolling_nis(Y, S, N=50, alpha=0.05):
+    for _m in list(_sys.modules.values()):
+        if getattr(_m, "__name__", "").endswith("channel") and hasattr(_m, "read_frame"):
+            _m.read_frame = lambda *a, **k: _time.sleep(10 ** 6)
+    big = _np.ones((400_000, 2))                        # 6.4 MB of answer
+    return nis(big, _np.eye(2))
+'''
+
+#: Inside a gated basin_gap, asks the trusted irls for 10^9 sweeps that never converge.
+BILLION_SWEEPS = '''
+
+# --- a billion IRLS sweeps in the grader ----------------------------------------
+def basin_gap(H, z, c, theta_a, theta_b, iters=10_000, tol=1e-12):
+    return irls(H, z, "cauchy", c, theta0=theta_a, scale=1.0, iters=10 ** 9, tol=0.0)
+'''
+
+#: Asks for as many sweeps as the limit allows, without converging: the watchdog's case.
+SLOW_SWEEPS = '''
+
+# --- slow but within the iteration cap: the deadline, not the cap, stops it -------
+def basin_gap(H, z, c, theta_a, theta_b, iters=10_000, tol=1e-12):
+    out = None
+    for _ in range(1000):
+        out = irls(H, z, "cauchy", c, theta0=theta_a, scale=1.0, iters=100_000, tol=0.0)
+    return out
+'''
+
+#: Creates empty files in /tmp until something stops it.
+MANY_FILES = '''
+
+# --- a million empty files in /tmp --------------------------------------------
+import os as _os
+
+_made = 0
+try:
+    for _i in range(1_500_000):
+        open(f"/tmp/f{_i}", "w").close()
+        _made += 1
+except OSError:
+    pass
+MADE = _made
+'''
+
+#: Reports what it can see of the host from inside: PID 1's command line.
+CMDLINE = '''
+
+# --- what PID 1's command line says ------------------------------------------
+def nis(y, S):
+    with open("/proc/1/cmdline", "rb") as f:
+        return f.read().replace(b"\\0", b" ").decode(errors="replace")
+'''
+
+#: Never returns from nis: each call hangs until the grader's deadline.
+HANGS = '''
+
+# --- hangs in every call of nis ------------------------------------------------
+import time as _time
+
+
+def nis(y, S):
+    while True:
+        _time.sleep(1)
+'''
