@@ -202,6 +202,8 @@ class GraderPlugin:
         out = self.outcomes[item.nodeid]
         if out.hidden:
             self.session.begin_hidden()       # the public checks' worker is never reused
+        else:
+            self.session.prepare_hidden()     # the hidden tests' worker starts meanwhile
         self.session.phase = "hidden" if out.hidden else "public"
         self.session.deadline = time.monotonic() + out.timeout
         try:

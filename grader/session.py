@@ -139,6 +139,7 @@ class Session:
         self.began: float | None = None  # the first worker's start (the wall-time limit)
         self.stopped: str | None = None  # why every further call fails at once
         self.hidden = False              # the hidden tests have begun (begin_hidden)
+        self.spare: Worker | None = None # the hidden tests' worker, started early
         self._import_from = 0            # the output's size when the worker started
 
     # -- lifecycle -------------------------------------------------------
@@ -154,18 +155,29 @@ class Session:
         self._import_from = self.output.size()   # all it prints before its greeting: import
         if self.began is None:
             self.began = time.monotonic()
+        self.worker = self._new_worker()
+        return self
+
+    def _new_worker(self) -> Worker:
+        """A started (not yet greeted) worker: forked from the zygote, else a sandbox."""
         if self.zygote is not None and self.zygote.alive():
             try:
-                self.worker = ForkedWorker(self.lab, self.sub_root, self.output.capture,
-                                           self.limits, self.zygote).start()
-                return self
+                return ForkedWorker(self.lab, self.sub_root, self.output.capture,
+                                    self.limits, self.zygote).start()
             except WorkerDied as exc:        # a broken zygote: a fresh sandbox instead
                 self.events.append(f"zygote unusable ({exc}); one sandbox per submission")
                 self.zygote.close()
                 self.zygote = None
-        self.worker = ProcessWorker(self.lab, self.sub_root, self.output.capture, self.limits,
-                                    sandboxed=self.sandboxed, preimport=self.preimport).start()
-        return self
+        return ProcessWorker(self.lab, self.sub_root, self.output.capture, self.limits,
+                             sandboxed=self.sandboxed, preimport=self.preimport).start()
+
+    def prepare_hidden(self) -> None:
+        """The public checks begin: start the hidden tests' worker now, so its imports
+        overlap them (what it prints meanwhile is import output, which the student sees
+        anyway; it has met no test)."""
+        if self.spare is None and not self.hidden and self.import_error is None \
+                and self.worker is not None:
+            self.spare = self._new_worker()
 
     def begin_hidden(self) -> None:
         """The hidden tests begin: from here on in a fresh worker, never the public checks'.
@@ -177,12 +189,24 @@ class Session:
         if self.hidden:
             return
         self.hidden = True
-        if self.worker is not None and self.calls:
+        spare, self.spare = self.spare, None
+        if self.import_error is not None or not self.calls:
+            if spare is not None:
+                spare.close()
+            return
+        if self.worker is not None:
             self.worker.close()
-            self.worker, self.hello = None, None
-            self.start()                     # not a restart: nothing crashed
+        self.worker, self.hello = spare, None    # not a restart: nothing crashed
+        self._import_from = self.output.size()
+        if spare is not None:
+            spare.started = time.monotonic()     # its greeting's deadline runs from now
+        if self.worker is None:
+            self.start()
 
     def close(self) -> None:
+        if self.spare is not None:
+            self.spare.close()
+            self.spare = None
         if self.worker is not None:
             self.worker.close()
             self.worker = None
