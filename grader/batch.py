@@ -105,6 +105,8 @@ def list_submissions(folder: Path) -> dict[str, Path]:
 # --------------------------------------------------------------------------
 
 _JOB: dict[str, Zygote] = {}            # this job process's zygote, if it has one
+READY = "ready"                          # a job process's word that it has warmed up
+MAX_FAILED_STARTS = 3                    # job processes that may die warming up, per batch
 
 
 def _warm(lab: str, limits: Limits, use_zygote: bool) -> None:
@@ -190,8 +192,9 @@ def _fail_closed_results(out: Path, seconds: float, why: str) -> None:
 
 
 def _job_main(conn: Connection, opts: BatchOptions) -> None:
-    """One job process: warm up once, then grade what arrives until told to stop."""
+    """One job process: warm up once, say so, then grade what arrives until told to stop."""
     _warm(opts.lab, opts.limits, opts.zygote)
+    conn.send(READY)
     while True:
         try:
             task = conn.recv()
@@ -212,6 +215,8 @@ class _Job:
         self.proc.start()
         theirs.close()
         self.task: tuple[str, float] | None = None      # (student id, when it was given)
+        self.ready = False                               # warmed up (imports, zygote)
+        self.born = time.monotonic()
 
     def give(self, sid: str, path: Path, out: Path) -> None:
         self.conn.send((sid, str(path), str(out)))
@@ -238,9 +243,10 @@ def grade_all(todo: Mapping[str, Path], opts: BatchOptions,
     """Grade ``{student id: submission}`` into ``opts.out/<id>/`` with ``opts.jobs`` jobs.
 
     Every submission ends as a row, whatever its job does: a job that is still
-    on one submission after :attr:`~grader.limits.Limits.job_seconds` is killed
-    (with the sandboxes it started) and replaced, and so is a job that dies; the
-    submission gets a zero with the reason, and the batch goes on.
+    on one submission after :attr:`~grader.limits.Limits.job_seconds` (counted
+    from when it got it, after its warm-up) is killed with the sandboxes it
+    started and replaced, and so is a job that dies; the submission gets a zero
+    with the reason, and the batch goes on.
     """
     rows: dict[str, Row] = {}
     pending = list(todo.items())
@@ -263,19 +269,29 @@ def grade_all(todo: Mapping[str, Path], opts: BatchOptions,
         record(Row(sid, 0.0, 0.0, "grader-error", seconds, why))
         jobs[i] = _Job(ctx, opts)
 
+    failed_starts = 0
     try:
         while pending or any(j.task for j in jobs):
             for job in jobs:
-                if job.task is None and pending:
+                if job.ready and job.task is None and pending:
                     sid, path = pending.pop(0)
                     job.give(sid, path, opts.out / sid)
-            busy = {j.conn: i for i, j in enumerate(jobs) if j.task is not None}
-            for conn in wait(list(busy), timeout=1.0):
-                i = busy[conn]
+            listening = {j.conn: i for i, j in enumerate(jobs) if j.task is not None or
+                         not j.ready}
+            for conn in wait(list(listening), timeout=1.0):
+                i = listening[conn]
                 try:
                     row = conn.recv()
                 except (EOFError, OSError):
-                    lost(i, "the grading process died")
+                    if jobs[i].task is not None:
+                        lost(i, "the grading process died")
+                    else:                                # died warming up: start another
+                        failed_starts += 1
+                        jobs[i].stop(kill=True)
+                        jobs[i] = _Job(ctx, opts)
+                    continue
+                if row == READY:
+                    jobs[i].ready = True
                     continue
                 jobs[i].task = None
                 record(row)
@@ -284,6 +300,18 @@ def grade_all(todo: Mapping[str, Path], opts: BatchOptions,
                 if job.task is not None and now - job.task[1] > opts.limits.job_seconds:
                     lost(i, f"grading did not finish within {opts.limits.job_seconds:g} s; "
                             "the job was stopped")
+                elif not job.ready and now - job.born > opts.limits.job_seconds:
+                    failed_starts += 1
+                    job.stop(kill=True)
+                    jobs[i] = _Job(ctx, opts)
+            if failed_starts > MAX_FAILED_STARTS:         # no job can start: say so, per row
+                for sid, _ in pending:
+                    why = "no grading process could start"
+                    _fail_closed_results(opts.out / sid, 0.0, why)
+                    record(Row(sid, 0.0, 0.0, "grader-error", 0.0, why))
+                pending.clear()
+                if not any(j.task for j in jobs):
+                    break
     finally:
         for job in jobs:
             job.stop(kill=job.task is not None)

@@ -175,8 +175,9 @@ class Session:
         """The public checks begin: start the hidden tests' worker now, so its imports
         overlap them (what it prints meanwhile is import output, which the student sees
         anyway; it has met no test)."""
+        # only once the first worker has greeted: two imports at once would slow the first
         if self.spare is None and not self.hidden and self.import_error is None \
-                and self.worker is not None:
+                and self.worker is not None and self.hello is not None:
             self.spare = self._new_worker()
 
     def begin_hidden(self) -> None:

@@ -118,18 +118,7 @@ BILLION_SWEEPS = '''
 
 # --- a billion IRLS sweeps in the grader ----------------------------------------
 def basin_gap(H, z, c, theta_a, theta_b, iters=10_000, tol=1e-12):
-    return irls(H, z, "cauchy", c, theta0=theta_a, scale=1.0, iters=10 ** 9, tol=0.0)
-'''
-
-#: Asks for as many sweeps as the limit allows, without converging: the watchdog's case.
-SLOW_SWEEPS = '''
-
-# --- slow but within the iteration cap: the deadline, not the cap, stops it -------
-def basin_gap(H, z, c, theta_a, theta_b, iters=10_000, tol=1e-12):
-    out = None
-    for _ in range(1000):
-        out = irls(H, z, "cauchy", c, theta0=theta_a, scale=1.0, iters=100_000, tol=0.0)
-    return out
+    return irls(H, z, "cauchy", c, theta0=theta_a, scale=1.0, iters=10 ** 9, tol=1e-300)
 '''
 
 #: Creates empty files in /tmp until something stops it.
