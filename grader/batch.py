@@ -119,7 +119,11 @@ def _warm(lab: str, limits: Limits, use_zygote: bool) -> None:
     for mod in record.preimport:
         importlib.import_module(mod)
     if use_zygote and zygote_possible():
-        _JOB["zygote"] = Zygote(limits=limits, preimport=record.preimport).start()
+        zygote = Zygote(limits=limits, preimport=record.preimport).start()
+        if zygote.ready(limits.job_seconds):
+            _JOB["zygote"] = zygote
+        else:                                       # one sandbox per submission instead
+            zygote.close()
 
 
 def _job_zygote() -> Zygote | None:

@@ -321,6 +321,14 @@ class Zygote:
                 os.close(fd)
         return pid, req_w, rep_r
 
+    def ready(self, timeout: float) -> bool:
+        """Wait until the zygote has imported what it preloads and answers (its warm-up
+        is no submission's start-up time)."""
+        try:
+            return self.alive() and self._ask({"op": "ping"}, [], timeout) == 0
+        except (OSError, WorkerDied):
+            return False
+
     def kill_child(self, pid: int) -> None:
         try:
             self._ask({"op": "kill", "pid": pid}, [], 5)

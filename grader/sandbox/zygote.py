@@ -172,7 +172,8 @@ def main(argv: list[str] | None = None) -> None:
     Requests are JSON: ``{"op": "spawn", "lab": ..., "cfg": WorkerConfig JSON}``
     with the child's request pipe, reply pipe and output file attached (the
     answer is the new intermediate's pid, 4 bytes), or ``{"op": "kill", "pid": ...}``
-    (answered with 4 zero bytes once it is dead).  Anything else ends the zygote.
+    (answered with 4 zero bytes once it is dead), or ``{"op": "ping"}`` (4 zero bytes: the
+    zygote has warmed up).  Anything else ends the zygote.
     """
     cfg = WorkerConfig.from_json((argv or sys.argv)[1])
     worker.prepare(cfg)                             # NumPy, SciPy, the spy: once
@@ -200,6 +201,9 @@ def main(argv: list[str] | None = None) -> None:
             continue
         for fd in fds:
             os.close(fd)
+        if msg.get("op") == "ping":                 # warmed up and listening
+            ctl.sendall(struct.pack(">i", 0))
+            continue
         if msg.get("op") != "kill":
             return
         _kill(children, msg.get("pid"))
