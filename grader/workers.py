@@ -270,6 +270,7 @@ class Zygote:
         self.preimport = tuple(preimport)
         self.proc: subprocess.Popen[bytes] | None = None
         self.sock: socket.socket | None = None
+        self.warm = False                        # answered a ping since it started
 
     def start(self) -> Zygote:
         ours, theirs = socket.socketpair(socket.AF_UNIX, socket.SOCK_STREAM)
@@ -306,6 +307,10 @@ class Zygote:
 
     def spawn(self, lab: str, cfg: WorkerConfig, capture: Path) -> tuple[int, int, int]:
         """Fork a child for one submission; returns (pid, write fd, read fd)."""
+        if not self.warm:                        # its warm-up is no submission's start-up
+            if not self.ready(self.limits.job_seconds):
+                raise WorkerDied("the zygote did not warm up")
+            self.warm = True
         req_r, req_w = os.pipe()
         rep_r, rep_w = os.pipe()
         out = os.open(capture, os.O_WRONLY | os.O_APPEND | os.O_CREAT, 0o600)
@@ -325,9 +330,10 @@ class Zygote:
         """Wait until the zygote has imported what it preloads and answers (its warm-up
         is no submission's start-up time)."""
         try:
-            return self.alive() and self._ask({"op": "ping"}, [], timeout) == 0
+            self.warm = self.alive() and self._ask({"op": "ping"}, [], timeout) == 0
         except (OSError, WorkerDied):
-            return False
+            self.warm = False
+        return self.warm
 
     def kill_child(self, pid: int) -> None:
         try:

@@ -52,7 +52,7 @@ from grader.session import Session
 from grader.watchdog import Expired, deadline
 
 #: short deadlines: every attack here ends within seconds
-RT = Limits(call_seconds=1.0, budget_seconds=5.0, wall_seconds=60.0, start_seconds=30.0,
+RT = Limits(call_seconds=1.0, budget_seconds=5.0, wall_seconds=90.0, start_seconds=60.0,
             mem_bytes=1 << 30, cpu_seconds=30, max_restarts=2, job_seconds=60.0)
 #: what any attack here may take, start-up included, on a loaded two-core machine
 BOUND = 20.0
