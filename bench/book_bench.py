@@ -14,12 +14,24 @@ The clean build *replaces* ``_build/`` (with an equivalent one).  ``--quick``
 skips it and reports the no-change rebuild and the last recorded execution
 times.  Prints through ``bench/run.py`` (``make bench``); asserts nothing.
 Alone: ``.venv/bin/python bench/run.py --only book``.
+
+One chapter, several times, without a build (``_build/`` untouched)::
+
+    .venv/bin/python bench/book_bench.py --chapter ch4_fitting_bench --repeats 3
+
+executes the page as the build does (a fresh kernel each time, cwd ``book/``)
+and prints every run's execution time and their median against the chapter's
+goal.  Compare two trees by running it in each, one after the other.
 """
 
 from __future__ import annotations
 
+import argparse
 import json
+import os
+import resource
 import shutil
+import statistics
 import subprocess
 import sys
 import time
@@ -31,6 +43,7 @@ from course.paths import BUILD, ROOT
 
 CLEAN_GOAL = 45.0      # seconds, issue 9
 REBUILD_GOAL = 8.0
+CHAPTER_GOALS = {"ch4_fitting_bench": 10.0}   # seconds of execution, issue 14
 
 
 def _build() -> float:
@@ -73,3 +86,48 @@ def rows(quick: bool = False) -> list[Row]:
                               f"({fmt_seconds(serial)})" + ("" if clean else ", last build"),
                        met=None))
     return out
+
+
+def _children_cpu() -> float:
+    """CPU seconds (user + system) of this process's finished children: the kernels."""
+    ru = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return ru.ru_utime + ru.ru_stime
+
+
+def chapter_runs(page: str, repeats: int = 3) -> list[tuple[float, float]]:
+    """Execute ``book/<page>.md`` ``repeats`` times as the build executes it (the build's own
+    worker, a fresh kernel each time).  Returns (execution seconds, kernel CPU seconds) per
+    run: on a shared machine the CPU time moves much less with the load than the wall time."""
+    from course.book.build import KERNEL_ENV, _execute
+
+    os.environ.update(KERNEL_ENV)            # one BLAS thread, Agg, fixed hash seed: the build's
+    path = ROOT / "book" / f"{page}.md"
+    runs = []
+    for _ in range(repeats):
+        cpu0 = _children_cpu()
+        _, _, seconds, error = _execute(str(path), 600)
+        if error:
+            raise RuntimeError(f"{page} failed to execute:\n{error[-2000:]}")
+        runs.append((seconds, _children_cpu() - cpu0))
+    return runs
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description="Execute one chapter several times; print the median.")
+    ap.add_argument("--chapter", required=True, help="a page of book/, e.g. ch4_fitting_bench")
+    ap.add_argument("--repeats", type=int, default=3)
+    args = ap.parse_args(argv)
+    load0 = os.getloadavg()[0]
+    runs = chapter_runs(args.chapter, args.repeats)
+    goal = CHAPTER_GOALS.get(args.chapter)
+    med = statistics.median(t for t, _ in runs)
+    print(f"{ROOT}: execute {args.chapter}, {args.repeats} runs: "
+          + ", ".join(f"{t:.2f} s (kernel CPU {c:.2f} s)" for t, c in runs)
+          + f"; median {med:.2f} s, CPU {statistics.median(c for _, c in runs):.2f} s"
+          + (f" (goal <= {goal:.0f} s)" if goal else "")
+          + f"; load average {load0:.2f} -> {os.getloadavg()[0]:.2f}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
