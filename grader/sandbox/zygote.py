@@ -29,7 +29,7 @@ import struct
 import sys
 
 from . import channel, worker
-from .confine import drop_privileges, no_new_privs, set_limits
+from .confine import drop_privileges, no_new_privs, set_limits, tmp_options
 from .protocol import Files, WorkerConfig, decode
 
 CLONE_NEWNS, CLONE_NEWUTS, CLONE_NEWIPC, CLONE_NEWPID = 0x20000, 0x4000000, 0x8000000, 0x20000000
@@ -70,7 +70,7 @@ def _child(lab: str, cfg: WorkerConfig, req: int, rep: int, out: int, life: int)
     libc.prctl(PR_SET_PDEATHSIG, signal.SIGKILL, 0, 0, 0)
     _mount(None, "/", None, MS_REC | MS_PRIVATE)
     _mount("tmpfs", "/sub", "tmpfs", MS_NOSUID | MS_NODEV, "size=8m,mode=0755")
-    _mount("tmpfs", "/tmp", "tmpfs", MS_NOSUID | MS_NODEV, f"size={cfg.tmp_bytes},mode=1777")
+    _mount("tmpfs", "/tmp", "tmpfs", MS_NOSUID | MS_NODEV, tmp_options(cfg))
     _mount("proc", "/proc", "proc", MS_NOSUID | MS_NODEV | MS_NOEXEC)
     files = decode(channel.read_frame(req), Files)  # the submission, straight from the grader
     assert isinstance(files, Files)
@@ -172,7 +172,8 @@ def main(argv: list[str] | None = None) -> None:
     Requests are JSON: ``{"op": "spawn", "lab": ..., "cfg": WorkerConfig JSON}``
     with the child's request pipe, reply pipe and output file attached (the
     answer is the new intermediate's pid, 4 bytes), or ``{"op": "kill", "pid": ...}``
-    (answered with 4 zero bytes once it is dead).  Anything else ends the zygote.
+    (answered with 4 zero bytes once it is dead), or ``{"op": "ping"}`` (4 zero bytes: the
+    zygote has warmed up).  Anything else ends the zygote.
     """
     cfg = WorkerConfig.from_json((argv or sys.argv)[1])
     worker.prepare(cfg)                             # NumPy, SciPy, the spy: once
@@ -200,6 +201,9 @@ def main(argv: list[str] | None = None) -> None:
             continue
         for fd in fds:
             os.close(fd)
+        if msg.get("op") == "ping":                 # warmed up and listening
+            ctl.sendall(struct.pack(">i", 0))
+            continue
         if msg.get("op") != "kill":
             return
         _kill(children, msg.get("pid"))
