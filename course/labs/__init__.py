@@ -97,7 +97,11 @@ LABS: tuple[Lab, ...] = (
     Lab("nis_lab", "NIS and whitening", preimport=("scipy.special", "scipy.stats")),
     Lab("wls_lab", "Weighted least squares with a prior, without an inverse",
         preimport=("scipy.linalg",)),
-    Lab("irls_lab", "Robust kernels, IRLS and masking", preimport=("scipy.linalg",),
+    # scipy.optimize: basin_fold's docstring names fsolve; scipy.stats: mad_sigma's factor is
+    # a normal quantile.  Both cost over 10 s of a call's deadline imported in the call on a
+    # busy machine without bytecode caches (a right mad_sigma timed out)
+    Lab("irls_lab", "Robust kernels, IRLS and masking",
+        preimport=("scipy.linalg", "scipy.optimize", "scipy.stats"),
         memoize=("basin_gap",)),
 )
 

@@ -1,8 +1,13 @@
 """The fairness corpus: build its submissions, grade them in one batch per lab.
 
-The submissions are described in ``fairness_<lab>.py`` (``CORRECT`` and
-``WRONG``): source appended to a copy of the reference package, so each one
-differs from the reference only where it says.  ``python tests/grader/fairness.py
+The submissions are described in ``fairness_<lab>.py``: ``CORRECT`` and ``WRONG`` hold
+source appended to a copy of the reference package, so each one differs from the
+reference only where it says; ``WHOLE`` names whole packages in
+``fairness_pkgs/<lab>/<name>/``, written from the stub's docstrings alone (never from
+the reference), each laid over a copy of the stub package as a student's edited stub
+is; ``WHOLE_WRONG`` holds partly-wrong ones derived from those (name -> (whole package,
+{module file: appended source})); ``KNOWN_BUGS`` the same for correct ones that
+a grader bug still marks down.  ``python tests/grader/fairness.py
 OUT`` grades the whole corpus with whatever grader is checked out and writes
 ``OUT/<lab>.json`` (per submission: total, and per results line name -> score),
 which is how the scores before and after a grader change are compared.
@@ -11,8 +16,10 @@ which is how the scores before and after a grader change are compared.
 from __future__ import annotations
 
 import json
+import os
 import shutil
 import sys
+from dataclasses import dataclass
 from pathlib import Path
 
 import fairness_irls
@@ -35,24 +42,58 @@ KERNELS.update({"huber": HUBER, "cauchy": CAUCHY})
 '''
 
 
-def entries(lab: str) -> dict[str, dict[str, str]]:
-    """name -> {module file: appended source}, the reference itself as ``"reference"``."""
+#: The whole packages, ``fairness_pkgs/<lab>/<name>/``.
+PACKAGES = Path(__file__).with_name("fairness_pkgs")
+
+
+@dataclass(frozen=True)
+class Entry:
+    """One corpus submission: a base package and source appended to some of its modules."""
+
+    base: str | None                 # None: the reference; else a whole package's name
+    patches: dict[str, str]
+
+
+def _patches(src: str | dict[str, str]) -> dict[str, str]:
+    return src if isinstance(src, dict) else {"__init__.py": src}
+
+
+def correct(lab: str) -> list[str]:
+    """The names of the corpus's correct submissions (the reference first)."""
     mod = SOURCES[lab]
-    out: dict[str, dict[str, str]] = {"reference": {}}
+    return ["reference", *mod.CORRECT, *mod.WHOLE]
+
+
+def entries(lab: str) -> dict[str, Entry]:
+    """name -> Entry for every submission of the corpus, the reference as ``"reference"``."""
+    mod = SOURCES[lab]
+    out: dict[str, Entry] = {"reference": Entry(None, {})}
     for group in (mod.CORRECT, mod.WRONG):
         for name, src in group.items():
-            out[name] = src if isinstance(src, dict) else {"__init__.py": src}
+            out[name] = Entry(None, _patches(src))
+    for name in mod.WHOLE:
+        out[name] = Entry(name, {})
+    for group in (mod.WHOLE_WRONG, mod.KNOWN_BUGS):
+        for name, (base, src) in group.items():
+            out[name] = Entry(base, _patches(src))
+    names = ["reference", *mod.CORRECT, *mod.WRONG, *mod.WHOLE, *mod.WHOLE_WRONG,
+             *mod.KNOWN_BUGS]
+    assert len(names) == len(set(names)) == len(out), f"{lab}: a corpus name is used twice"
     return out
 
 
 def build(lab: str, root: Path) -> dict[str, Path]:
     """Every corpus submission of ``lab`` as a folder under ``root``: name -> folder."""
     subs = {}
-    for name, patches in entries(lab).items():
+    skip = shutil.ignore_patterns("__pycache__")
+    for name, entry in entries(lab).items():
         pkg = root / name / lab
-        shutil.copytree(lab_record(lab).package_dir, pkg,
-                        ignore=shutil.ignore_patterns("__pycache__"))
-        for rel, src in patches.items():
+        if entry.base is None:
+            shutil.copytree(lab_record(lab).package_dir, pkg, ignore=skip)
+        else:                        # the stub, then the student's files over it
+            shutil.copytree(lab_record(lab).stub_dir, pkg, ignore=skip)
+            shutil.copytree(PACKAGES / lab / entry.base, pkg, ignore=skip, dirs_exist_ok=True)
+        for rel, src in entry.patches.items():
             f = pkg / rel
             f.write_text(f.read_text() + "\n" + src + (_RECORDS if rel == "kernels.py" else ""))
         subs[name] = root / name
@@ -77,6 +118,8 @@ if __name__ == "__main__":
         work = out / lab
         shutil.rmtree(work, ignore_errors=True)
         subs = build(lab, work / "subs")
+        only = [n for n in os.environ.get("FAIRNESS_ONLY", "").split(",") if n]
+        subs = {n: f for n, f in subs.items() if not only or n in only}
         graded = grade_set(subs, work / "out", lab=lab, jobs=2, limits=Limits())
         table = {name: summary(g.results) for name, g in graded.items()}
         (out / f"{lab}.json").write_text(json.dumps(table, indent=1))

@@ -321,3 +321,27 @@ def weighted_lstsq(H, z, w):
     "no_tune_check": {"kernels.py": KERNELS_WHERE.replace(
         "    t = as_tune(t, what)\n", "    t = float(t)\n")},
 }
+
+#: Whole packages written from the stub alone: folders of fairness_pkgs/irls_lab/.
+WHOLE: list[str] = ["qr_given", "lstsq_while", "split_scipy", "mgs_batch"]
+
+#: Partly-wrong submissions derived from a whole package: name -> (package, patches).
+WHOLE_WRONG: dict[str, tuple[str, str | dict[str, str]]] = {}
+
+#: Correct submissions the grader still marks down (grader bugs, reported, not yet fixed):
+#: name -> (whole package, patches).  test_fairness asserts each one still loses points, as
+#: a strict expected failure, so that the fix shows up as an unexpected pass.
+KNOWN_BUGS: dict[str, tuple[str, str | dict[str, str]]] = {
+    # basin_fold's seed solve given the Cauchy *record* (irls() documents a Kernel as a valid
+    # kernel): gated, that irls() call is sent to the reference through the channel, which
+    # cannot carry a record of functions (ProtocolError), and the next call of the session
+    # answers with the wrong reply (huber_rho() then "raised Exception")
+    "kernel_record_to_gated_irls": ("lstsq_while", {"instruments.py": '''
+_fold_seeded_by_name = basin_fold
+
+
+def basin_fold(H, z, theta0, c0, iters=100_000, tol=1e-12):
+    seed = irls(H, z, CAUCHY, c0, theta0=theta0, scale=1.0, iters=iters, tol=tol)
+    return _fold_seeded_by_name(H, z, seed.theta, c0, iters, tol)
+'''}),
+}

@@ -442,3 +442,12 @@ def rolling_nis(Y, S, N=50, alpha=0.05):
     out = _right_rolling(Y, S, N, alpha)
     return RollingNIS(out.k.tolist(), out.mean.tolist(), out.inside.tolist())
 '''
+
+#: Whole packages written from the stub alone: folders of fairness_pkgs/nis_lab/.
+WHOLE: list[str] = ["cho_factor", "eigh_gate", "solve_pos_split", "loop_rows"]
+
+#: Partly-wrong submissions derived from a whole package: name -> (package, patches).
+WHOLE_WRONG: dict[str, tuple[str, str | dict[str, str]]] = {}
+
+#: Correct submissions the grader still marks down (see fairness_irls.KNOWN_BUGS).
+KNOWN_BUGS: dict[str, tuple[str, str | dict[str, str]]] = {}

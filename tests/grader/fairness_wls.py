@@ -403,3 +403,12 @@ def kalman_update(x, P, z, H, R):
     return _right_kalman(x, P, z, H, R)
 ''',
 }
+
+#: Whole packages written from the stub alone: folders of fairness_pkgs/wls_lab/.
+WHOLE: list[str] = ["cho_info", "lstsq_rank", "qr_split", "solve_warn"]
+
+#: Partly-wrong submissions derived from a whole package: name -> (package, patches).
+WHOLE_WRONG: dict[str, tuple[str, str | dict[str, str]]] = {}
+
+#: Correct submissions the grader still marks down (see fairness_irls.KNOWN_BUGS).
+KNOWN_BUGS: dict[str, tuple[str, str | dict[str, str]]] = {}

@@ -165,9 +165,11 @@ def wls(H: ArrayLike, z: ArrayLike, R: ArrayLike | None = None, x0: ArrayLike | 
     ------
     numpy.linalg.LinAlgError
         If ``R`` or ``P0`` is not symmetric (to ``SYMMETRY_RTOL``) positive
-        definite, or ``Lam`` is singular to working precision: rank-deficient
-        ``H`` without a prior on the missing directions, whether a column is
-        zero or equals a combination of others to rounding (about 1e-15).
+        definite, or ``Lam`` is singular to working precision -- a pivot of
+        its Cholesky factor with ``L_jj^2 <= n eps max_i Lam_ii`` (``n``
+        unknowns, ``eps`` the float64 machine epsilon): rank-deficient ``H``
+        without a prior on the missing directions, whether a column is zero
+        or equals a combination of others to rounding (about 1e-15).
     ValueError
         If shapes disagree or an input is not finite.
 
@@ -256,8 +258,8 @@ def wls_sqrt(H: ArrayLike, z: ArrayLike, sigma: ArrayLike, x0: ArrayLike | None 
         If shapes disagree, a standard deviation is not positive and finite,
         or only one of ``x0``/``sigma0`` is given.
     numpy.linalg.LinAlgError
-        If the stacked, whitened system is rank deficient (to working
-        precision, as for :func:`wls`).
+        If the stacked, whitened system ``A`` (``M`` rows) is rank deficient
+        to working precision: its QR factor has ``|R_jj| <= M eps max_i |R_ii|``.
 
     Examples
     --------
