@@ -14,7 +14,7 @@ collected against what reported, so a run that lost tests fails closed.
 from __future__ import annotations
 
 import time
-from collections.abc import Generator
+from collections.abc import Callable, Generator
 from dataclasses import dataclass, field
 from pathlib import Path
 from types import ModuleType
@@ -26,7 +26,7 @@ import pytest
 from course.labs import VISIBILITIES
 
 from .failures import StudentFailure
-from .harness import Credit, Mismatch, rng_for
+from .harness import Credit, FnRef, Mismatch, rng_for
 from .session import Session
 from .student import Student
 
@@ -114,6 +114,23 @@ def _title(item: pytest.Item) -> str:
     return " ".join(first.split()) or item.name
 
 
+class PublicGate:
+    """The ``gate`` fixture of a public check, graded: ``gate("rolling_nis", nis_band=f)`` is
+    the student's ``rolling_nis`` with their own ``nis_band`` answered by the reference, and
+    ``gate.fn("huber_weight", f)`` passes the reference's function as an argument.  The
+    stand-in ``f`` serves local runs, where there is no reference (it computes the same
+    documented value); here it is not used."""
+
+    def __init__(self, student: Student) -> None:
+        self.student = student
+
+    def __call__(self, name: str, **stand_ins: Callable[..., Any]) -> Callable[..., Any]:
+        return getattr(self.student.gated(*stand_ins), name)
+
+    def fn(self, name: str, stand_in: Callable[..., Any]) -> FnRef:
+        return FnRef("ref", name)
+
+
 @dataclass
 class GraderPlugin:
     """Fixtures, deadlines and outcomes of one grading run."""
@@ -134,6 +151,11 @@ class GraderPlugin:
     @pytest.fixture
     def student(self) -> Student:
         return Student(lambda: self.session)
+
+    @pytest.fixture
+    def gate(self) -> PublicGate:
+        """A public check's gate (the lab's conftest.py has the local one, of one API)."""
+        return PublicGate(Student(lambda: self.session))
 
     @pytest.fixture
     def ref(self) -> ModuleType:

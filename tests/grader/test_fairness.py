@@ -11,7 +11,7 @@ not read from the grader's output: a results line not listed must score full.
 from __future__ import annotations
 
 import pytest
-from fairness import SOURCES, build, entries
+from fairness import SOURCES, build, correct, entries
 from helpers import grade_set
 
 from course.labs import lab as lab_record
@@ -22,15 +22,15 @@ from grader.limits import Limits
 #: no-inverse line (it loses the lab's penalty).  Every other line must score full.
 LOSSES: dict[str, dict[str, dict[str, float]]] = {
     "nis_lab": {
-        # nis_band and the two checks that call it without the grader's gate (public)
-        "missing_nis_band": {"N = 50, m = 1: the 95 % band": 1, "Fifty identical 2 cm": 1,
+        # nis_band's own lines only: the public rolling check gates it (the band from chi2)
+        "missing_nis_band": {"nis_band(): N = 50": 1,
                              "row of the band table (0.647": 2, "all six rows": 3,
                              "random window lengths": 1},       # 3 of its 6 parts are nis_band
         # whiten only: nis, gate and whiteness_vec (gated) are right
         "upper_factor": {"P = [[0.01, 0.004]": 1, "whitens to (-1.2, 6.6)": 2,
                          "u matches L^-1 y": 2},
         # wrong only where m > 1: 3 of the table's 6 rows; 2 of the 3 random draws here
-        "band_per_dof": {"N = 50, m = 1: the 95 % band": 1, "all six rows": 1.5,
+        "band_per_dof": {"nis_band(): N = 50": 1, "all six rows": 1.5,
                          "random window lengths": 2 / 3},
         # keep decisions only (d2 right): the keep parts of every gate test
         "gate_wrong_tail": {"S = diag(0.04, 0.01)": 1, "range (cm) and bearing": 2,
@@ -42,7 +42,7 @@ LOSSES: dict[str, dict[str, dict[str, float]]] = {
         "lists_from_gate": {"gate_batch(): (d2 float64": 1},
         "lists_from_rolling": {"rolling_nis(): a RollingNIS of k int64": 1},
         # the penalty, and the raises an inverse cannot give (indefinite, asymmetric S)
-        "inverse_in_nis": {"rule": 0, "An indefinite S must raise": 1,
+        "inverse_in_nis": {"rule": 0, "nis(): an indefinite S must raise": 1,
                            "raise LinAlgError on an indefinite S": 1,
                            "S that is not symmetric": 0.5},
         # no shape check in nis, and (a second defect) no symmetry check
@@ -52,12 +52,13 @@ LOSSES: dict[str, dict[str, dict[str, float]]] = {
         "window_loop": {"K and N both 128x": 2},
     },
     "wls_lab": {
-        "missing_kalman": {"Prior 0 +- 1": 1, "Every function returns": 2 / 3,
+        "missing_kalman": {"kalman_update(): prior 0 +- 1": 1, "Every function returns": 2 / 3,
                            "raise ValueError on shapes": 2 / 3,
                            "kalman_update(): random updates": 4,
                            "kalman_update(): prior 0 (sigma 1)": 2},
-        # every line that asks wls() for a MAP answer (the public checks compare with it)
-        "no_prior_in_wls": {"OLS 10.667 m": 1, "QR on whitened rows": 1, "Prior 0 +- 1": 1,
+        # every line that asks wls() for a MAP answer (the public checks of wls_sqrt and
+        # kalman_update compare with hand-worked numbers, not with wls)
+        "no_prior_in_wls": {"OLS 10.667 m": 1,
                             "becomes solvable once a prior": 1, "random MAP problems": 2,
                             "adding the prior N(9.50": 2},
         # a full (m, m) R only; and (its own defect) no symmetry check of R
@@ -67,29 +68,28 @@ LOSSES: dict[str, dict[str, dict[str, float]]] = {
         "lists_from_wls": {"Every function returns": 2 / 3},
         "inverse_in_kalman": {"rule": 0},
         # every LinAlgError swallowed: rank deficiency and a bad R
-        "no_rank_check": {"Two identical rows": 1, "direction of x is unobserved": 2,
+        "no_rank_check": {"two identical rows cannot fix": 1, "direction of x is unobserved": 2,
                           "R is not positive definite, or not symmetric": 2},
         "kalman_no_shape_check": {"raise ValueError on shapes": 2 / 3},
     },
     "irls_lab": {
-        "missing_cauchy": {"delta = c = 1 at r = 0.5, 2, 10": 1, "w(0) = 1 with no NaN": 1,
-                           "LMedS picks (1, 2)": 1, "Kernels: a float for a scalar": 1,
+        # each Cauchy function's own public check (irls's are given the weight function)
+        "missing_cauchy": {"cauchy_rho(): c = 1": 1, "cauchy_psi(): c = 1": 1,
+                           "cauchy_weight(): w = 1": 1, "Kernels: a float for a scalar": 1,
                            "Kernels at r = 0": 1, "Kernels on random residuals": 1.5,
                            "Kernels raise ValueError": 1, "shares() columns sum": 2 / 3,
                            "basin_fold()": 2, "table of the three costs": 1.5},
-        "fixed_sweeps": {"Bench, Huber delta = 1 from OLS: (1.064177": 1,
+        "fixed_sweeps": {"irls(): bench, Huber delta = 1 (scale 1)": 1,
                          "irls(): on the bench, Huber (delta = 1)": 1},
         "scale_once": {'scale="mad": the reported scale': 1,
                        "irls() on random lines": 3, "The MAD of the contaminated": 1},
-        "huber_half_width": {"delta = c = 1 at r = 0.5, 2, 10": 1, "w(0) = 1 with no NaN": 1,
-                             "Four points, Huber delta = 1": 1,
-                             "Bench, Huber delta = 1 from OLS: (1.064177": 1,
-                             "Huber fit minus the fit without point 6": 1,
+        # huber_weight's own public check (irls's are given the reference weight)
+        "huber_half_width": {"huber_weight(): w = min(1": 1,
                              "Kernels on random residuals": 0.5, "irls() on random lines": 1,
                              "table of the three costs": 0.5,
                              "mad_sigma(): the five masking residuals": 1},
         # the factor missing: every ungated mad_sigma() (irls()'s random tests gate it)
-        "mad_no_factor": {"Residuals (-1.4, 0.7, 2.8, -2.1)": 1, "odd and even length": 2,
+        "mad_no_factor": {"mad_sigma(): residuals (-1.4": 1, "odd and even length": 2,
                           "mad_sigma(): the five masking residuals": 1,
                           "The MAD of the contaminated": 1},
         # the penalty; W = diag(w) at N = 40 000; and the digits H^T W H loses
@@ -138,11 +138,24 @@ def _lines(graded):
 
 def test_correct_solutions_score_full_marks(corpus):
     lab, run = corpus
-    for name in ["reference", *SOURCES[lab].CORRECT]:
+    for name in correct(lab):
         res = run[name].results
         short = [(t["name"], t["score"], t.get("output", "")[:200]) for t in _lines(run[name])
                  if t["status"] != "passed"]
         assert res["score"] == res["max_score"] > 0 and not short, (name, short)
+
+
+@pytest.mark.xfail(strict=True, reason="grader bugs listed in fairness_<lab>.KNOWN_BUGS")
+def test_known_grader_bugs_still_mark_correct_code_down(corpus):
+    """Each known bug still costs its correct submission points (fixed: this passes, strictly
+    unexpected; then move the submission to WHOLE)."""
+    lab, run = corpus
+    known = SOURCES[lab].KNOWN_BUGS
+    if not known:
+        pytest.skip(f"{lab}: no known grader bug")
+    for name in known:
+        res = run[name].results
+        assert res["score"] == res["max_score"], (name, res["score"])
 
 
 def test_each_wrong_submission_loses_exactly_what_is_wrong(corpus):

@@ -1,8 +1,10 @@
 """Public checks for wls_lab: one estimator under four names, and no inverse.
 
-A self-check, not the grade: the hidden suite also checks shapes, priors on
-several states, ill-conditioned designs, and agreement with a library
-solver on random problems.
+Each check judges one function against numbers worked by hand (never against
+another of your functions, so one missing function fails its own checks only).  A
+self-check, not the grade: the hidden suite also checks shapes, priors on several
+states, ill-conditioned designs, and agreement with a library solver on random
+problems.
 """
 
 import numpy as np
@@ -16,65 +18,67 @@ H3 = np.ones((3, 1))
 def _arrays(pair):
     """(x_hat, P_hat) as arrays: these checks judge numbers (the types are the hidden suite's)."""
     return tuple(np.asarray(a, dtype=float) for a in pair)
+
+
 Z3 = [10.20, 9.80, 12.00]            # two lasers and an ultrasonic, metres
 VAR3 = [0.10 ** 2, 0.10 ** 2, 1.00 ** 2]
 
 
 def test_ols_wls_and_map_on_three_rangefinders():
-    """OLS 10.667 m; WLS 10.010 m with sigma 0.0705 m; MAP (prior 9.50 +- 0.20) 9.954 m, sigma 0.0665 m."""  # noqa: E501  (a check's name is its docstring's first line)
-    x_ols, _ = _arrays(wls(H3, Z3))
-    assert x_ols.shape == (1,) and x_ols[0] == pytest.approx(32.0 / 3.0, abs=1e-9), (
-        f"OLS gives every sensor one vote: 32.00 / 3 = 10.667; got {x_ols}")
+    """wls(): OLS 10.667 m; WLS 10.010 m with sigma 0.0705 m; MAP (prior 9.50 +- 0.20) 9.954 m, sigma 0.0665 m."""  # noqa: E501  (a check's name is its docstring's first line)
+    got = wls(H3, Z3)
+    x_ols, _ = _arrays(got)
+    assert np.shape(got[0]) == (1,) and x_ols[0] == pytest.approx(32.0 / 3.0, abs=1e-9), (
+        f"wls(): OLS gives every sensor one vote, x_hat = (32.00 / 3,) = (10.667,); got {x_ols}")
     x_wls, P_wls = _arrays(wls(H3, Z3, R=VAR3))
     assert x_wls[0] == pytest.approx(2012.0 / 201.0, abs=1e-9), (
-        "WLS = sum(w z) / sum(w) = 2012 / 201")
+        "wls() with R: WLS = sum(w z) / sum(w) = 2012 / 201")
     assert np.sqrt(P_wls[0, 0]) == pytest.approx(np.sqrt(1 / 201), abs=1e-12), (
-        "sigma = sqrt(1 / 201)")
+        "wls() with R: P_hat = 1 / sum(w) = 1 / 201")
     x_map, P_map = _arrays(wls(H3, Z3, R=VAR3, x0=[9.50], P0=[[0.20 ** 2]]))
     assert x_map[0] == pytest.approx(2249.5 / 226.0, abs=1e-9), (
-        "the prior adds 25 units of information")
-    assert np.sqrt(P_map[0, 0]) == pytest.approx(np.sqrt(1 / 226), abs=1e-12)
+        "wls() with a prior: the prior adds 25 units of information, x_hat = 2249.5 / 226")
+    assert np.sqrt(P_map[0, 0]) == pytest.approx(np.sqrt(1 / 226), abs=1e-12), (
+        "wls() with a prior: P_hat = 1 / 226")
 
 
-def test_square_root_form_agrees_with_the_information_form():
-    """QR on whitened rows plus prior rows gives the same MAP estimate and covariance."""
-    x_a, P_a = _arrays(wls(H3, Z3, R=VAR3, x0=[9.50], P0=[[0.04]]))
+def test_square_root_form_gives_the_map_estimate():
+    """wls_sqrt(): QR on whitened rows plus one prior row gives the MAP estimate 2249.5 / 226 m and P_hat = 1 / 226."""  # noqa: E501  (a check's name is its docstring's first line)
     x_b, P_b = _arrays(wls_sqrt(H3, Z3, sigma=[0.1, 0.1, 1.0], x0=[9.50], sigma0=[0.20]))
-    assert x_b == pytest.approx(x_a, abs=1e-12), (
-        "a prior is just extra pseudo-measurement rows: both routes must agree")
-    assert P_b[0, 0] == pytest.approx(P_a[0, 0], abs=1e-12), (
-        "a prior is just extra pseudo-measurement rows: both routes must agree")
+    assert x_b == pytest.approx([2249.5 / 226.0], abs=1e-12), (
+        "wls_sqrt(): a prior is one pseudo-measurement row 9.50 +- 0.20: x_hat = 2249.5 / 226")
+    assert P_b == pytest.approx(np.array([[1 / 226]]), abs=1e-12), (
+        "wls_sqrt(): P_hat = 1 / (100 + 100 + 1 + 25) = 1 / 226")
 
 
 def test_kalman_update_is_the_map_estimate():
-    """Prior 0 +- 1, one measurement 4 +- 0.5: K = 0.8, x = 3.2, P = 0.2, the same as MAP."""
+    """kalman_update(): prior 0 +- 1, one measurement 4 +- 0.5 gives K = 0.8, x = 3.2, P = 0.2, the MAP estimate."""  # noqa: E501  (a check's name is its docstring's first line)
     x, P = _arrays(kalman_update([0.0], [[1.0]], [4.0], [[1.0]], [[0.25]]))
-    assert x == pytest.approx([3.2], abs=1e-12) and P[0, 0] == pytest.approx(0.2, abs=1e-12)
-    x_map, P_map = _arrays(wls([[1.0]], [4.0], R=[[0.25]], x0=[0.0], P0=[[1.0]]))
-    assert x == pytest.approx(x_map, abs=1e-12), (
-        "the Kalman update and MAP in information form are one estimator")
-    assert P[0, 0] == pytest.approx(P_map[0, 0], abs=1e-12), (
-        "the Kalman update and MAP in information form are one estimator")
+    assert x == pytest.approx([3.2], abs=1e-12), (
+        f"kalman_update(): K = 1 / (1 + 0.25) = 0.8, so x = 0.8 * 4 = 3.2; got {x}")
+    assert P == pytest.approx(np.array([[0.2]]), abs=1e-12), (
+        f"kalman_update(): P = (1 - K)^2 + K^2 0.25 = 0.2 (Joseph form), as MAP's 1 / (1 + 4); "
+        f"got {P}")
 
 
 def test_line_fit_and_one_down_weighted_point():
-    """(0,1), (1,3), (2,4): OLS (1.1667, 1.5000); weights (1, 1, 0.01) give (1.0095, 1.9714)."""
+    """wls(): (0,1), (1,3), (2,4) give OLS (1.1667, 1.5000); weights (1, 1, 0.01) give (1.0095, 1.9714)."""  # noqa: E501  (a check's name is its docstring's first line)
     H = [[1.0, 0.0], [1.0, 1.0], [1.0, 2.0]]
     z = [1.0, 3.0, 4.0]
     x, _ = _arrays(wls(H, z))
-    assert x == pytest.approx([7 / 6, 1.5], abs=1e-9), f"(1/6)(7, 9); got {x}"
+    assert x == pytest.approx([7 / 6, 1.5], abs=1e-9), f"wls(): the OLS line is (7, 9) / 6; got {x}"
     x_w, _ = _arrays(wls(H, z, R=[1.0, 1.0, 100.0]))          # weight 0.01 = variance 100
     assert x_w == pytest.approx([1.06 / 1.05, 2.07 / 1.05], abs=1e-9), (
-        f"one weight from 1 to 0.01 swings the slope from 1.50 to 1.97; got {x_w}")
+        f"wls(): one weight from 1 to 0.01 swings the slope from 1.50 to 1.97; got {x_w}")
 
 
 def test_an_unobserved_direction_raises():
-    """Two identical rows cannot fix a line: the information matrix is singular -> LinAlgError."""
+    """wls(): two identical rows cannot fix a line, the information matrix is singular -> LinAlgError."""  # noqa: E501  (a check's name is its docstring's first line)
     with pytest.raises(np.linalg.LinAlgError):
         wls([[1.0, 2.0], [1.0, 2.0]], [3.0, 3.0])
 
 
 def test_mismatched_shapes_raise_value_error():
-    """z with 2 entries against a 3-row H is a ValueError."""
+    """wls(): z with 2 entries against a 3-row H is a ValueError."""
     with pytest.raises(ValueError):
         wls(np.ones((3, 1)), [1.0, 2.0])
