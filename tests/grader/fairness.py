@@ -120,7 +120,11 @@ if __name__ == "__main__":
         subs = build(lab, work / "subs")
         only = [n for n in os.environ.get("FAIRNESS_ONLY", "").split(",") if n]
         subs = {n: f for n, f in subs.items() if not only or n in only}
-        graded = grade_set(subs, work / "out", lab=lab, jobs=2, limits=Limits())
+        # FAIRNESS_SLOW=1: start-up and budget limits for a machine too loaded for the
+        # production ones (scores are the same unless a limit is what a line measures)
+        limits = Limits(start_seconds=120, budget_seconds=300, cpu_seconds=300) \
+            if os.environ.get("FAIRNESS_SLOW") else Limits()
+        graded = grade_set(subs, work / "out", lab=lab, jobs=2, limits=limits)
         table = {name: summary(g.results) for name, g in graded.items()}
         (out / f"{lab}.json").write_text(json.dumps(table, indent=1))
         for name, s in table.items():
