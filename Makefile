@@ -26,6 +26,10 @@ $(STAMP): requirements.lock pyproject.toml
 	$(BIN)/python -m pip install --quiet --no-compile --require-hashes --no-deps -r requirements.lock
 	$(BIN)/python -m pip install --quiet --no-deps --no-build-isolation -e .
 	$(BIN)/python -m pip check
+	@# ...except NumPy and SciPy: the grader's sandbox imports them read-only, without
+	@# writing byte-code, so uncompiled they are compiled on every worker start (SciPy's
+	@# stats alone took 35 s, past the start-up deadline, in a fresh venv)
+	$(BIN)/python -m compileall -q -j 0 $$($(BIN)/python -c "import numpy, scipy, os; print(os.path.dirname(numpy.__file__), os.path.dirname(scipy.__file__))") > /dev/null
 	@touch $(STAMP)
 
 # Figures are rendered by the chapters that show them, once per build (see
