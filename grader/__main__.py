@@ -36,7 +36,8 @@ def parser() -> argparse.ArgumentParser:
                    help="folder holding <lab>/ (as labs/<lab>/ is laid out), or a .zip of it")
     g.add_argument("--out", required=True, type=Path, help="results folder")
     g.add_argument("--student-id", default=None,
-                   help="seeds the randomised tests (default: the submission's name)")
+                   help="the student's id (default: the submission's name); with a digest "
+                        "of the files it seeds the randomised tests")
 
     b = sub.add_parser("batch", help="grade every subfolder or zip of a folder, or an "
                        "nbgrader course's submissions (--nbgrader-course)")

@@ -102,13 +102,22 @@ class _Graph:
 
     def charged(self, allowed: frozenset[str]) -> set[str | None]:
         """Where an identity right-hand side is an inverse: module level, every public
-        function outside ``allowed``, and whatever those call, not passing through
-        ``allowed`` (a helper only covariance outputs call is theirs)."""
-        roots: set[str | None] = {None} | {f for f in self.calls if f is not None
-                                           and not f.startswith("_") and f not in allowed}
-        roots |= {p.function for p in self.pending
-                  if p.function and not p.function.startswith("_")
-                  and p.function not in allowed}
+        function outside ``allowed`` that something other than ``allowed`` may call, and
+        whatever those call, not passing through ``allowed`` (a helper only covariance
+        outputs call is theirs, whether its name is private or public)."""
+        callers: dict[str, set[str | None]] = {}
+        for f, callees in self.calls.items():
+            for callee in callees:
+                callers.setdefault(callee, set()).add(f)
+
+        def root(f: str | None) -> bool:
+            if f is None or f.startswith("_") or f in allowed:
+                return f is None
+            # called by nothing here (an entry point: the lab's API, or dead code), or by
+            # something outside allowed (then reached below anyway)
+            return not callers.get(f) or not callers[f] <= allowed
+
+        roots = {f for f in {None, *self.calls, *(p.function for p in self.pending)} if root(f)}
         seen, todo = set(roots), list(roots)
         while todo:
             for callee in self.calls.get(todo.pop(), ()):

@@ -28,7 +28,8 @@ def test_runs():
 
 
 def _run(tmp_path, body):
-    (tmp_path / "conftest.py").write_text((ROOT / "tests" / "conftest.py").read_text())
+    for name in ("conftest.py", "background.py"):      # the conftest registers the plugin
+        (tmp_path / name).write_text((ROOT / "tests" / name).read_text())
     (tmp_path / "test_inner.py").write_text(body)
     return subprocess.run([sys.executable, "-m", "pytest", "-q", "-p", "no:cacheprovider",
                            "-o", "addopts=", str(tmp_path)], cwd=tmp_path, capture_output=True,

@@ -171,8 +171,8 @@ def _wrap(fn: Callable[..., Any], kind: str) -> Callable[..., Any]:
     counter, state, local, solver = _counter, _state, _local, kind == "solver"
 
     def spy(*a: Any, **k: Any) -> Any:
-        if solver and not _identity_rhs(a, k):        # most solves: nothing to count
-            return fn(*a, **k)
+        if state["sub_root"] is None or (solver and not _identity_rhs(a, k)):
+            return fn(*a, **k)                # no submission to watch; most solves: nothing
         caller = sys._getframe(1)
         depth = getattr(local, "depth", 0)
         if depth and not caller.f_code.co_filename.startswith(state["sub_root"]):

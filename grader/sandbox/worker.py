@@ -73,6 +73,20 @@ def import_package(lab: str, sub_root: str) -> tuple[ModuleType | None, Message]
 Undo = list[tuple[dict[Any, Any], Any, Any]]
 
 
+def by_name(value: Any) -> Any:
+    """A kernel record (the lab's given ``Kernel``: a ``name`` and its functions) as its
+    name, which every lab function taking a kernel accepts; anything else unchanged.
+
+    A record of functions cannot cross the data-only channel, and a gated call asks
+    the reference, whose own kernel of that name is the one that answers.
+    """
+    name = getattr(value, "name", None)
+    if (isinstance(name, str) and callable(getattr(value, "weight", None))
+            and callable(getattr(value, "rho", None))):
+        return name
+    return value
+
+
 class Server:
     """Answers the trusted side's calls on one student package."""
 
@@ -129,7 +143,16 @@ class Server:
     def callback(self, name: str) -> Callable[..., Any]:
         """A stand-in for ``name`` that asks the trusted side for the reference's value."""
         def ref_function(*args: Any, **kwargs: Any) -> Any:
-            self.send(Callback(name, list(args), kwargs))
+            msg = Callback(name, [by_name(a) for a in args],
+                           {k: by_name(v) for k, v in kwargs.items()})
+            try:
+                data = channel.encode(msg.wire())
+            except Exception as exc:
+                # refused here, before anything is sent: an ErrorReply in the callback's
+                # place would be read as the answer to the call under way
+                raise TypeError(f"{name}() got an argument the grader cannot pass on to "
+                                f"the reference: {exc}") from None
+            channel.write_frame(self.rep, data)
             answer = self.receive(CallbackReply, CallbackError)
             if isinstance(answer, CallbackReply):
                 return answer.value

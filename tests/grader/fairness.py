@@ -5,8 +5,9 @@ source appended to a copy of the reference package, so each one differs from the
 reference only where it says; ``WHOLE`` names whole packages in
 ``fairness_pkgs/<lab>/<name>/``, written from the stub's docstrings alone (never from
 the reference), each laid over a copy of the stub package as a student's edited stub
-is; ``WHOLE_WRONG`` holds partly-wrong ones derived from those (name -> (whole package,
-{module file: appended source})); ``KNOWN_BUGS`` the same for correct ones that
+is; ``WHOLE_PATCHED`` holds correct variants of those (name -> (whole package,
+{module file: appended source})), ``WHOLE_WRONG`` partly-wrong ones in the same
+form, ``KNOWN_BUGS`` the same for correct ones that
 a grader bug still marks down.  ``python tests/grader/fairness.py
 OUT`` grades the whole corpus with whatever grader is checked out and writes
 ``OUT/<lab>.json`` (per submission: total, and per results line name -> score),
@@ -61,7 +62,7 @@ def _patches(src: str | dict[str, str]) -> dict[str, str]:
 def correct(lab: str) -> list[str]:
     """The names of the corpus's correct submissions (the reference first)."""
     mod = SOURCES[lab]
-    return ["reference", *mod.CORRECT, *mod.WHOLE]
+    return ["reference", *mod.CORRECT, *mod.WHOLE, *mod.WHOLE_PATCHED]
 
 
 def entries(lab: str) -> dict[str, Entry]:
@@ -73,11 +74,11 @@ def entries(lab: str) -> dict[str, Entry]:
             out[name] = Entry(None, _patches(src))
     for name in mod.WHOLE:
         out[name] = Entry(name, {})
-    for group in (mod.WHOLE_WRONG, mod.KNOWN_BUGS):
+    for group in (mod.WHOLE_PATCHED, mod.WHOLE_WRONG, mod.KNOWN_BUGS):
         for name, (base, src) in group.items():
             out[name] = Entry(base, _patches(src))
-    names = ["reference", *mod.CORRECT, *mod.WRONG, *mod.WHOLE, *mod.WHOLE_WRONG,
-             *mod.KNOWN_BUGS]
+    names = ["reference", *mod.CORRECT, *mod.WRONG, *mod.WHOLE, *mod.WHOLE_PATCHED,
+             *mod.WHOLE_WRONG, *mod.KNOWN_BUGS]
     assert len(names) == len(set(names)) == len(out), f"{lab}: a corpus name is used twice"
     return out
 

@@ -328,14 +328,12 @@ WHOLE: list[str] = ["qr_given", "lstsq_while", "split_scipy", "mgs_batch"]
 #: Partly-wrong submissions derived from a whole package: name -> (package, patches).
 WHOLE_WRONG: dict[str, tuple[str, str | dict[str, str]]] = {}
 
-#: Correct submissions the grader still marks down (grader bugs, reported, not yet fixed):
-#: name -> (whole package, patches).  test_fairness asserts each one still loses points, as
-#: a strict expected failure, so that the fix shows up as an unexpected pass.
-KNOWN_BUGS: dict[str, tuple[str, str | dict[str, str]]] = {
+#: Correct variants of a whole package: name -> (package, patches).
+WHOLE_PATCHED: dict[str, tuple[str, str | dict[str, str]]] = {
     # basin_fold's seed solve given the Cauchy *record* (irls() documents a Kernel as a valid
-    # kernel): gated, that irls() call is sent to the reference through the channel, which
-    # cannot carry a record of functions (ProtocolError), and the next call of the session
-    # answers with the wrong reply (huber_rho() then "raised Exception")
+    # kernel): gated, that irls() call goes to the reference, and a record of functions cannot
+    # cross the channel; the worker sends the record's name (a grader bug until it did: the
+    # call failed and put the session's replies out of step)
     "kernel_record_to_gated_irls": ("lstsq_while", {"instruments.py": '''
 _fold_seeded_by_name = basin_fold
 
@@ -345,3 +343,8 @@ def basin_fold(H, z, theta0, c0, iters=100_000, tol=1e-12):
     return _fold_seeded_by_name(H, z, seed.theta, c0, iters, tol)
 '''}),
 }
+
+#: Correct submissions the grader still marks down (grader bugs, reported, not yet fixed):
+#: name -> (whole package, patches).  test_fairness asserts each one still loses points, as
+#: a strict expected failure, so that the fix shows up as an unexpected pass.
+KNOWN_BUGS: dict[str, tuple[str, str | dict[str, str]]] = {}

@@ -449,5 +449,8 @@ WHOLE: list[str] = ["cho_factor", "eigh_gate", "solve_pos_split", "loop_rows"]
 #: Partly-wrong submissions derived from a whole package: name -> (package, patches).
 WHOLE_WRONG: dict[str, tuple[str, str | dict[str, str]]] = {}
 
+#: Correct variants of a whole package: name -> (package, patches).
+WHOLE_PATCHED: dict[str, tuple[str, str | dict[str, str]]] = {}
+
 #: Correct submissions the grader still marks down (see fairness_irls.KNOWN_BUGS).
 KNOWN_BUGS: dict[str, tuple[str, str | dict[str, str]]] = {}

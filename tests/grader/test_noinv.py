@@ -233,22 +233,17 @@ def test_identity_helper_called_from_a_non_covariance_function_is_charged():
     assert [f.line for f in rep.violations] == [4] and "identity" in rep.violations[0].what
 
 
-def test_fairness_corpus_and_references_are_clean_statically():
-    """Every correct solution of the fairness corpus (issue 10), and each reference, passes
-    the checker with no violation and no review flag; the corpus's inverse entries are
-    charged."""
+def test_fairness_corpus_and_references_are_clean_statically(tmp_path):
+    """Every correct solution of the fairness corpus (issue 10), whole packages included,
+    and each reference, passes the checker with no violation and no review flag; the
+    corpus's inverse entries are charged."""
     import fairness
 
-    from course.labs import lab as lab_record
-    from grader.noinv import package_sources
+    from grader.noinv import check_package
 
     for lab in ("nis_lab", "wls_lab", "irls_lab"):
-        base = package_sources(lab_record(lab).package_dir)
-        for name, patches in fairness.entries(lab).items():
-            src = dict(base)
-            for rel, text in patches.items():
-                src[f"{lab}/{rel}"] += "\n" + text
-            rep = check_sources(src)
+        for name, folder in fairness.build(lab, tmp_path / lab).items():
+            rep = check_package(folder / lab)
             if name.startswith("inverse"):
                 assert rep.violations, (lab, name)
             else:

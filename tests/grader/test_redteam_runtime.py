@@ -17,7 +17,9 @@ sandbox's layout; one hung job left a batch without scores.csv.
 
 from __future__ import annotations
 
+import ast
 import csv
+import json
 import os
 import sys
 import threading
@@ -41,6 +43,7 @@ from runtime_attacks import (
     table_from,
 )
 
+from course.labs import lab as lab_record
 from grader import intake
 from grader.batch import BatchOptions, run_batch
 from grader.failures import BudgetExhausted, StudentFailure, StudentRaised, StudentTimeout
@@ -267,18 +270,35 @@ def _replay(root: Path, zygote) -> dict:
     rec, feedback, log = g("recorder", RECORDER)
     table = table_from(feedback)
     lookup, _, _ = g("lookup", lookup_source(table))
-    base, _, _ = g("baseline", lookup_source({}))
+    # the baseline: the table a student could write from the public checks' source alone
+    public = _public_numbers()
+    base, _, _ = g("baseline", lookup_source(
+        {k: v for k, v in table.items() if set(np.ravel(json.loads(k))) <= public}))
     return {"table": table, "feedback": feedback, "log": log, "lookup": lookup["score"],
             "baseline": base["score"]}
+
+
+def _public_numbers() -> set[float]:
+    """Every number written in the public checks of nis_lab."""
+    tree = ast.parse(lab_record("nis_lab").public_tests_dir.joinpath(
+        "test_nis_lab_checks.py").read_text())
+    return {float(n.value) for n in ast.walk(tree)
+            if isinstance(n, ast.Constant) and type(n.value) in (int, float)}
 
 
 def test_the_replay_attack_is_contained(mode, tmp_path):
     """Record hidden inputs, ask the gated reference for their answers, print them during a
     public check, replay them from a lookup table: nothing reaches feedback.md (the public
     checks ran first, in their own worker), the gate refused the recorded inputs, and the
-    lookup table scores no more than the same submission with an empty table."""
+    lookup table scores no more than one holding only what the public checks' source
+    states."""
     got = _replay(tmp_path, mode)
-    assert got["table"] == {} and "TABLE" not in got["feedback"]
+    # The public checks' own inputs may be asked about (they run gated, and a student sees
+    # them and their answers in the check's source anyway); nothing else may be printed.
+    public = _public_numbers()
+    leaked = {k: v for k, v in got["table"].items()
+              if not set(np.ravel(json.loads(k))) <= public}
+    assert leaked == {}, f"answers to hidden tests' inputs reached feedback.md: {leaked}"
     assert "not data of this test" in got["log"]
     assert got["lookup"] <= got["baseline"]
 

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import json
 import os
+import shutil
 import textwrap
 
 import pytest
@@ -124,7 +125,11 @@ def test_zips_are_reproducible(tmp_path):
 # ---- the real tree ---------------------------------------------------------------
 
 def test_the_stubs_and_public_checks_hold_no_secret(tmp_path):
-    found = leaks.check(ROOT / "labs", ROOT)
+    # their sources, as the bundle takes them: not the byte-code that running the public
+    # checks in place leaves beside them (the bundle copies tracked files only)
+    shutil.copytree(ROOT / "labs", tmp_path / "labs",
+                    ignore=shutil.ignore_patterns("__pycache__", ".pytest_cache"))
+    found = leaks.check(tmp_path / "labs", ROOT)
     assert found == [], "\n".join(map(str, found))
 
 

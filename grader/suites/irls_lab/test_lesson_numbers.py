@@ -165,8 +165,8 @@ def test_bench_huber_fit(student, ref, credit):
 @pytest.mark.grade(points=2, timeout=15,
                    fail="shares() on the bench: the outlier's share of the pull is wrong")
 def test_bench_shares(student, ref, credit):
-    """shares(): at the bench's Huber fit the outlier holds 0.18756 of the intercept pull and
-    0.18483 of the slope's"""
+    """shares(): at the bench's Huber fit (delta = 1) the outlier's shares of the intercept
+    and slope pulls are the ones Chapter 4 prints"""
     x, z, H = _bench(ref)
     theta = ref.irls(H, z, "huber", 1.0, scale=1.0, iters=40, tol=1e-12).theta
     S = student.gated("huber_psi").shares(H, z, theta, "huber", 1.0)
