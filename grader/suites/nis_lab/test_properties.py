@@ -216,19 +216,19 @@ def test_rolling_linear_in_K(student, rng):
                    fail="rolling_nis(): the window sums cost more than one prefix sum (O(K) "
                         "whatever N: no loop over the windows)")
 def test_rolling_prefix_sums(student, rng):
-    """rolling_nis() with prefix sums: K and N both 128x larger cost well under 256x the time"""
+    """rolling_nis() with prefix sums: K and N both 128x larger cost at most 128x the time"""
     S = spd(rng, 2)
     g = student.gated("nis", "nis_band")
     try:
-        r, limit = _rolling_ratio(g, S, rng, (1_000, 500), (128_000, 64_000)), 256
+        r, limit = _rolling_ratio(g, S, rng, (1_000, 500), (128_000, 64_000)), 128
     except BadAnswer:                   # lists the channel refuses: timed where they fit
-        r, limit = _rolling_ratio(g, S, rng, (100, 50), (6_400, 3_200)), 128
-    # Prefix sums are O(K): the ratio tends to the growth of K (128x, 64x for lists) as the
-    # fixed cost per call stops dominating the small run; measured 10-40 on a quiet machine,
-    # above 128 once on a loaded one -- so the limit is twice the growth of K, never at it.
-    # A loop over the windows, even one summing each window in C, pays (K - N + 1) N
-    # additions: 128x the windows at ~10x the cost each (measured 300-1300 on this machine,
-    # the least under load).
+        r, limit = _rolling_ratio(g, S, rng, (100, 50), (6_400, 3_200)), 64
+    # Prefix sums are O(K): at most 128x, and far less in practice (the channel's fixed cost
+    # per call dominates the small run; measured 10-40 on a quiet machine).  A loop over the
+    # windows, even one summing each window in C, pays (K - N + 1) N additions: 128x the
+    # windows at ~10x the cost each (measured 300-1300 on this machine, the least under
+    # load).  The limit sits at the honest asymptote: a loaded machine has pushed an honest
+    # ratio to 128, and a limit of 256 let a C-level window sum pass on a quiet one (issue 10).
     assert r < limit, "rolling_nis() window cost grows with N"
 
 
