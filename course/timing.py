@@ -19,7 +19,8 @@ from course.validate import positive_int
 __all__ = ["best_time"]
 
 
-def best_time(call: Callable[[], object], repeats: int = 5, number: int = 1) -> float:
+def best_time(call: Callable[[], object], repeats: int = 5, number: int = 1,
+              clock: Callable[[], float] = time.perf_counter) -> float:
     """Seconds per call of ``call()``: the fastest of ``repeats`` rounds of ``number`` calls.
 
     Parameters
@@ -30,11 +31,14 @@ def best_time(call: Callable[[], object], repeats: int = 5, number: int = 1) -> 
         Rounds; the fastest round is kept.
     number : int
         Calls per round (raise it for calls much shorter than a millisecond).
+    clock : callable, optional
+        Seconds now; the wall clock by default (the grader passes the CPU clock
+        of a sandboxed worker, :meth:`grader.student.Student.clock`).
 
     Returns
     -------
     float
-        Wall-clock seconds per call in the fastest round.
+        Seconds of ``clock`` per call in the fastest round.
 
     Examples
     --------
@@ -45,8 +49,8 @@ def best_time(call: Callable[[], object], repeats: int = 5, number: int = 1) -> 
     number = positive_int(number, "number")
     best = float("inf")
     for _ in range(repeats):
-        t0 = time.perf_counter()
+        t0 = clock()
         for _ in range(number):
             call()
-        best = min(best, (time.perf_counter() - t0) / number)
+        best = min(best, (clock() - t0) / number)
     return best

@@ -251,6 +251,11 @@ class Session:
             self._greet(w)
         return w
 
+    def cpu_seconds(self) -> float | None:
+        """CPU seconds the current worker has used so far (started and greeted first), as
+        the host's kernel counts them; ``None`` where that cannot be read."""
+        return self._ready().cpu_seconds()
+
     # -- calls ---------------------------------------------------------------
     def _wall_end(self) -> float:
         """When the submission as a whole must be done (monotonic)."""

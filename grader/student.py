@@ -7,13 +7,21 @@ as plain data (or raises a :class:`~grader.failures.StudentFailure`).
 
 from __future__ import annotations
 
+import time
 from collections.abc import Callable
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, NamedTuple
 
 if TYPE_CHECKING:
     from .session import Session
 
-__all__ = ["Student"]
+__all__ = ["Student", "Clock"]
+
+
+class Clock(NamedTuple):
+    """Seconds now (``read()``), and whether they are the worker's CPU seconds."""
+
+    read: Callable[[], float]
+    cpu: bool
 
 
 class Student:
@@ -37,6 +45,22 @@ class Student:
 
     def with_timeout(self, seconds: float) -> Student:
         return Student(self._session, self._patch, seconds)
+
+    def clock(self) -> Clock:
+        """A clock for timing this student's calls: the CPU seconds of the worker's
+        processes, counted by the host's kernel (blind to the machine's other load, out of
+        the submission's reach), or the wall clock where the kernel does not expose them
+        (``Clock.cpu`` says which).  Compare only readings of one clock, taken in one test."""
+        session = self._session
+        if session().cpu_seconds() is None:
+            return Clock(time.perf_counter, cpu=False)
+
+        def cpu() -> float:
+            seconds = session().cpu_seconds()
+            if seconds is None:              # the worker ended: the next call raises anyway
+                raise RuntimeError("the worker's CPU time is no longer readable")
+            return seconds
+        return Clock(cpu, cpu=True)
 
     def __getattr__(self, name: str) -> Callable[..., Any]:
         if name.startswith("_"):

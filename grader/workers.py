@@ -24,6 +24,7 @@ from pathlib import Path
 
 import numpy as np
 
+from . import cputime
 from .launch import (
     BOX_SUB,
     HERE,
@@ -119,6 +120,18 @@ class Worker:
 
     def _death_reason(self, exc: BaseException) -> str:
         return "exited or was killed"
+
+    def host_root(self) -> int | None:
+        """The host pid of the worker's outermost process (its sandbox), if known."""
+        return None
+
+    def cpu_seconds(self) -> float | None:
+        """CPU seconds the worker's processes have used so far, counted by the host's
+        kernel (:mod:`grader.cputime`); ``None`` where that cannot be read."""
+        root = self.host_root()
+        if root is None or not cputime.available():
+            return None
+        return cputime.tree_cpu_seconds(root)
 
     # -- the channel, with deadlines ---------------------------------------------
     def _waiter(self, deadline: float, write: bool = False) -> channel.Wait:
@@ -225,6 +238,9 @@ class ProcessWorker(Worker):
 
     def _exited(self) -> bool:
         return self.proc is None or self.proc.poll() is not None
+
+    def host_root(self) -> int | None:
+        return self.proc.pid if self.proc is not None and not self._exited() else None
 
     def _death_reason(self, exc: BaseException) -> str:
         code = self.proc.poll() if self.proc else None
@@ -363,6 +379,7 @@ class ForkedWorker(Worker):
         self.pid: int | None = None
         self.fds: tuple[int, int] | None = None
         self.dead = False
+        self._host: int | None = None          # self.pid as the host sees it
 
     def start(self) -> ForkedWorker:
         cfg = worker_config(self.limits, BOX_SUB, uid=next_uid(), tmp_bytes=self.limits.tmp_bytes)
@@ -382,6 +399,14 @@ class ForkedWorker(Worker):
 
     def _exited(self) -> bool:
         return self.dead
+
+    def host_root(self) -> int | None:
+        # the zygote names its children by their pids in its own namespace
+        if self.dead or self.pid is None or self.zygote.proc is None:
+            return None
+        if self._host is None:
+            self._host = cputime.host_pid(self.zygote.proc.pid, self.pid)
+        return self._host
 
     def kill(self) -> None:
         if self.pid is not None and not self.dead:

@@ -7,6 +7,8 @@ the student's helper is replaced by the reference, answered over the
 channel, so a bug in ``nis`` is charged once, in the nis tests.
 """
 
+from typing import NamedTuple
+
 import numpy as np
 import pytest
 
@@ -16,6 +18,14 @@ from grader.harness import as_array, as_tuple, expect_array, expect_bool, expect
 from grader.suites.common import as_record, spd, spd_stack
 
 ROLLING = ("k", "mean", "inside")
+
+
+class Ratio(NamedTuple):
+    """A cost ratio, and whether it was timed on the worker's CPU clock (else the wall's)."""
+
+    value: float
+    cpu: bool
+
 WHITENESS = ("rho1", "threshold", "is_white")
 
 
@@ -172,15 +182,17 @@ def test_gate_random(student, ref, rng, credit):
 # value (the value tests charge that).  An answer of the wrong shape, or a
 # raise, earns nothing: a function that does nothing is not fast.
 
-def _ratio(call_small, call_big, check):
-    """Time ratio big/small of the fastest of five runs of each.
-
-    The fastest run is the least disturbed by whatever else the machine is
-    doing; the thresholds below leave a factor of 2.5 or more between the
-    honest ratio and the one the slow algorithm produces."""
+def _ratio(student, call_small, call_big, check):
+    """Cost ratio big/small: the fastest of five runs of each, in CPU seconds of the
+    student's worker (``student.clock()``: counted by the host's kernel, so the load of
+    the grading machine barely moves it; the wall clock only where the kernel cannot
+    say).  The fastest run is the least disturbed; the thresholds below leave a factor
+    of 5 or more on each side between the honest ratio and the slow algorithm's."""
     check(call_small(), "small")                   # also warms the worker's imports
     check(call_big(), "big")
-    return best_time(call_big, 5) / max(best_time(call_small, 5), 1e-6)
+    clock = student.clock()
+    big, small = (best_time(c, 5, clock=clock.read) for c in (call_big, call_small))
+    return Ratio(big / max(small, 1e-6), clock.cpu)
 
 
 def _rolling_check(cases):
@@ -209,27 +221,32 @@ def test_rolling_linear_in_K(student, rng):
     except BadAnswer:                   # lists the channel refuses: timed where they fit
         r = _rolling_ratio(g, S, rng, (200, 50), (3_200, 50))
     # linear predicts ~16 (less, with fixed overheads); quadratic predicts ~256
-    assert r < 64, "rolling_nis() superlinear in K"
+    assert r.value < 64, "rolling_nis() superlinear in K"
 
 
 @pytest.mark.grade(points=2, timeout=90,
                    fail="rolling_nis(): the window sums cost more than one prefix sum (O(K) "
                         "whatever N: no loop over the windows)")
 def test_rolling_prefix_sums(student, rng):
-    """rolling_nis() with prefix sums: K and N both 128x larger cost at most 128x the time"""
+    """rolling_nis() with prefix sums: K and N both 128x larger cost no more than K's growth"""
     S = spd(rng, 2)
     g = student.gated("nis", "nis_band")
     try:
-        r, limit = _rolling_ratio(g, S, rng, (1_000, 500), (128_000, 64_000)), 128
+        r = _rolling_ratio(g, S, rng, (1_000, 500), (128_000, 64_000))
+        limit = 32 if r.cpu else 128
     except BadAnswer:                   # lists the channel refuses: timed where they fit
         r, limit = _rolling_ratio(g, S, rng, (100, 50), (6_400, 3_200)), 64
-    # Prefix sums are O(K): at most 128x, and far less in practice (the channel's fixed cost
-    # per call dominates the small run; measured 10-40 on a quiet machine).  A loop over the
-    # windows, even one summing each window in C, pays (K - N + 1) N additions: 128x the
-    # windows at ~10x the cost each (measured 300-1300 on this machine, the least under
-    # load).  The limit sits at the honest asymptote: a loaded machine has pushed an honest
-    # ratio to 128, and a limit of 256 let a C-level window sum pass on a quiet one (issue 10).
-    assert r < limit, "rolling_nis() window cost grows with N"
+    # Prefix sums are O(K): at most 128x, far less in practice, fixed costs dominating the
+    # small run.  A loop over the windows, even one summing each window in C, pays
+    # (K - N + 1) N additions: 128x the windows at ~10x the cost each.  On the worker's CPU
+    # clock (this machine, 2 cores): honest 2.6-6.2, a Python loop 249-450, a C-level
+    # window sum 390-520, the same whether the machine was idle or running four busy loops
+    # beside the grade; the wall clock (kernels without the counters) put an honest ratio
+    # at 128 under load and a C window sum at 225, so there the limit sits at the honest
+    # asymptote.  At the list sizes no limit separates them (honest 4.6, a loop 7.8): the
+    # record's type is charged by the contract test, and a loop returning lists goes
+    # uncharged here.
+    assert r.value < limit, "rolling_nis() window cost grows with N"
 
 
 def _rolling_ratio(g, S, rng, small, big):
@@ -239,7 +256,7 @@ def _rolling_ratio(g, S, rng, small, big):
     entries a message when it arrives as lists: the fallback sizes above do."""
     Ys, Yb = rng.standard_normal((small[0], 2)), rng.standard_normal((big[0], 2))
     check = _rolling_check({"small": small, "big": big})
-    return _ratio(lambda: g.rolling_nis(Ys, S, N=small[1]),
+    return _ratio(g, lambda: g.rolling_nis(Ys, S, N=small[1]),
                   lambda: g.rolling_nis(Yb, S, N=big[1]), check)
 
 
@@ -255,10 +272,10 @@ def test_gate_linear_in_K(student, rng):
         # an answer the channel refuses at 16 000 rows (lists: more than its 10 000 entries a
         # message) is timed where it fits; the type is the contract test's to charge
         r = _gate_ratio(g, S, rng, 300, 4_800)
-    assert r < 64, "gate_batch() superlinear in K"
+    assert r.value < 64, "gate_batch() superlinear in K"
 
 
 def _gate_ratio(g, S, rng, small, big):
     Ys, Yb = rng.standard_normal((small, 3)), rng.standard_normal((big, 3))
     check = _gate_check({"small": small, "big": big})
-    return _ratio(lambda: g.gate_batch(Ys, S), lambda: g.gate_batch(Yb, S), check)
+    return _ratio(g, lambda: g.gate_batch(Ys, S), lambda: g.gate_batch(Yb, S), check)

@@ -1,0 +1,166 @@
+"""The worker's CPU clock (grader/cputime.py, Student.clock): what the kernel counts for
+a process tree, checked against what the processes measured themselves and against
+getrusage once they are reaped."""
+
+from __future__ import annotations
+
+import resource
+import subprocess
+import sys
+import tempfile
+import textwrap
+from pathlib import Path
+
+import pytest
+from helpers import FAST, make_submission
+
+import nis_lab
+from course.labs import lab as lab_record
+from grader import cputime
+from grader.session import Session
+from grader.student import Student
+
+pytestmark = pytest.mark.skipif(not cputime.available(), reason="no per-task children in /proc")
+
+# A child that does its work, prints the CPU seconds it measured itself, then waits for
+# its stdin to close (so the tree is read while it still lives).
+CHILD = textwrap.dedent('''
+    import os, sys, threading, time
+    def burn(seconds):
+        t0 = time.thread_time()
+        while time.thread_time() - t0 < seconds:
+            pass
+    kind = sys.argv[1]
+    if kind == "busy":
+        burn(0.4)
+    elif kind == "sleep":
+        time.sleep(0.4)
+    elif kind == "thread":
+        t = threading.Thread(target=burn, args=(0.3,)); t.start(); burn(0.2); t.join()
+    elif kind in ("grandchild", "reaped"):
+        r, w = os.pipe()
+        pid = os.fork()
+        if pid == 0:
+            burn(0.3)
+            os.write(w, b"x")
+            if kind == "grandchild":
+                sys.stdin.read()
+            os._exit(0)
+        os.read(r, 1)                        # the grandchild has burned its 0.3 s
+        if kind == "reaped":
+            os.waitpid(pid, 0)
+    print(time.process_time(), flush=True)
+    sys.stdin.read()
+''')
+
+
+def _measure(kind: str) -> tuple[float, float, float]:
+    """(the tree's CPU while alive, what the child measured itself, getrusage after)."""
+    before = resource.getrusage(resource.RUSAGE_CHILDREN)
+    p = subprocess.Popen([sys.executable, "-c", CHILD, kind], stdin=subprocess.PIPE,
+                         stdout=subprocess.PIPE, text=True)
+    own = float(p.stdout.readline())
+    tree = cputime.tree_cpu_seconds(p.pid)
+    p.stdin.close()
+    p.wait(timeout=10)
+    after = resource.getrusage(resource.RUSAGE_CHILDREN)
+    used = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
+    return tree, own, used
+
+
+def test_a_busy_process_is_counted_and_a_sleeping_one_is_not():
+    tree, own, used = _measure("busy")
+    assert own >= 0.4 and tree >= own - 0.02, (tree, own)
+    assert abs(tree - used) < 0.05, (tree, used)      # the kernel's two counts agree
+    tree, own, used = _measure("sleep")
+    assert tree < 0.2 and abs(tree - used) < 0.05, (tree, used)
+
+
+def test_every_thread_is_counted():
+    tree, own, _ = _measure("thread")
+    assert own >= 0.5 and tree >= own - 0.02, (tree, own)
+
+
+def test_a_live_grandchild_is_counted():
+    tree, own, _ = _measure("grandchild")
+    assert tree >= own + 0.3 - 0.02, (tree, own)     # own: the child alone
+
+
+def test_a_reaped_grandchild_is_counted_through_its_parent():
+    tree, own, _ = _measure("reaped")
+    # process_time() of the child excludes its reaped child's 0.3 s; cutime holds it
+    assert tree >= own + 0.3 - 0.05, (tree, own)
+
+
+def test_host_pid_finds_a_process_by_its_pid_in_a_namespace():
+    unshare = subprocess.run(["unshare", "--help"], capture_output=True)
+    if unshare.returncode != 0 or subprocess.run(
+            ["unshare", "--pid", "--fork", "--map-root-user", "true"],
+            capture_output=True).returncode != 0:
+        pytest.skip("no unprivileged PID namespaces here")
+    # in the new namespace the child of unshare is PID 1; its own child PID 2
+    p = subprocess.Popen(["unshare", "--pid", "--fork", "--map-root-user", "sh", "-c",
+                          "sleep 30 & echo ready; wait"], stdout=subprocess.PIPE, text=True)
+    try:
+        assert p.stdout.readline().strip() == "ready"
+        one, two = cputime.host_pid(p.pid, 1), cputime.host_pid(p.pid, 2)
+        assert one is not None and two is not None and one != two
+        def parent(pid):
+            line = [x for x in Path(f"/proc/{pid}/status").read_text().splitlines()
+                    if x.startswith("PPid:")][0]
+            return int(line.split()[1])
+        assert parent(one) == p.pid and parent(two) == one    # unshare -> PID 1 -> PID 2
+        assert cputime.host_pid(p.pid, 99) is None
+    finally:
+        p.kill()
+        p.wait()
+
+
+LOAD = "import time\nend = time.monotonic() + 3\nwhile time.monotonic() < end:\n    pass"
+BURN = '''
+
+def burn(seconds):
+    """Busy for ``seconds`` of its own CPU; returns the CPU seconds it measured."""
+    import time
+    t0 = time.process_time()
+    while time.process_time() - t0 < seconds:
+        pass
+    return time.process_time() - t0
+
+
+def nap(seconds):
+    import time
+    time.sleep(seconds)
+    return 0.0
+'''
+
+
+def test_the_student_clock_counts_the_worker_not_the_machine(mode):
+    """Student.clock() in a sandbox (fresh and forked from the zygote): a call that burns
+    0.3 s of CPU moves it by that much; one that sleeps 0.3 s, while four busy loops load
+    the machine beside it, hardly at all."""
+    with tempfile.TemporaryDirectory() as tmp:
+        sub = make_submission(Path(tmp) / "sub", appended=BURN)
+        session = Session("nis_lab", sub, Path(tmp) / "capture.txt", ref=nis_lab,
+                          limits=FAST, preimport=lab_record("nis_lab").preimport,
+                          zygote=mode).start()
+        try:
+            student = Student(lambda: session)
+            clock = student.clock()
+            assert clock.cpu
+            t0 = clock.read()
+            own = student.burn(0.3)
+            burned = clock.read() - t0
+            assert own >= 0.3 and own - 0.02 <= burned < own + 0.1, (own, burned)
+            loads = [subprocess.Popen([sys.executable, "-c", LOAD]) for _ in range(4)]
+            try:
+                t0 = clock.read()
+                student.nap(0.3)
+                napped = clock.read() - t0
+            finally:
+                for p in loads:
+                    p.kill()
+                    p.wait()
+            assert napped < 0.05, napped
+        finally:
+            session.close()
