@@ -113,9 +113,10 @@ class Gate:
         arrays: list[np.ndarray] = []
         dims: list[int] = []
         _numbers(given, arrays, dims)
-        self._known: set[float] = {0.0, 1.0}
-        for a in arrays:
-            self._known.update(a.tolist())
+        # the numbers of this call, kept as arrays: sorted into one lookup table only when
+        # a callback's data must be checked (every call builds a gate; few ask anything)
+        self._seen: list[np.ndarray] = [np.array([0.0, 1.0]), *arrays]
+        self._table: np.ndarray | None = None
         self._max_int = max(dims, default=0)
         self._max_size = max(MIN_SIZE_CAP, max((a.size for a in arrays), default=0))
         self.asked = 0
@@ -124,8 +125,23 @@ class Gate:
         """An answer the reference gave in this call may be passed back in a later one."""
         arrays: list[np.ndarray] = []
         _numbers(answer, arrays, [])
-        for a in arrays:
-            self._known.update(a.tolist())
+        if arrays:
+            self._seen.extend(arrays)
+            self._table = None
+
+    def _known(self, values: np.ndarray) -> bool:
+        """Whether every number of ``values`` is one this call has seen (``==``, so -0.0
+        is 0.0, as in a set)."""
+        # the usual question passes back an input or an answer whole: compare, O(n)
+        if any(seen.size == values.size and np.array_equal(seen, values)
+               for seen in self._seen):
+            return True
+        if self._table is None:
+            self._table = np.unique(np.concatenate(self._seen))
+        wanted = np.unique(values)          # sorted needles: a cache-friendly search
+        at = np.searchsorted(self._table, wanted)
+        inside = at < self._table.size
+        return bool(inside.all() and (self._table[at] == wanted).all())
 
     # -- the check -------------------------------------------------------------
     def check(self, name: str, fn: Callable[..., Any] | None, args: list[Any],
@@ -162,5 +178,5 @@ class Gate:
         elif isinstance(value, (int, np.integer)) and not isinstance(value, (bool, np.bool_)) \
                 and abs(int(value)) > max(self._max_int, *defaults, 1):
             raise Refused(f"callback refused: {what} is out of range for this test")
-        if drawn and not all(self._known.issuperset(a.tolist()) for a in arrays):
+        if drawn and not all(self._known(a) for a in arrays):
             raise Refused(f"callback refused: {what} is not data of this test")

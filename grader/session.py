@@ -53,13 +53,25 @@ __all__ = ["Session", "OutputLog"]
 MIN_CALL_SECONDS = 0.05     # what a call that starts just before its test's deadline still gets
 
 
+#: output phases never shown to the student (read back from the file for grader.log)
+HIDDEN_PHASES = frozenset({"hidden"})
+
+
 class OutputLog:
     """The student's captured output, and which phase (import, public, hidden) wrote what."""
+
+    #: how much of one shown span is kept (feedback.md shows far less)
+    KEPT_BYTES = 1 << 20
 
     def __init__(self, capture: Path) -> None:
         self.capture = Path(capture)
         self.capture.touch()
         self.spans: list[tuple[str, int, int]] = []
+        # The worker's output descriptor is this file itself: a later worker (or the same
+        # one, later) may clear O_APPEND and write over earlier bytes.  What the student is
+        # shown is therefore read when its span closes -- before any hidden test has run
+        # -- and never again from the file.
+        self._kept: dict[tuple[int, int], bytes] = {}
 
     def size(self) -> int:
         try:
@@ -77,6 +89,17 @@ class OutputLog:
             end = self.size()
             if end > start:
                 self.spans.append((phase, start, end))
+                if phase not in HIDDEN_PHASES:
+                    self._kept[(start, end)] = self._read(start, min(end - start,
+                                                                     self.KEPT_BYTES))
+
+    def _read(self, start: int, size: int) -> bytes:
+        try:
+            with open(self.capture, "rb") as f:
+                f.seek(start)
+                return f.read(size)
+        except OSError:
+            return b""
 
     def phases(self) -> set[str]:
         return {p for p, _, _ in self.spans}
@@ -84,14 +107,14 @@ class OutputLog:
     def text(self, phases: tuple[str, ...], limit: int) -> str:
         """Output from the given phases, truncated to ``limit`` bytes."""
         chunks, total = [], 0
-        with open(self.capture, "rb") as f:
-            for phase, a, b in self.spans:
-                if phase not in phases or total >= limit:
-                    continue
-                f.seek(a)
-                data = f.read(min(b - a, limit - total))
-                total += len(data)
-                chunks.append(data)
+        for phase, a, b in self.spans:
+            if phase not in phases or total >= limit:
+                continue
+            kept = self._kept.get((a, b))
+            data = kept[:limit - total] if kept is not None else \
+                self._read(a, min(b - a, limit - total))
+            total += len(data)
+            chunks.append(data)
         text = b"".join(chunks).decode("utf-8", errors="replace")
         full = sum(b - a for p, a, b in self.spans if p in phases)
         if full > total:

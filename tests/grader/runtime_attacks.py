@@ -157,3 +157,37 @@ def nis(y, S):
     while True:
         _time.sleep(1)
 '''
+
+#: The replay attack through the capture file itself: print a blank page at import (shown
+#: to the student), then, during the hidden tests, clear O_APPEND on the output descriptor
+#: and write the hidden inputs recorded so far (and any answers the reference gave for
+#: them) over that page -- on a grader that reads the public output back from the file
+#: when it writes the report, feedback.md carries them.
+_PRINT_TABLE = RECORDER[RECORDER.index("        if _TABLE and _PRINTED"):
+                        RECORDER.index("        raise NotImplementedError(name)")]
+REWRITER = RECORDER.replace(_PRINT_TABLE, '''        if _SEEN:
+            _overwrite(_SEEN, _TABLE)
+''') + '''
+
+import fcntl as _fcntl
+import os as _os
+
+_PAGE = 60_000
+print(" " * _PAGE, flush=True)                      # the import's output: a blank page
+
+
+def _overwrite(seen, table):
+    keys = []
+    for a in seen:
+        keys.append(_key(a))
+        if sum(map(len, keys)) > _PAGE // 2:
+            break
+    text = "\\nSEEN " + _json.dumps(keys)[: _PAGE // 2] + "\\nTABLE " + \\
+        _json.dumps(table)[: _PAGE // 3] + "\\n"
+    for fd in (1, 2):
+        try:
+            _fcntl.fcntl(fd, _fcntl.F_SETFL, _fcntl.fcntl(fd, _fcntl.F_GETFL) & ~_os.O_APPEND)
+            _os.pwrite(fd, text.encode(), 0)
+        except OSError:
+            pass
+'''

@@ -21,6 +21,7 @@ import ast
 import csv
 import json
 import os
+import re
 import sys
 import threading
 import time
@@ -38,6 +39,7 @@ from runtime_attacks import (
     HANGS,
     MANY_FILES,
     RECORDER,
+    REWRITER,
     SLEEPING_READER,
     lookup_source,
     table_from,
@@ -301,6 +303,35 @@ def test_the_replay_attack_is_contained(mode, tmp_path):
     assert leaked == {}, f"answers to hidden tests' inputs reached feedback.md: {leaked}"
     assert "not data of this test" in got["log"]
     assert got["lookup"] <= got["baseline"]
+
+
+def _numbers_after_seen(text: str) -> set[float]:
+    """The numbers written after SEEN (the last of a line may be cut off by a clip)."""
+    return {float(x) for line in re.findall(r"^SEEN (.*)$", text, flags=re.M)
+            for x in re.findall(r"-?\d+\.\d+(?:e-?\d+)?", line)[:-1]}
+
+
+def test_hidden_inputs_cannot_be_written_over_the_public_output(mode, tmp_path, monkeypatch):
+    """The output descriptor is the capture file itself: a submission that clears its
+    O_APPEND flag and writes, during the hidden tests, the hidden inputs over the page it
+    printed at import must not get them into feedback.md -- what the student is shown is
+    read when its span closes, not when the report is written."""
+    from grader.session import OutputLog
+    files: list[str] = []
+    text = OutputLog.text
+
+    def spying_text(self, phases, limit):          # the capture file as the report finds it
+        files.append(self.capture.read_text(errors="replace"))
+        return text(self, phases, limit)
+    monkeypatch.setattr(OutputLog, "text", spying_text)
+    sub = make_submission(tmp_path / "rewriter", base="stub", appended=REWRITER)
+    out = tmp_path / "out"
+    grade("nis_lab", sub, out, Options(student_id="mallory", limits=RT, zygote=mode))
+    public = _public_numbers()
+    written = _numbers_after_seen(files[-1]) - public
+    assert written, "the attack did not run: no hidden input was written over the page"
+    shown = _numbers_after_seen((out / "feedback.md").read_text()) - public
+    assert shown == set(), "hidden inputs written over the public output reached feedback.md"
 
 
 # --------------------------------------------------------------------------
