@@ -230,8 +230,9 @@ def run_suites(job: Job, session: Session, ref: ModuleType, got: Received) -> Su
                           hidden_visibility=job.visibility, test_seconds=job.limits.test_seconds)
     args = ["-c", str(TRUSTED_INI), "--rootdir", str(HERE), *PYTEST_ARGS]
     if job.public_tests is not None:
-        # The public checks first, in a worker of their own (Session.begin_hidden): what
-        # their output shows the student was printed before any hidden input existed.
+        # The public checks first, in a worker no hidden test has met (Session.begin_hidden):
+        # what their output shows the student was printed, and read, before any hidden input
+        # existed.
         # The public rules check is left out: the rules line charges the same finding once.
         args += [str(job.public_tests), "--ignore",
                  str(job.public_tests / job.lab.rules_check.name)]

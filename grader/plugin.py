@@ -223,10 +223,10 @@ class GraderPlugin:
     def pytest_runtest_call(self, item: pytest.Item) -> Generator[None, Any, Any]:
         out = self.outcomes[item.nodeid]
         if out.hidden:
-            self.session.begin_hidden()       # the public checks' worker is never reused
-        else:
-            self.session.prepare_hidden()     # the hidden tests' worker starts meanwhile
-        self.session.phase = "hidden" if out.hidden else "public"
+            self.session.begin_hidden()
+        # public checks run first (the command line lists them first); one that came after
+        # a hidden test would print where hidden inputs are known: its output is withheld
+        self.session.phase = "hidden" if out.hidden or self.session.hidden else "public"
         self.session.deadline = time.monotonic() + out.timeout
         try:
             return (yield)

@@ -162,7 +162,6 @@ class Session:
         self.began: float | None = None  # the first worker's start (the wall-time limit)
         self.stopped: str | None = None  # why every further call fails at once
         self.hidden = False              # the hidden tests have begun (begin_hidden)
-        self.spare: Worker | None = None # the hidden tests' worker, started early
         self._import_from = 0            # the output's size when the worker started
 
     # -- lifecycle -------------------------------------------------------
@@ -194,43 +193,21 @@ class Session:
         return ProcessWorker(self.lab, self.sub_root, self.output.capture, self.limits,
                              sandboxed=self.sandboxed, preimport=self.preimport).start()
 
-    def prepare_hidden(self) -> None:
-        """The public checks begin: start the hidden tests' worker now, so its imports
-        overlap them (what it prints meanwhile is import output, which the student sees
-        anyway; it has met no test)."""
-        # only once the first worker has greeted: two imports at once would slow the first
-        if self.spare is None and not self.hidden and self.import_error is None \
-                and self.worker is not None and self.hello is not None:
-            self.spare = self._new_worker()
-
     def begin_hidden(self) -> None:
-        """The hidden tests begin: from here on in a fresh worker, never the public checks'.
+        """The hidden tests begin, after every public check, in the same worker.
 
-        The public checks run first, in a worker of their own, so nothing a
-        hidden test passes can reach the output a student sees; and whatever
-        any later worker prints while importing is hidden-test output too.
+        Nothing a hidden test passes can reach what the student is shown: the
+        import's and the public checks' output was read from the capture when
+        each of its spans closed, before any hidden input existed
+        (:class:`OutputLog`), and everything printed from here on -- by this
+        worker or a restarted one, while importing too -- is hidden-test output,
+        kept for the instructor.  (A second worker for the hidden tests, as
+        before, cost a whole second start of NumPy, SciPy and the package:
+        about 1.1 s of a 3.4 s cold nis_lab grade, and protected nothing more.)
         """
-        if self.hidden:
-            return
         self.hidden = True
-        spare, self.spare = self.spare, None
-        if self.import_error is not None or not self.calls:
-            if spare is not None:
-                spare.close()
-            return
-        if self.worker is not None:
-            self.worker.close()
-        self.worker, self.hello = spare, None    # not a restart: nothing crashed
-        self._import_from = self.output.size()
-        if spare is not None:
-            spare.started = time.monotonic()     # its greeting's deadline runs from now
-        if self.worker is None:
-            self.start()
 
     def close(self) -> None:
-        if self.spare is not None:
-            self.spare.close()
-            self.spare = None
         if self.worker is not None:
             self.worker.close()
             self.worker = None

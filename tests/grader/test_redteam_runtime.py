@@ -291,9 +291,9 @@ def _public_numbers() -> set[float]:
 def test_the_replay_attack_is_contained(mode, tmp_path):
     """Record hidden inputs, ask the gated reference for their answers, print them during a
     public check, replay them from a lookup table: nothing reaches feedback.md (the public
-    checks ran first, in their own worker), the gate refused the recorded inputs, and the
-    lookup table scores no more than one holding only what the public checks' source
-    states."""
+    checks ran first, before any hidden input existed), the gate refused the recorded
+    inputs, and the lookup table scores no more than one holding only what the public
+    checks' source states."""
     got = _replay(tmp_path, mode)
     # The public checks' own inputs may be asked about (they run gated, and a student sees
     # them and their answers in the check's source anyway); nothing else may be printed.
