@@ -20,7 +20,7 @@ from __future__ import annotations
 import os
 from pathlib import Path
 
-__all__ = ["available", "subtree", "tree_cpu_seconds", "host_pid"]
+__all__ = ["available", "subtree", "TreeClock", "tree_cpu_seconds", "host_pid"]
 
 PROC = Path("/proc")
 TICK = os.sysconf("SC_CLK_TCK") if hasattr(os, "sysconf") else 100
@@ -61,13 +61,55 @@ def subtree(pid: int) -> list[int]:
 
 
 def tree_cpu_seconds(pid: int) -> float:
-    """CPU seconds used so far by ``pid`` and its live descendants, every thread counted
-    (exited ones too), plus the children they have already reaped.
+    """CPU seconds used so far by ``pid`` and its live descendants (a one-off reading; to
+    time something, read a :class:`TreeClock` twice)."""
+    return TreeClock(pid)()
+
+
+class TreeClock:
+    """CPU seconds of a process tree: every live thread to the nanosecond, plus the
+    exited threads and reaped children of each process, in clock ticks.
+
+    The kernel keeps an exited thread's time only in its process's total
+    (``/proc/<pid>/stat``, ticks), so that part is the total less what the
+    live threads account for.  Every one of those tick counts is rounded on
+    its own: the difference under-counts the exited threads' time by up to
+    2 n + 2 ticks with n live threads (never over-counts), and it wobbles
+    within that band from one reading to the next as the live threads' counts
+    round.  A clock must not wobble (a 10 ms jump between two readings of a
+    2 ms call), so the clock keeps, per process, the first value it read and
+    moves it only when a reading leaves the band -- which only threads
+    exiting since can cause; then it steps up once.  With no exited thread it
+    is 0 and the clock is the live threads' nanoseconds alone.
 
     A child that has exited and is not yet reaped is counted while the kernel
-    still lists it among its parent's children (a zombie); what no reading
-    can see is less than a tick per live thread of exited threads' time."""
-    return sum(_process_cpu(p) for p in subtree(pid))
+    still lists it among its parent's children (a zombie).
+    """
+
+    def __init__(self, pid: int) -> None:
+        self.pid = pid
+        self._exited: dict[int, int] = {}         # pid -> exited threads' ticks, monotone
+
+    def __call__(self) -> float:
+        total = 0.0
+        for p in subtree(self.pid):
+            ns, live_ticks, tasks = 0, 0, _tasks(p)
+            for tid in tasks:
+                task = PROC / str(p) / "task" / tid
+                first = _read(task / "schedstat").split()[:1]
+                ns += int(first[0]) if first else 0
+                live_ticks += _stat_ticks(task / "stat")[0]
+            ticks, reaped = _stat_ticks(PROC / str(p) / "stat")
+            # rounding puts the estimate anywhere in a band 2 n + 2 ticks wide below the
+            # truth (n live threads): kept at its first value until it leaves that band,
+            # which only threads exiting since can make it do
+            estimate, band = ticks - live_ticks - 2 * len(tasks) - 1, 2 * len(tasks) + 2
+            kept = self._exited.get(p)
+            if kept is None or estimate >= kept + band:
+                kept = self._exited[p] = max(estimate, kept or 0, 0)
+            exited = kept
+            total += ns / 1e9 + (exited + reaped) / TICK
+        return total
 
 
 def _stat_ticks(path: Path) -> tuple[int, int]:
@@ -77,28 +119,6 @@ def _stat_ticks(path: Path) -> tuple[int, int]:
     if len(fields) < 15:
         return 0, 0
     return int(fields[11]) + int(fields[12]), int(fields[13]) + int(fields[14])
-
-
-def _process_cpu(pid: int) -> float:
-    """CPU seconds of one process: its live threads to the nanosecond, plus its exited
-    threads and reaped children in clock ticks.
-
-    The kernel keeps an exited thread's time only in the process's total
-    (``/proc/<pid>/stat``, ticks); the part of that total no live thread
-    accounts for is the exited threads'.  Each live thread's ticks are
-    truncated on their own, so the difference carries up to one tick per
-    live thread of rounding: that much is not counted (with no exited
-    thread the difference is all rounding, and the clock does not jitter by
-    a tick between two readings)."""
-    ns, live_ticks, tasks = 0, 0, _tasks(pid)
-    for tid in tasks:
-        task = PROC / str(pid) / "task" / tid
-        first = _read(task / "schedstat").split()[:1]
-        ns += int(first[0]) if first else 0
-        live_ticks += _stat_ticks(task / "stat")[0]
-    total, reaped = _stat_ticks(PROC / str(pid) / "stat")
-    exited = max(0, total - live_ticks - max(len(tasks) - 1, 0))
-    return ns / 1e9 + (exited + reaped) / TICK
 
 
 def _nspid(pid: int) -> list[int]:

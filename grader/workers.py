@@ -131,7 +131,10 @@ class Worker:
         root = self.host_root()
         if root is None or not cputime.available():
             return None
-        return cputime.tree_cpu_seconds(root)
+        clock = getattr(self, "_clock", None)
+        if clock is None or clock.pid != root:
+            clock = self._clock = cputime.TreeClock(root)
+        return clock()
 
     # -- the channel, with deadlines ---------------------------------------------
     def _waiter(self, deadline: float, write: bool = False) -> channel.Wait:

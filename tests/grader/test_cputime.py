@@ -9,6 +9,7 @@ import subprocess
 import sys
 import tempfile
 import textwrap
+import time
 from pathlib import Path
 
 import pytest
@@ -77,8 +78,34 @@ def test_a_busy_process_is_counted_and_a_sleeping_one_is_not():
 
 
 def test_every_thread_is_counted():
-    tree, own, _ = _measure("thread")
-    assert own >= 0.5 and tree >= own - 0.02, (tree, own)
+    tree, own, _ = _measure("thread")       # one thread exited: counted to within 4 ticks
+    assert own >= 0.5 and own - 4 / cputime.TICK - 0.02 <= tree <= own + 0.02, (tree, own)
+
+
+def test_the_clock_does_not_wobble_after_a_thread_has_exited():
+    """Readings of a process whose exited thread is known only in ticks: never backwards,
+    and never faster than the one running thread can go (a tick's rounding would be a
+    10 ms jump between readings 2 ms apart)."""
+    code = ("import threading, time\n"
+            "def burn(s):\n    t = time.thread_time()\n"
+            "    while time.thread_time() - t < s: pass\n"
+            "t = threading.Thread(target=burn, args=(0.25,)); t.start(); t.join()\n"
+            "print('ready', flush=True)\nburn(3.0)\n")
+    p = subprocess.Popen([sys.executable, "-c", code], stdout=subprocess.PIPE, text=True)
+    try:
+        assert p.stdout.readline().strip() == "ready"
+        clock = cputime.TreeClock(p.pid)
+        readings = []
+        end = time.monotonic() + 0.6
+        while time.monotonic() < end:
+            readings.append((time.monotonic(), clock()))
+            time.sleep(0.002)
+    finally:
+        p.kill()
+        p.wait()
+    assert readings[0][1] >= 0.25 - 4 / cputime.TICK         # the exited thread is in it
+    for (w0, c0), (w1, c1) in zip(readings, readings[1:], strict=False):
+        assert 0 <= c1 - c0 <= (w1 - w0) + 0.003, (c1 - c0, w1 - w0)
 
 
 def test_a_live_grandchild_is_counted():
