@@ -5,10 +5,10 @@ source appended to a copy of the reference package, so each one differs from the
 reference only where it says; ``WHOLE`` names whole packages in
 ``fairness_pkgs/<lab>/<name>/``, written from the stub's docstrings alone (never from
 the reference), each laid over a copy of the stub package as a student's edited stub
-is; ``WHOLE_PATCHED`` holds correct variants of those (name -> (whole package,
-{module file: appended source})), ``WHOLE_WRONG`` partly-wrong ones in the same
-form, ``KNOWN_BUGS`` the same for correct ones that
-a grader bug still marks down.  ``python tests/grader/fairness.py
+is (one may extend another: :func:`lay_package`); ``WHOLE_PATCHED`` holds correct
+variants of those (name -> (whole package, {module file: appended source})),
+``WHOLE_WRONG`` partly-wrong ones in the same form, ``KNOWN_BUGS`` the same for
+correct ones that a grader bug still marks down.  ``python tests/grader/fairness.py
 OUT`` grades the whole corpus with whatever grader is checked out and writes
 ``OUT/<lab>.json`` (per submission: total, and per results line name -> score),
 which is how the scores before and after a grader change are compared.
@@ -83,6 +83,27 @@ def entries(lab: str) -> dict[str, Entry]:
     return out
 
 
+def lay_package(lab: str, name: str, pkg: Path) -> None:
+    """Whole package ``name``'s files over ``pkg``.  A package that names another in its
+    ``BASE`` file extends it: the base's files first, then its own, and each
+    ``<module>.py.tail`` appended to the base's module (a variant written as the few
+    functions it changes, not as a second copy of the rest)."""
+    src = PACKAGES / lab / name
+    if (src / "BASE").exists():
+        lay_package(lab, (src / "BASE").read_text().strip(), pkg)
+    for f in sorted(src.rglob("*")):
+        rel = f.relative_to(src)
+        if f.is_dir() or "__pycache__" in rel.parts or rel.name == "BASE":
+            continue
+        target = pkg / rel
+        target.parent.mkdir(parents=True, exist_ok=True)
+        if f.name.endswith(".py.tail"):
+            module = target.with_name(f.name[: -len(".tail")])
+            module.write_text(module.read_text() + "\n\n" + f.read_text())
+        else:
+            shutil.copyfile(f, target)
+
+
 def build(lab: str, root: Path) -> dict[str, Path]:
     """Every corpus submission of ``lab`` as a folder under ``root``: name -> folder."""
     subs = {}
@@ -93,7 +114,7 @@ def build(lab: str, root: Path) -> dict[str, Path]:
             shutil.copytree(lab_record(lab).package_dir, pkg, ignore=skip)
         else:                        # the stub, then the student's files over it
             shutil.copytree(lab_record(lab).stub_dir, pkg, ignore=skip)
-            shutil.copytree(PACKAGES / lab / entry.base, pkg, ignore=skip, dirs_exist_ok=True)
+            lay_package(lab, entry.base, pkg)
         for rel, src in entry.patches.items():
             f = pkg / rel
             f.write_text(f.read_text() + "\n" + src + (_RECORDS if rel == "kernels.py" else ""))

@@ -326,7 +326,16 @@ def weighted_lstsq(H, z, w):
 WHOLE: list[str] = ["qr_given", "lstsq_while", "split_scipy", "mgs_batch"]
 
 #: Partly-wrong submissions derived from a whole package: name -> (package, patches).
-WHOLE_WRONG: dict[str, tuple[str, str | dict[str, str]]] = {}
+WHOLE_WRONG: dict[str, tuple[str, str | dict[str, str]]] = {
+    # as huber_half_width, in a package that validates and computes its own way
+    "qr_given_huber_half_width": ("qr_given", {"kernels.py": '''
+_right_huber_weight = huber_weight
+
+
+def huber_weight(r, delta):
+    return _right_huber_weight(r, delta / 2)
+'''}),
+}
 
 #: Correct variants of a whole package: name -> (package, patches).
 WHOLE_PATCHED: dict[str, tuple[str, str | dict[str, str]]] = {

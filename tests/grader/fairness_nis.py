@@ -446,8 +446,27 @@ def rolling_nis(Y, S, N=50, alpha=0.05):
 #: Whole packages written from the stub alone: folders of fairness_pkgs/nis_lab/.
 WHOLE: list[str] = ["cho_factor", "eigh_gate", "solve_pos_split", "loop_rows"]
 
-#: Partly-wrong submissions derived from a whole package: name -> (package, patches).
-WHOLE_WRONG: dict[str, tuple[str, str | dict[str, str]]] = {}
+#: Partly-wrong submissions derived from a whole package: name -> (package, patches).  The
+#: same bugs as WRONG entries, in code unlike the reference: they must cost the same.
+WHOLE_WRONG: dict[str, tuple[str, str | dict[str, str]]] = {
+    # as missing_nis_band
+    "cho_factor_missing_band": ("cho_factor", '''
+def nis_band(N, m, alpha=0.05):
+    raise NotImplementedError("nis_band: to do")
+'''),
+    # as window_loop: the package's own validation, then a Python loop over the windows
+    "loop_rows_window_loop": ("loop_rows", '''
+_checked_rolling = rolling_nis
+
+
+def rolling_nis(Y, S, N=50, alpha=0.05):
+    out = _checked_rolling(Y, S, N, alpha)
+    values = nis(np.asarray(Y, dtype=float), S)
+    means = np.array([values[j:j + N].sum() / N for j in range(values.size - N + 1)])
+    lo, hi = nis_band(N, np.shape(Y)[1], alpha)
+    return RollingNIS(k=out.k, mean=means, inside=(means >= lo) & (means <= hi))
+'''),
+}
 
 #: Correct variants of a whole package: name -> (package, patches).
 WHOLE_PATCHED: dict[str, tuple[str, str | dict[str, str]]] = {}

@@ -101,6 +101,14 @@ LOSSES: dict[str, dict[str, dict[str, float]]] = {
     },
 }
 
+# The same bugs in whole packages written unlike the reference (fairness_<lab>.WHOLE_WRONG)
+# cost exactly what they cost laid over the reference.
+for _lab, _twins in {"nis_lab": {"cho_factor_missing_band": "missing_nis_band",
+                                 "loop_rows_window_loop": "window_loop"},
+                     "irls_lab": {"qr_given_huber_half_width": "huber_half_width"}}.items():
+    for _name, _twin in _twins.items():
+        LOSSES[_lab][_name] = LOSSES[_lab][_twin]
+
 #: lab -> submission -> words that must appear in its feedback.md.
 NOTES: dict[str, dict[str, list[str]]] = {
     "nis_lab": {
