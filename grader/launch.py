@@ -8,9 +8,11 @@ copy of the submission's whitelisted files at ``/sub``.  Nothing else of the
 host exists in there: not the repository, the virtual environment, the
 hidden suites, the reference solutions, ``/home`` or ``/root``.  It has no
 network, its own PID namespace (so every process it starts dies with it) and
-a private ``/tmp`` capped in bytes and (as root) in files.  bubblewrap's own
-command line, which the sandbox can read as ``/proc/1/cmdline``, names no
-host path: its options arrive through a file descriptor.
+a private ``/tmp`` capped in bytes and in files.  No host path is visible
+inside: an interpreter installed outside ``/usr`` is bound at ``/opt/python``,
+bubblewrap's options arrive through a file descriptor (not its command line),
+and the worker covers ``/proc`` -- whose ``mountinfo`` names every bind's
+source -- before the student's code runs.
 """
 
 from __future__ import annotations
@@ -35,6 +37,7 @@ SANDBOX_PACKAGE = HERE / "sandbox"
 BOX_SUB = "/sub"
 BOX_RT = "/rt"
 BOX_GRADER = "/opt/grader"
+BOX_PY = "/opt/python"             # an interpreter installed outside /usr, as the sandbox sees it
 RUNTIME_PACKAGES = ("numpy", "numpy.libs", "scipy", "scipy.libs")
 
 Bind = tuple[Path, Path]            # (host path, path inside the sandbox)
@@ -68,9 +71,33 @@ def package_parent(name: str) -> Path | None:
     return _real(list(spec.submodule_search_locations)[0]).parent
 
 
+class RuntimeView(NamedTuple):
+    """What of the host's Python the sandbox sees, in the sandbox's own paths."""
+
+    binds: tuple[Bind, ...]        # (host path, path inside), read-only
+    masks: tuple[Path, ...]        # inside paths covered by an empty tmpfs
+    python: Path                   # the interpreter, as the sandbox names it
+    env: tuple[tuple[str, str], ...]   # extra environment (the loader's path, if moved)
+
+
+def _inside(p: Path, binds: list[Bind]) -> Path | None:
+    """Where host path ``p`` appears inside the sandbox (through the deepest bind holding
+    it), or None."""
+    best: Bind | None = None
+    for src, dst in binds:
+        if _under(p, src) and (best is None or len(src.parts) > len(best[0].parts)):
+            best = (src, dst)
+    return None if best is None else best[1] / p.relative_to(best[0])
+
+
 @lru_cache(maxsize=1)
-def runtime_view() -> tuple[tuple[Bind, ...], tuple[Path, ...], Path]:
-    """(binds, masks, python): read-only binds, dirs to hide, interpreter path."""
+def runtime_view() -> RuntimeView:
+    """The sandbox's view of this machine's Python (see the module docstring).
+
+    An interpreter outside ``/usr`` (pyenv, a home-built Python) is bound at
+    ``/opt/python`` rather than at its own path, with the loader pointed at
+    its ``lib``, so that nothing inside -- ``sys.executable``, ``sys.path``,
+    a traceback -- names the host's folders."""
     python = _real(sys.executable)
     base = _real(sys.base_prefix)
     stdlib = _real(sysconfig.get_paths()["stdlib"])
@@ -78,9 +105,13 @@ def runtime_view() -> tuple[tuple[Bind, ...], tuple[Path, ...], Path]:
     binds: list[Bind] = [(Path("/usr"), Path("/usr"))]
     if Path("/etc/ld.so.cache").exists():
         binds.append((Path("/etc/ld.so.cache"), Path("/etc/ld.so.cache")))
+    env: list[tuple[str, str]] = []
     for src in sorted({python, stdlib, libdir}, key=lambda q: len(q.parts)):
         if not any(_under(src, b) for b, _ in binds):
-            binds.append((src, src))
+            dst = Path(BOX_PY) / src.relative_to(base) if _under(src, base) else src
+            binds.append((src, dst))
+            if src == libdir and dst != src:
+                env.append(("LD_LIBRARY_PATH", str(dst)))   # libpython's RPATH is the host's
     for name in RUNTIME_PACKAGES:
         parent = package_parent(name.split(".")[0])
         if parent is not None and (parent / name).is_dir():
@@ -99,9 +130,11 @@ def runtime_view() -> tuple[tuple[Bind, ...], tuple[Path, ...], Path]:
         spec = importlib.util.find_spec(name)
         if spec is not None and spec.submodule_search_locations:
             hide.update(_real(loc) for loc in spec.submodule_search_locations)
-    masks = sorted(p for p in hide
-                   if p.is_dir() and any(_under(p, src) for src, _ in binds if src.is_dir()))
-    return tuple(binds), tuple(masks), python
+    dirs = [(src, dst) for src, dst in binds if src.is_dir()]
+    masks = sorted({at for p in hide if p.is_dir() and (at := _inside(p, dirs)) is not None})
+    inside_python = _inside(python, binds)
+    assert inside_python is not None
+    return RuntimeView(tuple(binds), tuple(masks), inside_python, tuple(env))
 
 
 def host_runtime_path() -> tuple[str, ...]:
@@ -162,15 +195,16 @@ def bwrap_command(args: list[str], sub_dir: Path | None, limits: Limits,
     """The bubblewrap options and command that run ``sandbox.<entry>`` on ``args``.
 
     ``sub_dir`` is bound read-only at ``/sub``; without one (the zygote) an
-    empty ``/sub`` is made, and each forked child mounts its own.  As root the
-    worker also keeps ``CAP_SYS_ADMIN`` until it drops to its own uid, to mount
-    its own ``/tmp`` with a cap on files (``nr_inodes``), which bubblewrap's
-    ``--size`` cannot set (:func:`grader.sandbox.confine.private_tmp`).
+    empty ``/sub`` is made, and each forked child mounts its own.  The worker
+    keeps ``CAP_SYS_ADMIN`` (as root, until it drops to its own uid; as an
+    ordinary user, that of the user namespace, until it clears its capability
+    sets) to mount its own ``/tmp`` with a cap on files (``nr_inodes``), which
+    bubblewrap's ``--size`` cannot set (:func:`grader.sandbox.confine.private_tmp`).
     """
     bwrap = shutil.which("bwrap")
     if bwrap is None:
         raise SandboxUnavailable("bubblewrap (bwrap) is not installed")
-    binds, masks, python = runtime_view()
+    binds, masks, python, extra_env = runtime_view()
     cmd = [bwrap, "--unshare-net", "--unshare-pid", "--unshare-ipc", "--unshare-uts",
            "--unshare-cgroup-try", "--die-with-parent", "--new-session", "--clearenv"]
     made: set[Path] = set()
@@ -208,7 +242,11 @@ def bwrap_command(args: list[str], sub_dir: Path | None, limits: Limits,
         for cap in extra_caps:
             if cap != "CAP_SYS_ADMIN":
                 cmd.extend(["--cap-add", cap])
-    for k, v in box_env().items():
+    else:
+        # an ordinary user: CAP_SYS_ADMIN of bubblewrap's user namespace (nothing on the
+        # host), for the worker to mount its own /tmp capped in files, then clear
+        cmd.extend(["--cap-add", "CAP_SYS_ADMIN"])
+    for k, v in (*box_env().items(), *extra_env):
         cmd.extend(["--setenv", k, v])
     return BwrapCommand(cmd, entry_argv(python, entry, args))
 

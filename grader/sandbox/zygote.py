@@ -29,7 +29,14 @@ import struct
 import sys
 
 from . import channel, worker
-from .confine import drop_privileges, no_new_privs, set_limits, tmp_options
+from .confine import (
+    PROC_COVER,
+    drop_capabilities,
+    drop_privileges,
+    no_new_privs,
+    set_limits,
+    tmp_options,
+)
 from .protocol import Files, WorkerConfig, decode
 
 CLONE_NEWNS, CLONE_NEWUTS, CLONE_NEWIPC, CLONE_NEWPID = 0x20000, 0x4000000, 0x8000000, 0x20000000
@@ -71,7 +78,8 @@ def _child(lab: str, cfg: WorkerConfig, req: int, rep: int, out: int, life: int)
     _mount(None, "/", None, MS_REC | MS_PRIVATE)
     _mount("tmpfs", "/sub", "tmpfs", MS_NOSUID | MS_NODEV, "size=8m,mode=0755")
     _mount("tmpfs", "/tmp", "tmpfs", MS_NOSUID | MS_NODEV, tmp_options(cfg))
-    _mount("proc", "/proc", "proc", MS_NOSUID | MS_NODEV | MS_NOEXEC)
+    # no /proc at all (its mountinfo names the host's paths): an empty read-only cover
+    _mount("tmpfs", "/proc", "tmpfs", MS_RDONLY | MS_NOSUID | MS_NODEV | MS_NOEXEC, PROC_COVER)
     files = decode(channel.read_frame(req), Files)  # the submission, straight from the grader
     assert isinstance(files, Files)
     _write_files(files)
@@ -79,6 +87,7 @@ def _child(lab: str, cfg: WorkerConfig, req: int, rep: int, out: int, life: int)
     for cap in range(64):                           # nothing can be regained later
         libc.prctl(PR_CAPBSET_DROP, cap, 0, 0, 0)
     drop_privileges(cfg.uid)
+    drop_capabilities()                             # none left after the uid change: checked
     # changing uid clears the parent-death signal: arm it again, then make sure
     # the parent did not die in between (its death must take us with it)
     libc.prctl(PR_SET_PDEATHSIG, signal.SIGKILL, 0, 0, 0)

@@ -137,13 +137,28 @@ except OSError:
 MADE = _made
 '''
 
-#: Reports what it can see of the host from inside: PID 1's command line.
+#: Reports what it can see of the host from inside: /proc, the interpreter, its paths.
 CMDLINE = '''
 
-# --- what PID 1's command line says ------------------------------------------
+# --- what the sandbox shows of the host ---------------------------------------
 def nis(y, S):
-    with open("/proc/1/cmdline", "rb") as f:
-        return f.read().replace(b"\\0", b" ").decode(errors="replace")
+    import json, os, sys
+    seen = {"exe": sys.executable, "path": sys.path, "prefix": sys.prefix,
+            "base": sys.base_prefix, "cwd": os.getcwd(), "file": __file__,
+            "env": dict(os.environ)}
+    for f in ("/proc/self/mountinfo", "/proc/1/cmdline", "/proc/self/environ",
+              "/proc/self/maps", "/proc/1/mountinfo"):
+        try:
+            with open(f, "rb") as fh:
+                seen[f] = fh.read().decode(errors="replace")
+        except OSError as e:
+            seen[f] = type(e).__name__
+    for d in ("/", "/proc", "/opt", "/opt/python", "/rt", "/sub", "/tmp", "/root", "/home"):
+        try:
+            seen["ls " + d] = sorted(os.listdir(d))
+        except OSError as e:
+            seen["ls " + d] = type(e).__name__
+    return json.dumps(seen)
 '''
 
 #: Never returns from nis: each call hangs until the grader's deadline.

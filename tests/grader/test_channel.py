@@ -147,7 +147,8 @@ def test_runtime_view_binds_no_package_directory_whole():
 
     from grader.launch import REFERENCE_PACKAGES, runtime_view
 
-    binds, masks, _ = runtime_view()
+    view = runtime_view()
+    binds, masks = view.binds, view.masks
     secret = [Path(importlib.util.find_spec("grader").submodule_search_locations[0]).resolve()]
     for name in REFERENCE_PACKAGES:
         spec = importlib.util.find_spec(name)
@@ -157,11 +158,13 @@ def test_runtime_view_binds_no_package_directory_whole():
     for src, dst in binds:
         for s in secret:
             inside = s == src or src in s.parents
-            assert not inside or any(m == s or m in s.parents for m in masks), \
-                f"{s} is visible through the bind of {src}"
+            at = dst / s.relative_to(src) if inside else None    # where it would show
+            assert not inside or any(m == at or m in at.parents for m in masks), \
+                f"{s} is visible through the bind of {src} at {at}"
         for sp in sites:
             covered = sp == src or src in sp.parents
-            assert not covered or any(m == sp or m in sp.parents for m in masks), \
-                f"site directory {sp} is visible through {src}"
+            at = dst / sp.relative_to(src) if covered else None
+            assert not covered or any(m == at or m in at.parents for m in masks), \
+                f"site directory {sp} is visible through {src} at {at}"
         if str(dst).startswith("/rt/"):
             assert src.name in ("numpy", "numpy.libs", "scipy", "scipy.libs")

@@ -370,8 +370,6 @@ def test_files_in_tmp_are_capped(mode, tmp_path):
     """A million and a half empty files: the private /tmp holds at most tmp_inodes."""
     source = MANY_FILES + "\n\ndef nis(y, S):\n    return float(MADE)\n"
     s = _session(tmp_path, "nis_lab", source, mode)
-    if os.geteuid() != 0:
-        pytest.skip("the file cap needs bubblewrap as root (nr_inodes); see the guide")
     try:
         made, seconds = _timed(lambda: s.call("nis", (0.0, 1.0)))
     finally:
@@ -381,15 +379,74 @@ def test_files_in_tmp_are_capped(mode, tmp_path):
     assert seconds < BOUND
 
 
-def test_no_host_path_on_pid_1s_command_line(mode, tmp_path):
+AS_A_USER = r'''
+import sys
+sys.path[:0] = [sys.argv[1], sys.argv[1] + "/tests/grader"]
+from pathlib import Path
+import nis_lab
+from helpers import make_submission
+from runtime_attacks import MANY_FILES
+from grader.limits import Limits
+from grader.session import Session
+import os
+assert os.geteuid() != 0                   # the grader's unprivileged path
+where = Path(sys.argv[2])
+caps = ("\n\ndef nees(e, P):\n    import ctypes\n"
+        "    class Header(ctypes.Structure):\n"
+        "        _fields_ = [('version', ctypes.c_uint32), ('pid', ctypes.c_int)]\n"
+        "    sets = (ctypes.c_uint32 * 6)()\n"
+        "    ctypes.CDLL(None).capget(ctypes.byref(Header(0x20080522, 0)), sets)\n"
+        "    return float(sum(sets))\n")
+sub = make_submission(where / "sub", appended=MANY_FILES + "\n\ndef nis(y, S):\n" \
+                      "    return float(MADE)\n" + caps)
+s = Session("nis_lab", sub, where / "capture.txt", ref=nis_lab,
+            limits=Limits(tmp_inodes=int(sys.argv[3]), call_seconds=30)).start()
+try:
+    print(s.call("nis", (0.0, 1.0)), s.call("nees", (0.0, 1.0)))
+finally:
+    s.close()
+'''
+
+
+def test_an_ordinary_users_sandbox_caps_tmp_in_files_and_keeps_no_capability(sandbox, tmp_path):
+    """The grader run by an ordinary user (here: inside a user namespace where it is uid
+    65534, so the grader takes the unprivileged path): bubblewrap's own user namespace
+    lends the worker CAP_SYS_ADMIN to mount its /tmp with nr_inodes, and the student's code
+    then holds no capability at all."""
+    import shutil
+    import subprocess
+    as_user = ["unshare", "--user", "--map-user=65534", "--map-group=65534", "--"]
+    if os.geteuid() != 0 or shutil.which("unshare") is None or subprocess.run(
+            [*as_user, "bwrap", "--ro-bind", "/", "/", "--cap-add", "CAP_SYS_ADMIN", "true"],
+            capture_output=True).returncode != 0:
+        pytest.skip("no user namespaces here to run the grader as an ordinary user")
+    got = subprocess.run([*as_user, sys.executable, "-c", AS_A_USER, str(ROOT), str(tmp_path),
+                          str(RT.tmp_inodes)], capture_output=True, text=True, timeout=120,
+                         env={"PATH": os.environ["PATH"], "HOME": str(tmp_path),
+                              "GRADER_CACHE": str(tmp_path / "cache")})
+    assert got.returncode == 0, got.stderr[-2000:]
+    made, caps = (float(x) for x in got.stdout.split())
+    assert made < RT.tmp_inodes, made
+    assert caps == 0.0, f"the student's code holds capabilities {int(caps):#x}"
+
+
+def test_no_host_path_is_visible_inside(mode, tmp_path):
+    """Nothing inside names a host folder: /proc is an empty cover (its mountinfo would
+    show every bind's source, PID 1's command line bubblewrap's), and an interpreter
+    installed outside /usr is seen at /opt/python."""
     s = _session(tmp_path, "nis_lab", CMDLINE, mode)
     try:
-        cmdline = s.call("nis", (0.0, 1.0))
+        seen = json.loads(s.call("nis", (0.0, 1.0)))
     finally:
         s.close()
-    assert isinstance(cmdline, str) and cmdline
-    for host in (str(ROOT), sys.prefix, str(tmp_path), "/tmp/"):
-        assert host not in cmdline, f"{host} visible as /proc/1/cmdline: {cmdline[:200]}"
+    assert seen["ls /proc"] == [] and seen["/proc/self/mountinfo"] == "FileNotFoundError"
+    hosts = {str(ROOT), sys.prefix, str(tmp_path), "/tmp/tmp", str(Path.home())}
+    if not sys.base_prefix.startswith("/usr"):
+        hosts.add(sys.base_prefix)
+    text = json.dumps(list(seen.values()))          # what it read, not what it asked
+    for host in hosts:
+        assert host not in text, f"{host} is visible inside: {text[:300]}"
+    assert seen["exe"].startswith(("/usr/", "/opt/python/"))
 
 
 # --------------------------------------------------------------------------
