@@ -242,7 +242,7 @@ def bwrap_command(args: list[str], sub_dir: Path | None, limits: Limits,
         for cap in extra_caps:
             if cap != "CAP_SYS_ADMIN":
                 cmd.extend(["--cap-add", cap])
-    else:
+    elif tmp_capped():
         # an ordinary user: CAP_SYS_ADMIN of bubblewrap's user namespace (nothing on the
         # host), for the worker to mount its own /tmp capped in files, then clear
         cmd.extend(["--cap-add", "CAP_SYS_ADMIN"])
@@ -272,13 +272,24 @@ class Probe:
         if bwrap is None:
             self.why, self.done = "bubblewrap (bwrap) is not installed", True
             return
+        self.bwrap = bwrap
+        # an ordinary user's worker asks for CAP_SYS_ADMIN of the user namespace (to cap
+        # its /tmp in files); a setuid bubblewrap refuses that: then the probe runs again
+        # without it, and workers go without the file cap (tmp_capped() says which)
+        self.caps = os.geteuid() != 0
+        self._start()
+
+    def _argv(self) -> list[str]:
+        return [self.bwrap, "--unshare-net", "--unshare-pid", "--ro-bind", "/usr", "/usr",
+                "--symlink", "usr/bin", "/bin", "--symlink", "usr/lib", "/lib",
+                "--symlink", "usr/lib64", "/lib64", "--dev", "/dev", "--proc", "/proc",
+                *(["--cap-add", "CAP_SYS_ADMIN"] if self.caps else []), "true"]
+
+    def _start(self) -> None:
         try:
-            self.proc = subprocess.Popen(
-                [bwrap, "--unshare-net", "--unshare-pid", "--ro-bind", "/usr", "/usr",
-                 "--symlink", "usr/bin", "/bin", "--symlink", "usr/lib", "/lib",
-                 "--symlink", "usr/lib64", "/lib64", "--dev", "/dev", "--proc", "/proc", "true"],
-                stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
-                env={})
+            self.proc = subprocess.Popen(self._argv(), stdin=subprocess.DEVNULL,
+                                         stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
+                                         env={})
         except OSError as exc:
             self.why, self.done = f"bubblewrap failed to start: {exc}", True
 
@@ -293,6 +304,10 @@ class Probe:
                 self.proc.wait()
                 self.why = "bubblewrap failed to start: it did not answer"
             else:
+                if self.proc.returncode != 0 and self.caps:
+                    self.caps = False                  # once more, without the capability
+                    self._start()
+                    return self.reason()
                 if self.proc.returncode != 0:
                     detail = err.decode(errors="replace")[:200]
                     self.why = f"bubblewrap cannot create namespaces here: {detail}"
@@ -313,6 +328,16 @@ def probe() -> Probe:
 def sandbox_available() -> str | None:
     """None if bubblewrap works here, else the reason it does not."""
     return probe().reason()
+
+
+def tmp_capped() -> bool:
+    """Whether a worker can mount its own /tmp capped in files: always as root; as an
+    ordinary user when bubblewrap lends CAP_SYS_ADMIN of its user namespace (not a
+    setuid bubblewrap).  Without it /tmp is capped in bytes only."""
+    if os.geteuid() == 0:
+        return True
+    p = probe()
+    return p.reason() is None and p.caps
 
 
 def zygote_possible() -> bool:

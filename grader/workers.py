@@ -34,6 +34,7 @@ from .launch import (
     entry_argv,
     host_runtime_path,
     options_fd,
+    tmp_capped,
 )
 from .limits import Limits
 from .sandbox import channel
@@ -212,7 +213,7 @@ class ProcessWorker(Worker):
             root = os.geteuid() == 0
             cfg = worker_config(self.limits, BOX_SUB, self.preimport,
                                 uid=next_uid() if root else None,
-                                tmp_bytes=self.limits.tmp_bytes)
+                                tmp_bytes=self.limits.tmp_bytes if tmp_capped() else None)
             box = bwrap_command([self.lab, cfg.to_json()], self.sub_dir, self.limits)
             fds = (options_fd(box),)
             cmd, env, cwd = box.argv(fds[0]), {}, None

@@ -147,10 +147,11 @@ PROC_COVER = "size=4k,nr_inodes=8,mode=0555"
 
 
 def hide_proc(cfg: WorkerConfig) -> None:
-    """In the sandbox (``cfg.tmp_bytes`` set: never a worker running on the host), cover
-    /proc with an empty read-only tmpfs.  bubblewrap's /proc shows the bind mounts'
-    host paths (``/proc/self/mountinfo``) and PID 1's command line; nothing the worker
-    or the student's code needs is in it."""
+    """In the sandbox, holding CAP_SYS_ADMIN (``cfg.tmp_bytes`` is set exactly then: never
+    for a worker running on the host, nor under a setuid bubblewrap that lends an
+    ordinary user no capability), cover /proc with an empty read-only tmpfs.
+    bubblewrap's /proc shows the bind mounts' host paths (``/proc/self/mountinfo``) and
+    PID 1's command line; nothing the worker or the student's code needs is in it."""
     if cfg.tmp_bytes is None:
         return
     libc = _libc()

@@ -168,3 +168,28 @@ def test_runtime_view_binds_no_package_directory_whole():
                 f"site directory {sp} is visible through {src} at {at}"
         if str(dst).startswith("/rt/"):
             assert src.name in ("numpy", "numpy.libs", "scipy", "scipy.libs")
+
+
+def test_a_bubblewrap_that_lends_no_capability_still_sandboxes(monkeypatch):
+    """An ordinary user's probe asks bubblewrap for CAP_SYS_ADMIN of its user namespace; a
+    bubblewrap that refuses (setuid builds do) is probed again without it, and workers
+    then go without the file cap on /tmp instead of failing to start."""
+    import shutil
+
+    from grader import launch
+    if shutil.which("bwrap") is None:
+        pytest.skip("no bubblewrap")
+    monkeypatch.setattr(launch.os, "geteuid", lambda: 1000)
+    real = launch.Probe._argv
+
+    def refusing(self):                 # the capability request fails, as setuid bwrap's does
+        argv = real(self)
+        return argv[:1] + ["--no-such-option"] + argv[1:] if self.caps else argv
+    monkeypatch.setattr(launch.Probe, "_argv", refusing)
+    monkeypatch.setattr(launch, "_probe", [])
+    assert launch.sandbox_available() is None
+    assert launch.tmp_capped() is False and launch.probe().caps is False
+    monkeypatch.setattr(launch.Probe, "_argv", real)
+    monkeypatch.setattr(launch, "_probe", [])
+    if launch.sandbox_available() is None and launch.probe().caps:
+        assert launch.tmp_capped() is True
