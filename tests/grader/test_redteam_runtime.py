@@ -473,14 +473,14 @@ def test_a_batch_with_a_hanging_job_finishes(sandbox, tmp_path, monkeypatch):
     db = tmp_path / "gradebook.db"
     opts = BatchOptions(lab="nis_lab", submissions=subs, out=tmp_path / "out", jobs=2,
                         gradebook=f"sqlite:///{db}", progress=False, zygote=False,
-                        limits=replace(RT, job_seconds=60.0))
+                        limits=replace(RT, job_seconds=30.0))
     assert run_batch(opts) == 0
     rows = {r["student_id"]: r for r in csv.DictReader(open(tmp_path / "out" / "scores.csv"))}
     assert set(rows) == {"alice", "hangs", "stuck"}
     assert rows["alice"]["status"] == "graded" and rows["hangs"]["status"] == "graded"
     assert float(rows["hangs"]["score"]) < float(rows["alice"]["score"])
     assert rows["stuck"]["status"] == "grader-error"
-    assert "did not finish within 60 s" in rows["stuck"]["note"]
+    assert "did not finish within 30 s" in rows["stuck"]["note"]
     assert float(rows["stuck"]["score"]) == 0
     assert db.is_file()
     from nbgrader.api import Gradebook
