@@ -22,14 +22,15 @@ venv: $(STAMP)
 
 $(STAMP): requirements.lock pyproject.toml
 	@test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
-	@# --no-compile: byte-code is written on first import, for the modules actually used
 	$(BIN)/python -m pip install --quiet --no-compile --require-hashes --no-deps -r requirements.lock
 	$(BIN)/python -m pip install --quiet --no-deps --no-build-isolation -e .
 	$(BIN)/python -m pip check
-	@# ...except NumPy and SciPy: the grader's sandbox imports them read-only, without
-	@# writing byte-code, so uncompiled they are compiled on every worker start (SciPy's
-	@# stats alone took 35 s, past the start-up deadline, in a fresh venv)
-	$(BIN)/python -m compileall -q -j 0 $$($(BIN)/python -c "import numpy, scipy, os; print(os.path.dirname(numpy.__file__), os.path.dirname(scipy.__file__))") > /dev/null
+	@# Byte-compile everything once, here (25 s): nothing else may write byte-code.  The
+	@# grader's sandbox imports NumPy and SciPy read-only (uncompiled, SciPy's stats took
+	@# 35 s of a worker's start), and with PYTHONDONTWRITEBYTECODE set, as on the CI
+	@# machine, every process compiled Sphinx, docutils, Jupyter and pytest afresh
+	@# (a no-change book build: 17.8 s, 11.7 s compiled).
+	$(BIN)/python -m compileall -q -j 0 $$($(BIN)/python -c "import sysconfig; print(sysconfig.get_paths()['purelib'])") > /dev/null
 	@touch $(STAMP)
 
 # Figures are rendered by the chapters that show them, once per build (see

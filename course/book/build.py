@@ -47,6 +47,10 @@ TIMES = BUILD / "execution.json"
 SOURCES = BUILD / ".executed-sources.json"
 # What the chapters' kernels inherit: a headless backend, a fixed hash seed and
 # one BLAS thread per kernel (the kernels already run side by side).
+#: ``jb`` itself, after ``course.book`` (which spares jsonschema the 2 s import of an IRI
+#: grammar it never uses here: see ``course/book/__init__.py``)
+JB = (sys.executable, "-c", "import sys, course.book; from jupyter_book.cli.main import main; "
+      "sys.argv[0] = 'jb'; sys.exit(main())")
 KERNEL_ENV = {"MPLBACKEND": "Agg", "PYTHONHASHSEED": "0", "OMP_NUM_THREADS": "1",
               "OPENBLAS_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}
 
@@ -230,8 +234,7 @@ def main(argv=None) -> int:
         TIMES.write_text(json.dumps(recorded | times, indent=1, sort_keys=True) + "\n")
     t1 = time.perf_counter()
     env = dict(os.environ, **KERNEL_ENV)
-    jb = [str(Path(sys.executable).parent / "jb"), "build", str(ROOT),
-          "--builder", "html", "-W", "-n", "--keep-going"]
+    jb = [*JB, "build", str(ROOT), "--builder", "html", "-W", "-n", "--keep-going"]
     proc = subprocess.run(jb, cwd=ROOT, env=env)
     elapsed = time.perf_counter() - t0
     if proc.returncode != 0:

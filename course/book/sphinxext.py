@@ -16,6 +16,7 @@
 from __future__ import annotations
 
 import ast
+import hashlib
 import json
 import shutil
 from pathlib import Path
@@ -126,7 +127,13 @@ def _collect_ledgers(app, env):
             logger.warning(f"chapter {docname!r} published no ledger (Ledger.publish())",
                            location=docname)
     env.course_ledgers = ledgers
-    return sorted(getattr(env, "course_ledger_pages", set()))
+    # the pages that show ledgers are rewritten when a ledger changed, not on every build
+    # (three pages, 7 s of a no-change rebuild); Sphinx rewrites them itself when their
+    # own source changes or their output is missing
+    digest = hashlib.sha256(json.dumps(ledgers, sort_keys=True).encode()).hexdigest()
+    changed = getattr(env, "course_ledger_digest", None) != digest
+    env.course_ledger_digest = digest
+    return sorted(getattr(env, "course_ledger_pages", set())) if changed else []
 
 
 class ledger_placeholder(nodes.General, nodes.Element):

@@ -10,13 +10,13 @@ warning that explains it.
 from __future__ import annotations
 
 import shutil
-import sys
 from pathlib import Path
 
 import pytest
 from background import Command, Job
 from notebook_page import HEADER as NOTEBOOK_HEADER
 
+from course.book.build import JB
 from course.paths import ROOT
 
 HEADER = NOTEBOOK_HEADER + "# Gate test\n\n"
@@ -102,8 +102,7 @@ def _book(pages: dict[str, str]):
         for name, body in pages.items():
             (book / f"{name}.md").write_text(HEADER + body)
         (book / "dot.png").write_bytes(DOT)
-        jb = Path(sys.executable).parent / "jb"
-        return Command([str(jb), "build", str(book), "-W", "-n", "--keep-going"], timeout=600)
+        return Command([*JB, "build", str(book), "-W", "-n", "--keep-going"], timeout=600)
 
     return prepare
 

@@ -27,7 +27,7 @@ import yaml
 from background import Command, Job
 
 from course.book import figures
-from course.book.build import CACHE
+from course.book.build import CACHE, JB
 from course.paths import BOOK, HTML, ROOT
 
 CHAPTERS = sorted(BOOK.glob("ch*.md"))
@@ -85,8 +85,7 @@ def _second_pass(scratch: Path) -> Command:
     config.setdefault("execute", {})["cache"] = str(CACHE)       # read the build's cache
     config["bibtex_bibfiles"] = [str(ROOT / f) for f in config["bibtex_bibfiles"]]
     (scratch / "_config.yml").write_text(yaml.safe_dump(config))
-    jb = Path(sys.executable).parent / "jb"
-    return Command([str(jb), "build", str(ROOT), "--config", str(scratch / "_config.yml"),
+    return Command([*JB, "build", str(ROOT), "--config", str(scratch / "_config.yml"),
                     "--path-output", str(scratch / "out"), "--builder", "html"],
                    cwd=ROOT, env=dict(os.environ, MPLBACKEND="Agg"))
 
