@@ -17,6 +17,7 @@ and callers time with the wall clock, as before.
 
 from __future__ import annotations
 
+import functools
 import os
 from pathlib import Path
 
@@ -26,6 +27,7 @@ PROC = Path("/proc")
 TICK = os.sysconf("SC_CLK_TCK") if hasattr(os, "sysconf") else 100
 
 
+@functools.cache
 def available() -> bool:
     """Whether this kernel exposes what :func:`tree_cpu_seconds` reads."""
     me = os.getpid()
@@ -107,8 +109,7 @@ class TreeClock:
             kept = self._exited.get(p)
             if kept is None or estimate >= kept + band:
                 kept = self._exited[p] = max(estimate, kept or 0, 0)
-            exited = kept
-            total += ns / 1e9 + (exited + reaped) / TICK
+            total += ns / 1e9 + (kept + reaped) / TICK
         return total
 
 

@@ -104,6 +104,7 @@ class Worker:
         self.capture = Path(capture)          # the student's stdout + stderr
         self.limits = limits
         self.started = 0.0
+        self._clock: cputime.TreeClock | None = None   # its CPU clock, made on first read
 
     # -- what each kind provides ---------------------------------------------
     def start(self) -> Worker:
@@ -132,10 +133,9 @@ class Worker:
         root = self.host_root()
         if root is None or not cputime.available():
             return None
-        clock = getattr(self, "_clock", None)
-        if clock is None or clock.pid != root:
-            clock = self._clock = cputime.TreeClock(root)
-        return clock()
+        if self._clock is None or self._clock.pid != root:
+            self._clock = cputime.TreeClock(root)
+        return self._clock()
 
     # -- the channel, with deadlines ---------------------------------------------
     def _waiter(self, deadline: float, write: bool = False) -> channel.Wait:

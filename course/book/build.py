@@ -45,12 +45,12 @@ TIMES = BUILD / "execution.json"
 # The page sources the cache answered last time; when none has changed (and the cache
 # is still there) the executor is skipped without even importing jupyter-cache.
 SOURCES = BUILD / ".executed-sources.json"
-# What the chapters' kernels inherit: a headless backend, a fixed hash seed and
-# one BLAS thread per kernel (the kernels already run side by side).
 #: ``jb`` itself, after ``course.book`` (which spares jsonschema the 2 s import of an IRI
 #: grammar it never uses here: see ``course/book/__init__.py``)
 JB = (sys.executable, "-c", "import sys, course.book; from jupyter_book.cli.main import main; "
       "sys.argv[0] = 'jb'; sys.exit(main())")
+# What the chapters' kernels inherit: a headless backend, a fixed hash seed and
+# one BLAS thread per kernel (the kernels already run side by side).
 KERNEL_ENV = {"MPLBACKEND": "Agg", "PYTHONHASHSEED": "0", "OMP_NUM_THREADS": "1",
               "OPENBLAS_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}
 

@@ -38,6 +38,7 @@ def _libc() -> ctypes.CDLL:
 
 CAP_SYS_ADMIN = 21
 CLONE_NEWNS = 0x00020000
+MS_RDONLY, MS_NOSUID, MS_NODEV, MS_NOEXEC = 1, 2, 4, 8
 PR_CAP_AMBIENT, PR_CAP_AMBIENT_CLEAR_ALL = 47, 4
 _CAP_VERSION_3 = 0x20080522
 
@@ -57,7 +58,7 @@ def capabilities() -> dict[str, int]:
     data = (_CapData * 2)()
     if _libc().capget(ctypes.byref(_CapHeader(_CAP_VERSION_3, 0)), data) != 0:
         raise SystemExit(f"capget failed: {os.strerror(ctypes.get_errno())}")
-    return {k: data[0].__getattribute__(k) | data[1].__getattribute__(k) << 32
+    return {k: getattr(data[0], k) | getattr(data[1], k) << 32
             for k in ("effective", "permitted", "inheritable")}
 
 
@@ -81,9 +82,7 @@ def drop_capabilities() -> None:
 def no_new_privs() -> None:
     """No setuid binary can give back what was dropped."""
     try:
-        import ctypes
-        libc = ctypes.CDLL(None, use_errno=True)
-        libc.prctl(PR_SET_NO_NEW_PRIVS, 1, 0, 0, 0)
+        _libc().prctl(PR_SET_NO_NEW_PRIVS, 1, 0, 0, 0)
     except (OSError, AttributeError):
         pass
 
@@ -131,13 +130,12 @@ def private_tmp(cfg: WorkerConfig) -> None:
         return
     if not holds(CAP_SYS_ADMIN):
         raise SystemExit("cannot mount /tmp: the sandbox did not keep CAP_SYS_ADMIN")
-    import ctypes
-    libc = ctypes.CDLL(None, use_errno=True)
+    libc = _libc()
     # In an ordinary user's sandbox the kernel refuses a new mount in the mount namespace
     # bubblewrap set up (EPERM once it has built /dev), and allows it in a copy of it.
     if os.getuid() != 0 and libc.unshare(CLONE_NEWNS) != 0:
         raise SystemExit(f"could not unshare the mounts: {os.strerror(ctypes.get_errno())}")
-    if libc.mount(b"tmpfs", b"/tmp", b"tmpfs", ctypes.c_ulong(2 | 4),    # MS_NOSUID | MS_NODEV
+    if libc.mount(b"tmpfs", b"/tmp", b"tmpfs", ctypes.c_ulong(MS_NOSUID | MS_NODEV),
                   tmp_options(cfg).encode()) != 0:
         raise SystemExit(f"could not mount /tmp: {os.strerror(ctypes.get_errno())}")
     os.chdir("/tmp")
@@ -155,8 +153,9 @@ def hide_proc(cfg: WorkerConfig) -> None:
     if cfg.tmp_bytes is None:
         return
     libc = _libc()
-    if libc.mount(b"tmpfs", b"/proc", b"tmpfs", ctypes.c_ulong(1 | 2 | 4 | 8),
-                  PROC_COVER.encode()) != 0:          # MS_RDONLY|NOSUID|NODEV|NOEXEC
+    if libc.mount(b"tmpfs", b"/proc", b"tmpfs",
+                  ctypes.c_ulong(MS_RDONLY | MS_NOSUID | MS_NODEV | MS_NOEXEC),
+                  PROC_COVER.encode()) != 0:
         raise SystemExit(f"could not cover /proc: {os.strerror(ctypes.get_errno())}")
 
 

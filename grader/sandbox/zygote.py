@@ -30,6 +30,11 @@ import sys
 
 from . import channel, worker
 from .confine import (
+    CLONE_NEWNS,
+    MS_NODEV,
+    MS_NOEXEC,
+    MS_NOSUID,
+    MS_RDONLY,
     PROC_COVER,
     drop_capabilities,
     drop_privileges,
@@ -39,8 +44,7 @@ from .confine import (
 )
 from .protocol import Files, WorkerConfig, decode
 
-CLONE_NEWNS, CLONE_NEWUTS, CLONE_NEWIPC, CLONE_NEWPID = 0x20000, 0x4000000, 0x8000000, 0x20000000
-MS_RDONLY, MS_NOSUID, MS_NODEV, MS_NOEXEC = 1, 2, 4, 8
+CLONE_NEWUTS, CLONE_NEWIPC, CLONE_NEWPID = 0x4000000, 0x8000000, 0x20000000
 MS_REMOUNT, MS_REC, MS_PRIVATE = 32, 16384, 1 << 18
 PR_SET_PDEATHSIG, PR_CAPBSET_DROP = 1, 24
 

@@ -138,7 +138,7 @@ MADE = _made
 '''
 
 #: Reports what it can see of the host from inside: /proc, the interpreter, its paths.
-CMDLINE = '''
+HOST_VIEW = '''
 
 # --- what the sandbox shows of the host ---------------------------------------
 def nis(y, S):

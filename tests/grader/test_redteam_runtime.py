@@ -35,8 +35,8 @@ from helpers import ROOT, make_submission
 from runtime_attacks import (
     BIG_UNREAD_REPLY,
     BILLION_SWEEPS,
-    CMDLINE,
     HANGS,
+    HOST_VIEW,
     MANY_FILES,
     RECORDER,
     REWRITER,
@@ -434,7 +434,7 @@ def test_no_host_path_is_visible_inside(mode, tmp_path):
     """Nothing inside names a host folder: /proc is an empty cover (its mountinfo would
     show every bind's source, PID 1's command line bubblewrap's), and an interpreter
     installed outside /usr is seen at /opt/python."""
-    s = _session(tmp_path, "nis_lab", CMDLINE, mode)
+    s = _session(tmp_path, "nis_lab", HOST_VIEW, mode)
     try:
         seen = json.loads(s.call("nis", (0.0, 1.0)))
     finally:
