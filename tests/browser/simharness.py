@@ -5,22 +5,25 @@ watcher (:class:`Watched`) are the shared ones in ``browsing.py``.
 ``sim_page(name)`` (imported by ``conftest.py``) opens the chapter page that mounts simulation
 ``name`` and fails the test on any console error, page error, failed request
 or HTTP error.  Helpers set parameters through the DOM, read every
-``data-value`` back, and compare with ``python -m course.sims`` (the real
-command line, run as a subprocess).
+``data-value`` back, and compare with ``python -m course.sims``: its entry point
+``course.sims.__main__.main`` called in this process with the command line's
+arguments, its printed JSON parsed -- the same code as the command, without an
+interpreter start per parameter set (``tests/sims/test_cli.py`` runs the real
+command as a subprocess for every simulation).
 """
 
 from __future__ import annotations
 
+import contextlib
 import functools
+import io
 import json
 import math
-import subprocess
-import sys
 
 import pytest
 from browsing import SCREENSHOTS, Watched  # noqa: F401  (SCREENSHOTS: for the tests)
 
-from course.paths import ROOT
+from course.sims.__main__ import main as sims_main
 from course.sims.registry import SIMS
 
 REL = 1e-9          # relative tolerance for real-valued readouts (both sides are deterministic)
@@ -86,14 +89,19 @@ def read_readouts(root) -> dict:
 
 @functools.cache
 def _cli(name: str, params_json: str) -> str:
-    proc = subprocess.run([sys.executable, "-m", "course.sims", name, "--params", params_json],
-                          capture_output=True, text=True, cwd=ROOT, timeout=120)
-    assert proc.returncode == 0, proc.stderr
-    return proc.stdout
+    out, err = io.StringIO(), io.StringIO()
+    with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
+        try:
+            code = sims_main([name, "--params", params_json])
+        except SystemExit as exc:             # argparse refuses the arguments
+            code = exc.code
+    assert code == 0, f"python -m course.sims {name} exited {code}: {err.getvalue()}"
+    return out.getvalue()
 
 
 def cli(name: str, params: dict) -> dict:
-    """``python -m course.sims NAME --params JSON`` -> its readouts."""
+    """``python -m course.sims NAME --params JSON`` -> its readouts: the command's ``main``
+    with that argument list, in this process, its standard output parsed as JSON."""
     return json.loads(_cli(name, json.dumps(params, sort_keys=True)))["readouts"]
 
 
