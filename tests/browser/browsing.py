@@ -7,9 +7,12 @@ Fixtures (registered by ``tests/browser/conftest.py``, usable by every test in t
 ``browser``    headless ``/usr/bin/chromium`` (session); skips, loudly, if it is missing
 ``watched``    ``watched(path)`` opens ``site_url/path`` (or a full URL) in a fresh
                1280 x 900 context and returns a :class:`Watched`; every console error,
-               page error, failed request and HTTP error fails the test at teardown
+               page error, failed request and HTTP error fails the test at teardown.
+               ``watched(path, mathjax=False)`` loads the page with the site's MathJax
+               served as an empty script (:func:`leave_out_mathjax`)
 
-Helpers: :func:`wait_for_mathjax` (the page's maths is typeset), ``SCREENSHOTS``.
+Helpers: :func:`wait_for_mathjax` (the page's maths is typeset), :func:`leave_out_mathjax`,
+``SCREENSHOTS``.
 """
 
 from __future__ import annotations
@@ -31,6 +34,10 @@ CHROMIUM_ARGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-quic"
                  "--disable-component-update", "--disable-sync"]
 VIEWPORT = {"width": 1280, "height": 900}
 SCREENSHOTS = BUILD / "screenshots"
+# The site's MathJax (one script, ``_static/mathjax/tex-chtml.js?v=...``; it loads nothing
+# else until it runs).  Typesetting a chapter is about 1.6 s of its 2.4 s load here.
+MATHJAX = "**/_static/mathjax/tex-chtml.js*"
+MATHJAX_LEFT_OUT = "/* MathJax left out by the browser tests: the maths stays TeX source */\n"
 
 
 class _Quiet(http.server.SimpleHTTPRequestHandler):
@@ -91,13 +98,25 @@ class Watched:
         assert not problems, "\n".join(problems)
 
 
+def leave_out_mathjax(context) -> None:
+    """Serve the site's MathJax as an empty script to every page of ``context`` (http or
+    file URLs): the page loads as it would, its maths left as TeX source.  For tests that
+    do not look at the maths.  The route answers 200, so :class:`Watched` sees no failed
+    request and no HTTP error."""
+    context.route(MATHJAX, lambda route: route.fulfill(
+        status=200, content_type="text/javascript", body=MATHJAX_LEFT_OUT))
+
+
 @pytest.fixture
 def watched(browser, site_url):
-    """``watched(path)`` -> a loaded :class:`Watched` page; problems fail the test."""
+    """``watched(path)`` -> a loaded :class:`Watched` page; problems fail the test.
+    ``mathjax=False``: the page's MathJax is left out (:func:`leave_out_mathjax`)."""
     opened = []
 
-    def open_(path: str, wait_until: str = "load") -> Watched:
+    def open_(path: str, wait_until: str = "load", mathjax: bool = True) -> Watched:
         context = browser.new_context(viewport=VIEWPORT)
+        if not mathjax:
+            leave_out_mathjax(context)
         w = Watched(context.new_page())
         opened.append((context, w))
         url = path if "://" in path else f"{site_url}/{path.lstrip('/')}"

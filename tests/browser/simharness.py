@@ -4,7 +4,17 @@ The served site (``site_url``), the browser (``browser``) and the page
 watcher (:class:`Watched`) are the shared ones in ``browsing.py``.
 ``sim_page(name)`` (imported by ``conftest.py``) opens the chapter page that mounts simulation
 ``name`` and fails the test on any console error, page error, failed request
-or HTTP error.  Helpers set parameters through the DOM, read every
+or HTTP error.
+
+By default that page is loaded with the site's MathJax served as an empty
+script (``browsing.leave_out_mathjax``): the simulations do not use MathJax,
+and typesetting a chapter is two thirds of its load.  ``sim_page(name,
+mathjax=True)`` loads the real page, typeset; for each simulation at least one
+test does so -- ``test_the_chapter_mounts_it_with_its_parameters`` (which also
+takes the screenshot) over http, and ``test_it_works_from_a_file_url`` from
+disk -- so a clash between MathJax and a simulation (a console error, a label
+rewritten as maths, a typeset page that breaks the mount) still fails a test.
+Helpers set parameters through the DOM, read every
 ``data-value`` back, and compare with ``python -m course.sims``: its entry point
 ``course.sims.__main__.main`` called in this process with the command line's
 arguments, its printed JSON parsed -- the same code as the command, without an
@@ -21,7 +31,13 @@ import json
 import math
 
 import pytest
-from browsing import SCREENSHOTS, Watched  # noqa: F401  (SCREENSHOTS: for the tests)
+from browsing import (  # noqa: F401  (SCREENSHOTS, VIEWPORT, wait_for_mathjax: for the tests)
+    SCREENSHOTS,
+    VIEWPORT,
+    Watched,
+    leave_out_mathjax,
+    wait_for_mathjax,
+)
 
 from course.sims.__main__ import main as sims_main
 from course.sims.registry import SIMS
@@ -48,10 +64,10 @@ def open_sim(watched: Watched, url: str, name: str):
 
 @pytest.fixture
 def sim_page(watched, site_url):
-    """``sim_page(name)`` -> (Watched, root locator) on the chapter page; checked at teardown
-    (by the shared ``watched`` fixture)."""
-    def open_(name, url=None):
-        w = watched(url or page_url(site_url, name))
+    """``sim_page(name)`` -> (Watched, root locator) on the chapter page, MathJax left out
+    unless ``mathjax=True``; checked at teardown (by the shared ``watched`` fixture)."""
+    def open_(name, url=None, mathjax=False):
+        w = watched(url or page_url(site_url, name), mathjax=mathjax)
         return w, mounted(w, name)
 
     return open_

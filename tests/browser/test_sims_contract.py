@@ -6,6 +6,9 @@ native controls, ``data-value`` readouts equal to ``python -m course.sims``,
 keyboard operation, loading from ``file://``, and the anywidget path (the ES
 module imported from a blob URL, as anywidget does, and driven through a
 model object).
+
+The first test and the ``file://`` test run on the chapter as a reader gets it,
+its maths typeset by MathJax; the others leave MathJax out (see ``simharness``).
 """
 
 from __future__ import annotations
@@ -22,6 +25,7 @@ from simharness import (
     open_sim,
     read_params,
     read_readouts,
+    wait_for_mathjax,
 )
 
 from course.paths import HTML
@@ -39,9 +43,12 @@ def _defaults(name):
 def test_the_chapter_mounts_it_with_its_parameters(sim_page, name):
     """The page shows the chapter's settings, and every readout is the model's at them.
 
+    On the real page, its maths typeset (so MathJax and the simulation meet here).
     A screenshot at those settings goes to ``_build/screenshots/NAME.png``.
     """
-    w, root = sim_page(name)
+    w, root = sim_page(name, mathjax=True)
+    wait_for_mathjax(w.page)
+    assert w.page.locator("mjx-container").count() > 0, "MathJax typeset nothing"
     given = json.loads(root.get_attribute("data-params"))
     shown = read_params(root, _defaults(name))
     assert shown == given
@@ -103,7 +110,8 @@ def test_keyboard_moves_each_control_and_every_readout_follows(sim_page, name):
 
 @pytest.mark.parametrize("name", NAMES)
 def test_it_works_from_a_file_url(browser, name):
-    """Opened from disk (no server): the loader and the module still run, with no error."""
+    """Opened from disk (no server): the loader and the module still run, with no error,
+    beside the page's maths typeset by MathJax from disk too."""
     from simharness import Watched
 
     context = browser.new_context()
@@ -111,6 +119,8 @@ def test_it_works_from_a_file_url(browser, name):
         w = Watched(context.new_page())
         url = (HTML / f"{SIMS[name].chapter}.html").as_uri()
         root = open_sim(w, url, name)
+        wait_for_mathjax(w.page)
+        assert w.page.locator("mjx-container").count() > 0, "MathJax typeset nothing"
         shown = read_params(root, _defaults(name))
         assert_readouts_match(read_readouts(root), cli(name, shown), f"{name} from file://")
         w.check()

@@ -12,10 +12,12 @@ from __future__ import annotations
 
 import pytest
 from simharness import (
+    VIEWPORT,
     Watched,
     assert_readouts_match,
     check_parity,
     cli,
+    leave_out_mathjax,
     open_sim,
     read_params,
     read_readouts,
@@ -94,7 +96,8 @@ def test_a_touch_drag_moves_the_point(browser, site_url):
     """A finger on a touch screen: touch events become pointer events, and the point follows."""
     from simharness import page_url
 
-    context = browser.new_context(viewport={"width": 1280, "height": 900}, has_touch=True)
+    context = browser.new_context(viewport=VIEWPORT, has_touch=True)
+    leave_out_mathjax(context)
     try:
         w = Watched(context.new_page())
         root = open_sim(w, page_url(site_url, NAME), NAME)
