@@ -76,9 +76,13 @@ def sim_page(watched, site_url):
 # ------------------------------------------------------------ the DOM contract
 def set_params(root, params: dict) -> None:
     """Set each parameter through its native control, the way a reader would."""
-    for key, value in params.items():
+    # every control's kind in one round trip (each one costs ~20 ms on a loaded machine)
+    tags = root.evaluate("""(r, keys) => keys.map(k => {
+        const e = r.querySelector(`[data-param="${k}"]`);
+        return e ? e.tagName.toLowerCase() : null; })""", list(params))
+    for (key, value), tag in zip(params.items(), tags, strict=True):
+        assert tag is not None, f"no control for parameter {key!r}"
         control = root.locator(f'[data-param="{key}"]')
-        tag = control.evaluate("e => e.tagName.toLowerCase()")
         if tag == "select":
             control.select_option(str(value))
         else:
