@@ -9,11 +9,13 @@ or HTTP error.
 By default that page is loaded with the site's MathJax served as an empty
 script (``browsing.leave_out_mathjax``): the simulations do not use MathJax,
 and typesetting a chapter is two thirds of its load.  ``sim_page(name,
-mathjax=True)`` loads the real page, typeset; for each simulation at least one
-test does so -- ``test_the_chapter_mounts_it_with_its_parameters`` (which also
-takes the screenshot) over http, and ``test_it_works_from_a_file_url`` from
-disk -- so a clash between MathJax and a simulation (a console error, a label
-rewritten as maths, a typeset page that breaks the mount) still fails a test.
+mathjax=True)`` loads the real page, typeset.  For each simulation, the checks
+in ``test_sims_contract.py`` that only read (``TestTheTypesetChapter``: the
+chapter's parameters and readouts, with the screenshot; labelled controls; the
+module's defaults) run on the real page over http, and
+``test_it_works_from_a_file_url`` on the real page from disk, so a clash
+between MathJax and a simulation (a console error, a label rewritten as maths,
+a typeset page that breaks the mount) still fails a test.
 Helpers set parameters through the DOM, read every
 ``data-value`` back, and compare with ``python -m course.sims``: its entry point
 ``course.sims.__main__.main`` called in this process with the command line's

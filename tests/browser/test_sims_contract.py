@@ -7,8 +7,10 @@ keyboard operation, loading from ``file://``, and the anywidget path (the ES
 module imported from a blob URL, as anywidget does, and driven through a
 model object).
 
-The first test and the ``file://`` test run on the chapter as a reader gets it,
-its maths typeset by MathJax; the others leave MathJax out (see ``simharness``).
+The checks that only read (``TestTheTypesetChapter``: one page load per
+simulation for three tests) and the ``file://`` test run on the chapter as a
+reader gets it, its maths typeset by MathJax; the others, which move controls,
+each load a fresh page with MathJax left out (see ``simharness``).
 """
 
 from __future__ import annotations
@@ -19,10 +21,13 @@ import re
 import pytest
 from simharness import (
     SCREENSHOTS,
+    VIEWPORT,
+    Watched,
     as_dom,
     assert_readouts_match,
     cli,
     open_sim,
+    page_url,
     read_params,
     read_readouts,
     wait_for_mathjax,
@@ -39,51 +44,76 @@ def _defaults(name):
     return SIMS[name].model().PARAMS
 
 
-@pytest.mark.parametrize("name", NAMES)
-def test_the_chapter_mounts_it_with_its_parameters(sim_page, name):
-    """The page shows the chapter's settings, and every readout is the model's at them.
-
-    On the real page, its maths typeset (so MathJax and the simulation meet here).
-    A screenshot at those settings goes to ``_build/screenshots/NAME.png``.
-    """
-    w, root = sim_page(name, mathjax=True)
-    wait_for_mathjax(w.page)
-    assert w.page.locator("mjx-container").count() > 0, "MathJax typeset nothing"
-    given = json.loads(root.get_attribute("data-params"))
-    shown = read_params(root, _defaults(name))
-    assert shown == given
-    assert_readouts_match(read_readouts(root), cli(name, shown), f"{name} as mounted")
-    SCREENSHOTS.mkdir(parents=True, exist_ok=True)
-    root.scroll_into_view_if_needed()
-    root.screenshot(path=str(SCREENSHOTS / f"{name}.png"))
+@pytest.fixture(scope="class")
+def typeset_load(browser, site_url, name):
+    """The chapter that mounts ``name``, over http, MathJax's typesetting done; opened once
+    for the class's tests, checked for problems once it has loaded."""
+    context = browser.new_context(viewport=VIEWPORT)
+    try:
+        w = Watched(context.new_page())
+        root = open_sim(w, page_url(site_url, name), name)
+        wait_for_mathjax(w.page)
+        assert w.page.locator("mjx-container").count() > 0, "MathJax typeset nothing"
+        w.check()
+        yield w, root
+    finally:
+        context.close()
 
 
-@pytest.mark.parametrize("name", NAMES)
-def test_controls_are_labelled_native_inputs_and_readouts_carry_values(sim_page, name):
-    w, root = sim_page(name)
-    controls = root.locator("[data-param]")
-    keys = []
-    for i in range(controls.count()):
-        c = controls.nth(i)
-        assert c.evaluate("e => e.tagName") in ("INPUT", "SELECT")
-        keys.append(c.get_attribute("data-param"))
-        cid = c.get_attribute("id")
-        label = root.locator(f'label[for="{cid}"]')
-        assert label.count() == 1 and label.is_visible() and label.inner_text().strip(), cid
-    assert sorted(keys) == sorted(_defaults(name)), "one control per model parameter"
-    readouts = root.locator("[data-readout]")
-    assert readouts.count() > 0
-    for i in range(readouts.count()):
-        r = readouts.nth(i)
-        assert r.get_attribute("data-value") is not None, r.get_attribute("data-readout")
-        assert r.inner_text().strip(), f"{r.get_attribute('data-readout')} shows no text"
+@pytest.fixture
+def typeset(typeset_load):
+    """``typeset_load`` for one test; problems that came up during the test fail it."""
+    w, root = typeset_load
+    yield w, root
+    w.check()
 
 
-@pytest.mark.parametrize("name", NAMES)
-def test_the_module_defaults_are_the_models(sim_page, name):
-    w, root = sim_page(name)
-    js = root.page.evaluate(f"window.CourseSims.modules[{json.dumps(name)}].defaults")
-    assert js == _defaults(name)
+@pytest.mark.parametrize("name", NAMES, scope="class")
+class TestTheTypesetChapter:
+    """Three checks that only read, on one load per simulation of its chapter as a reader
+    gets it: served over http, its maths typeset by MathJax (so MathJax and the simulation
+    meet here).  None of them moves a control, clicks or types (the screenshot only
+    scrolls), so they see the same page whatever their order.  A problem while the page
+    loads (console error, page error, failed request) fails all three at setup; one that
+    comes up during a test fails that test (``typeset`` checks the watcher after each)."""
+
+    def test_the_chapter_mounts_it_with_its_parameters(self, typeset, name):
+        """The page shows the chapter's settings, and every readout is the model's at them.
+
+        A screenshot at those settings goes to ``_build/screenshots/NAME.png``.
+        """
+        w, root = typeset
+        given = json.loads(root.get_attribute("data-params"))
+        shown = read_params(root, _defaults(name))
+        assert shown == given
+        assert_readouts_match(read_readouts(root), cli(name, shown), f"{name} as mounted")
+        SCREENSHOTS.mkdir(parents=True, exist_ok=True)
+        root.scroll_into_view_if_needed()
+        root.screenshot(path=str(SCREENSHOTS / f"{name}.png"))
+
+    def test_controls_are_labelled_native_inputs_and_readouts_carry_values(self, typeset, name):
+        w, root = typeset
+        controls = root.locator("[data-param]")
+        keys = []
+        for i in range(controls.count()):
+            c = controls.nth(i)
+            assert c.evaluate("e => e.tagName") in ("INPUT", "SELECT")
+            keys.append(c.get_attribute("data-param"))
+            cid = c.get_attribute("id")
+            label = root.locator(f'label[for="{cid}"]')
+            assert label.count() == 1 and label.is_visible() and label.inner_text().strip(), cid
+        assert sorted(keys) == sorted(_defaults(name)), "one control per model parameter"
+        readouts = root.locator("[data-readout]")
+        assert readouts.count() > 0
+        for i in range(readouts.count()):
+            r = readouts.nth(i)
+            assert r.get_attribute("data-value") is not None, r.get_attribute("data-readout")
+            assert r.inner_text().strip(), f"{r.get_attribute('data-readout')} shows no text"
+
+    def test_the_module_defaults_are_the_models(self, typeset, name):
+        w, root = typeset
+        js = root.page.evaluate(f"window.CourseSims.modules[{json.dumps(name)}].defaults")
+        assert js == _defaults(name)
 
 
 @pytest.mark.parametrize("name", NAMES)
@@ -112,8 +142,6 @@ def test_keyboard_moves_each_control_and_every_readout_follows(sim_page, name):
 def test_it_works_from_a_file_url(browser, name):
     """Opened from disk (no server): the loader and the module still run, with no error,
     beside the page's maths typeset by MathJax from disk too."""
-    from simharness import Watched
-
     context = browser.new_context()
     try:
         w = Watched(context.new_page())
