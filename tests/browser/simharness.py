@@ -16,8 +16,9 @@ module's defaults) run on the real page over http, and
 ``test_it_works_from_a_file_url`` on the real page from disk, so a clash
 between MathJax and a simulation (a console error, a label rewritten as maths,
 a typeset page that breaks the mount) still fails a test.
-Helpers set parameters through the DOM, read every
-``data-value`` back, and compare with ``python -m course.sims``: its entry point
+
+Helpers set parameters through the DOM, read every ``data-value`` back, and
+compare with ``python -m course.sims``: its entry point
 ``course.sims.__main__.main`` called in this process with the command line's
 arguments, its printed JSON parsed -- the same code as the command, without an
 interpreter start per parameter set (``tests/sims/test_cli.py`` runs the real
