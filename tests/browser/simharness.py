@@ -4,23 +4,45 @@ The served site (``site_url``), the browser (``browser``) and the page
 watcher (:class:`Watched`) are the shared ones in ``browsing.py``.
 ``sim_page(name)`` (imported by ``conftest.py``) opens the chapter page that mounts simulation
 ``name`` and fails the test on any console error, page error, failed request
-or HTTP error.  Helpers set parameters through the DOM, read every
-``data-value`` back, and compare with ``python -m course.sims`` (the real
-command line, run as a subprocess).
+or HTTP error.
+
+By default that page is loaded with the site's MathJax served as an empty
+script (``browsing.leave_out_mathjax``): the simulations do not use MathJax,
+and typesetting a chapter is two thirds of its load.  ``sim_page(name,
+mathjax=True)`` loads the real page, typeset.  For each simulation, the checks
+in ``test_sims_contract.py`` that only read (``TestTheTypesetChapter``: the
+chapter's parameters and readouts, with the screenshot; labelled controls; the
+module's defaults) run on the real page over http, and
+``test_it_works_from_a_file_url`` on the real page from disk, so a clash
+between MathJax and a simulation (a console error, a label rewritten as maths,
+a typeset page that breaks the mount) still fails a test.
+
+Helpers set parameters through the DOM, read every ``data-value`` back, and
+compare with ``python -m course.sims``: its entry point
+``course.sims.__main__.main`` called in this process with the command line's
+arguments, its printed JSON parsed -- the same code as the command, without an
+interpreter start per parameter set (``tests/sims/test_cli.py`` runs the real
+command as a subprocess for every simulation).
 """
 
 from __future__ import annotations
 
+import contextlib
 import functools
+import io
 import json
 import math
-import subprocess
-import sys
 
 import pytest
-from browsing import SCREENSHOTS, Watched  # noqa: F401  (SCREENSHOTS: for the tests)
+from browsing import (  # noqa: F401  (SCREENSHOTS, VIEWPORT, wait_for_mathjax: for the tests)
+    SCREENSHOTS,
+    VIEWPORT,
+    Watched,
+    leave_out_mathjax,
+    wait_for_mathjax,
+)
 
-from course.paths import ROOT
+from course.sims.__main__ import main as sims_main
 from course.sims.registry import SIMS
 
 REL = 1e-9          # relative tolerance for real-valued readouts (both sides are deterministic)
@@ -45,10 +67,10 @@ def open_sim(watched: Watched, url: str, name: str):
 
 @pytest.fixture
 def sim_page(watched, site_url):
-    """``sim_page(name)`` -> (Watched, root locator) on the chapter page; checked at teardown
-    (by the shared ``watched`` fixture)."""
-    def open_(name, url=None):
-        w = watched(url or page_url(site_url, name))
+    """``sim_page(name)`` -> (Watched, root locator) on the chapter page, MathJax left out
+    unless ``mathjax=True``; checked at teardown (by the shared ``watched`` fixture)."""
+    def open_(name, url=None, mathjax=False):
+        w = watched(url or page_url(site_url, name), mathjax=mathjax)
         return w, mounted(w, name)
 
     return open_
@@ -57,9 +79,13 @@ def sim_page(watched, site_url):
 # ------------------------------------------------------------ the DOM contract
 def set_params(root, params: dict) -> None:
     """Set each parameter through its native control, the way a reader would."""
-    for key, value in params.items():
+    # every control's kind in one round trip (each one costs ~20 ms on a loaded machine)
+    tags = root.evaluate("""(r, keys) => keys.map(k => {
+        const e = r.querySelector(`[data-param="${k}"]`);
+        return e ? e.tagName.toLowerCase() : null; })""", list(params))
+    for (key, value), tag in zip(params.items(), tags, strict=True):
+        assert tag is not None, f"no control for parameter {key!r}"
         control = root.locator(f'[data-param="{key}"]')
-        tag = control.evaluate("e => e.tagName.toLowerCase()")
         if tag == "select":
             control.select_option(str(value))
         else:
@@ -86,14 +112,19 @@ def read_readouts(root) -> dict:
 
 @functools.cache
 def _cli(name: str, params_json: str) -> str:
-    proc = subprocess.run([sys.executable, "-m", "course.sims", name, "--params", params_json],
-                          capture_output=True, text=True, cwd=ROOT, timeout=120)
-    assert proc.returncode == 0, proc.stderr
-    return proc.stdout
+    out, err = io.StringIO(), io.StringIO()
+    with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
+        try:
+            code = sims_main([name, "--params", params_json])
+        except SystemExit as exc:             # argparse refuses the arguments
+            code = exc.code
+    assert code == 0, f"python -m course.sims {name} exited {code}: {err.getvalue()}"
+    return out.getvalue()
 
 
 def cli(name: str, params: dict) -> dict:
-    """``python -m course.sims NAME --params JSON`` -> its readouts."""
+    """``python -m course.sims NAME --params JSON`` -> its readouts: the command's ``main``
+    with that argument list, in this process, its standard output parsed as JSON."""
     return json.loads(_cli(name, json.dumps(params, sort_keys=True)))["readouts"]
 
 
