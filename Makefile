@@ -22,7 +22,15 @@ venv: $(STAMP)
 
 $(STAMP): requirements.lock pyproject.toml
 	@test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
-	$(BIN)/python -m pip install --quiet --no-compile --require-hashes --no-deps -r requirements.lock
+	@# uv installs the lock in about 15 s where pip takes 80 s.  It is itself pinned in the
+	@# lock and installed by pip first; every file is checked against the lock's hashes, so
+	@# taking each pin from whichever index has it (unsafe-best-match) cannot change what
+	@# is installed.  Where uv cannot run, pip installs the same lock.
+	awk '/^uv==/{p=1} p{print; if ($$0 !~ /\\$$/) exit}' requirements.lock > $(VENV)/uv.lock
+	{ $(BIN)/python -m pip install --quiet --no-compile --require-hashes --no-deps -r $(VENV)/uv.lock \
+	  && $(BIN)/uv pip install --quiet --python $(BIN)/python --index-strategy unsafe-best-match \
+	       --require-hashes --no-deps -r requirements.lock; } \
+	  || $(BIN)/python -m pip install --quiet --no-compile --require-hashes --no-deps -r requirements.lock
 	$(BIN)/python -m pip install --quiet --no-deps --no-build-isolation -e .
 	$(BIN)/python -m pip check
 	@# Byte-compile everything once, here (25 s): nothing else may write byte-code.  The
@@ -30,7 +38,8 @@ $(STAMP): requirements.lock pyproject.toml
 	@# 35 s of a worker's start), and with PYTHONDONTWRITEBYTECODE set, as on the CI
 	@# machine, every process compiled Sphinx, docutils, Jupyter and pytest afresh
 	@# (a no-change book build: 17.8 s, 11.7 s compiled).
-	$(BIN)/python -m compileall -q -j 0 $$($(BIN)/python -c "import sysconfig; print(sysconfig.get_paths()['purelib'])") > /dev/null
+	@# (Packages' own test folders are a quarter of the bytes, and nothing here imports them.)
+	$(BIN)/python -m compileall -q -j 0 -x '/tests/' $$($(BIN)/python -c "import sysconfig; print(sysconfig.get_paths()['purelib'])") > /dev/null
 	@touch $(STAMP)
 
 # Figures are rendered by the chapters that show them, once per build (see
@@ -41,8 +50,12 @@ book: venv
 figures: venv
 	$(BIN)/python -m course.book.figures --out _build/figures
 
+# The suite runs on every core (pytest-xdist); tests that grade in sandboxes share one
+# worker (tests/conftest.py says why).  TEST_JOBS=0 runs it in this one process.
+TEST_JOBS ?= $(shell nproc 2>/dev/null || echo 2)
+
 test: venv book
-	$(BIN)/python -m pytest
+	$(BIN)/python -m pytest -n $(TEST_JOBS) --dist loadgroup
 
 lint: venv
 	$(BIN)/ruff check .
