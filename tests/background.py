@@ -163,15 +163,22 @@ def pytest_configure(config) -> None:
 @pytest.hookimpl(trylast=True)
 def pytest_collection_modifyitems(session, config, items) -> None:
     marked = [i for i in items if i.get_closest_marker("background")]
-    if marked:
-        items[:] = [i for i in items if not i.get_closest_marker("background")] + marked
+    if not marked:
+        return
+    rest = [i for i in items if not i.get_closest_marker("background")]
+    # Alone, the marked tests go last, so the rest of the suite runs while their jobs do;
+    # under xdist their jobs start only when asked, so they go first, to start early.
+    items[:] = marked + rest if hasattr(config, "workerinput") else rest + marked
 
 
 def pytest_collection_finish(session) -> None:
     if session.config.option.collectonly:
         return
     jobs = _selected(session.items)
-    if jobs:
+    # An xdist worker collects every test but runs only those it is sent, so it cannot
+    # know which jobs it will need: there each job runs when its test asks (the other
+    # workers keep the cores busy meanwhile).
+    if jobs and not hasattr(session.config, "workerinput"):
         _scheduler(jobs)
 
 

@@ -29,6 +29,27 @@ SYSTEM_TOOLS = (
 )
 
 
+# Tests that grade submissions in sandboxes.  `make test` spreads the suite over the cores
+# (pytest-xdist, --dist loadgroup); these all go to one worker, in file order, so a
+# submission's wall-clock budget never meets more concurrent grading than in a serial run
+# (the grader's tests use budgets of a few seconds, and a batch already runs several
+# sandboxes at once), and the module-scoped batches are graded once, not once per worker.
+SANDBOX_TESTS = ("tests/grader/", "tests/release/test_gradescope.py")
+
+
+@pytest.hookimpl(tryfirst=True)                 # before xdist reads the groups
+def pytest_collection_modifyitems(config, items):
+    if not config.pluginmanager.hasplugin("xdist"):
+        return
+    for item in items:
+        try:
+            rel = item.path.relative_to(ROOT).as_posix()
+        except ValueError:
+            continue
+        if rel.startswith(SANDBOX_TESTS) and not item.get_closest_marker("xdist_group"):
+            item.add_marker(pytest.mark.xdist_group("sandbox"))
+
+
 def _skip_reason(report) -> str:
     longrepr = report.longrepr
     if isinstance(longrepr, tuple) and len(longrepr) == 3:
