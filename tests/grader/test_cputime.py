@@ -10,6 +10,7 @@ import sys
 import tempfile
 import textwrap
 import time
+from dataclasses import replace
 from pathlib import Path
 
 import pytest
@@ -168,9 +169,11 @@ def test_the_student_clock_counts_the_worker_not_the_machine(mode):
     the machine beside it, hardly at all."""
     with tempfile.TemporaryDirectory() as tmp:
         sub = make_submission(Path(tmp) / "sub", appended=BURN)
+        # A generous call deadline: the test is about what the clock counts, and 0.3 s
+        # of CPU may take well over FAST's 1 s of wall time on a loaded machine.
         session = Session("nis_lab", sub, Path(tmp) / "capture.txt", ref=nis_lab,
-                          limits=FAST, preimport=lab_record("nis_lab").preimport,
-                          zygote=mode).start()
+                          limits=replace(FAST, call_seconds=10.0),
+                          preimport=lab_record("nis_lab").preimport, zygote=mode).start()
         try:
             student = Student(lambda: session)
             clock = student.clock()

@@ -457,6 +457,10 @@ def _hang_forever(sid, path, out, opts):
     time.sleep(10 ** 6)
 
 
+# Mostly a wait for the stuck job's 30 s deadline, and its honest jobs take under 10 s
+# of that even on a loaded machine: under xdist it need not queue with the other
+# sandbox tests (tests/conftest.py), so it waits beside them.
+@pytest.mark.xdist_group("waits-for-a-deadline")
 def test_a_batch_with_a_hanging_job_finishes(sandbox, tmp_path, monkeypatch):
     """One submission hangs in its code (timeouts, graded); another hangs its job (the
     grader itself: the job is killed after job_seconds).  scores.csv has a row for each,
