@@ -99,14 +99,18 @@ def test_the_clock_does_not_wobble_after_a_thread_has_exited():
         readings = []
         end = time.monotonic() + 0.6
         while time.monotonic() < end:
-            readings.append((time.monotonic(), clock()))
+            # wall time on both sides of each reading: this process may be descheduled
+            # between the two clocks (a loaded machine), and only the outer span bounds it
+            before = time.monotonic()
+            cpu = clock()
+            readings.append((before, cpu, time.monotonic()))
             time.sleep(0.002)
     finally:
         p.kill()
         p.wait()
     assert readings[0][1] >= 0.25 - 4 / cputime.TICK         # the exited thread is in it
-    for (w0, c0), (w1, c1) in zip(readings, readings[1:], strict=False):
-        assert 0 <= c1 - c0 <= (w1 - w0) + 0.003, (c1 - c0, w1 - w0)
+    for (b0, c0, _), (_, c1, a1) in zip(readings, readings[1:], strict=False):
+        assert 0 <= c1 - c0 <= (a1 - b0) + 0.003, (c1 - c0, a1 - b0)
 
 
 def test_a_live_grandchild_is_counted():
