@@ -5,6 +5,8 @@ from __future__ import annotations
 import subprocess
 import sys
 
+import pytest
+
 from course.paths import ROOT
 
 SKIPPING = '''
@@ -27,17 +29,19 @@ def test_runs():
 '''
 
 
-def _run(tmp_path, body):
+def _run(tmp_path, body, *args):
     for name in ("conftest.py", "background.py"):      # the conftest registers the plugin
         (tmp_path / name).write_text((ROOT / "tests" / name).read_text())
     (tmp_path / "test_inner.py").write_text(body)
     return subprocess.run([sys.executable, "-m", "pytest", "-q", "-p", "no:cacheprovider",
-                           "-o", "addopts=", str(tmp_path)], cwd=tmp_path, capture_output=True,
-                          text=True, timeout=120)
+                           "-o", "addopts=", *args, str(tmp_path)], cwd=tmp_path,
+                          capture_output=True, text=True, timeout=120)
 
 
-def test_the_summary_counts_tests_skipped_for_each_missing_tool(tmp_path):
-    out = _run(tmp_path, SKIPPING).stdout
+# `make test` runs the suite under xdist: the skips then reach the summary from the workers
+@pytest.mark.parametrize("args", [(), ("-n", "2")], ids=["one-process", "xdist"])
+def test_the_summary_counts_tests_skipped_for_each_missing_tool(tmp_path, args):
+    out = _run(tmp_path, SKIPPING, *args).stdout
     assert "2 TESTS SKIPPED: BUBBLEWRAP IS MISSING" in out
     assert "apt-get install -y bubblewrap" in out
     assert "1 TESTS SKIPPED: CHROMIUM IS MISSING" in out
