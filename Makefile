@@ -51,11 +51,13 @@ figures: venv
 	$(BIN)/python -m course.book.figures --out _build/figures
 
 # The suite runs on every core (pytest-xdist); tests that grade in sandboxes share one
-# worker (tests/conftest.py says why).  TEST_JOBS=0 runs it in this one process.
+# worker (tests/conftest.py says why).  TEST_JOBS=0 runs it in this one process;
+# TESTS=tests/labs runs only those (bench/suite_bench.py --quick does).
 TEST_JOBS ?= $(shell nproc 2>/dev/null || echo 2)
+TESTS ?=
 
 test: venv book
-	$(BIN)/python -m pytest -n $(TEST_JOBS) --dist loadgroup
+	$(BIN)/python -m pytest -n $(TEST_JOBS) --dist loadgroup $(TESTS)
 
 lint: venv
 	$(BIN)/ruff check .
