@@ -11,8 +11,9 @@ Fixtures (registered by ``tests/browser/conftest.py``, usable by every test in t
                ``watched(path, mathjax=False)`` loads the page with the site's MathJax
                served as an empty script (:func:`leave_out_mathjax`)
 
-Helpers: :func:`wait_for_mathjax` (the page's maths is typeset), :func:`leave_out_mathjax`,
-``SCREENSHOTS``.
+Helpers: :func:`open_context` (a fresh context and a :class:`Watched` page in it, for tests
+that cannot use ``watched``), :func:`wait_for_mathjax` (the page's maths is typeset),
+:func:`assert_typeset` (and something was), :func:`leave_out_mathjax`, ``SCREENSHOTS``.
 """
 
 from __future__ import annotations
@@ -107,6 +108,15 @@ def leave_out_mathjax(context) -> None:
         status=200, content_type="text/javascript", body=MATHJAX_LEFT_OUT))
 
 
+def open_context(browser, *, mathjax: bool = True, **options):
+    """A fresh context (``options`` as for ``browser.new_context``) and a :class:`Watched`
+    page in it, MathJax left out unless ``mathjax``; the caller closes the context."""
+    context = browser.new_context(**options)
+    if not mathjax:
+        leave_out_mathjax(context)
+    return context, Watched(context.new_page())
+
+
 @pytest.fixture
 def watched(browser, site_url):
     """``watched(path)`` -> a loaded :class:`Watched` page; problems fail the test.
@@ -114,10 +124,7 @@ def watched(browser, site_url):
     opened = []
 
     def open_(path: str, wait_until: str = "load", mathjax: bool = True) -> Watched:
-        context = browser.new_context(viewport=VIEWPORT)
-        if not mathjax:
-            leave_out_mathjax(context)
-        w = Watched(context.new_page())
+        context, w = open_context(browser, mathjax=mathjax, viewport=VIEWPORT)
         opened.append((context, w))
         url = path if "://" in path else f"{site_url}/{path.lstrip('/')}"
         w.page.goto(url, wait_until=wait_until)
@@ -138,3 +145,9 @@ def wait_for_mathjax(page, timeout_ms: int = 60_000) -> None:
         " && MathJax.startup.promise)", timeout=timeout_ms)
     page.evaluate("() => window.MathJax && MathJax.startup ? MathJax.startup.promise"
                   ".then(() => true) : true")
+
+
+def assert_typeset(page, timeout_ms: int = 60_000) -> None:
+    """Wait for MathJax (:func:`wait_for_mathjax`) and fail if it typeset nothing."""
+    wait_for_mathjax(page, timeout_ms)
+    assert page.locator("mjx-container").count() > 0, "MathJax typeset nothing"

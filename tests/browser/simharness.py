@@ -34,11 +34,13 @@ import json
 import math
 
 import pytest
-from browsing import (  # noqa: F401  (SCREENSHOTS, VIEWPORT, wait_for_mathjax: for the tests)
+from browsing import (  # noqa: F401  (re-exported for the tests)
     SCREENSHOTS,
     VIEWPORT,
     Watched,
+    assert_typeset,
     leave_out_mathjax,
+    open_context,
     wait_for_mathjax,
 )
 

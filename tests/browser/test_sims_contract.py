@@ -22,15 +22,15 @@ import pytest
 from simharness import (
     SCREENSHOTS,
     VIEWPORT,
-    Watched,
     as_dom,
     assert_readouts_match,
+    assert_typeset,
     cli,
+    open_context,
     open_sim,
     page_url,
     read_params,
     read_readouts,
-    wait_for_mathjax,
 )
 
 from course.paths import HTML
@@ -48,12 +48,10 @@ def _defaults(name):
 def typeset_load(browser, site_url, name):
     """The chapter that mounts ``name``, over http, MathJax's typesetting done; opened once
     for the class's tests, checked for problems once it has loaded."""
-    context = browser.new_context(viewport=VIEWPORT)
+    context, w = open_context(browser, viewport=VIEWPORT)
     try:
-        w = Watched(context.new_page())
         root = open_sim(w, page_url(site_url, name), name)
-        wait_for_mathjax(w.page)
-        assert w.page.locator("mjx-container").count() > 0, "MathJax typeset nothing"
+        assert_typeset(w.page)
         w.check()
         yield w, root
     finally:
@@ -142,13 +140,11 @@ def test_keyboard_moves_each_control_and_every_readout_follows(sim_page, name):
 def test_it_works_from_a_file_url(browser, name):
     """Opened from disk (no server): the loader and the module still run, with no error,
     beside the page's maths typeset by MathJax from disk too."""
-    context = browser.new_context()
+    context, w = open_context(browser)
     try:
-        w = Watched(context.new_page())
         url = (HTML / f"{SIMS[name].chapter}.html").as_uri()
         root = open_sim(w, url, name)
-        wait_for_mathjax(w.page)
-        assert w.page.locator("mjx-container").count() > 0, "MathJax typeset nothing"
+        assert_typeset(w.page)
         shown = read_params(root, _defaults(name))
         assert_readouts_match(read_readouts(root), cli(name, shown), f"{name} from file://")
         w.check()

@@ -13,11 +13,10 @@ from __future__ import annotations
 import pytest
 from simharness import (
     VIEWPORT,
-    Watched,
     assert_readouts_match,
     check_parity,
     cli,
-    leave_out_mathjax,
+    open_context,
     open_sim,
     read_params,
     read_readouts,
@@ -96,10 +95,8 @@ def test_a_touch_drag_moves_the_point(browser, site_url):
     """A finger on a touch screen: touch events become pointer events, and the point follows."""
     from simharness import page_url
 
-    context = browser.new_context(viewport=VIEWPORT, has_touch=True)
-    leave_out_mathjax(context)
+    context, w = open_context(browser, mathjax=False, viewport=VIEWPORT, has_touch=True)
     try:
-        w = Watched(context.new_page())
         root = open_sim(w, page_url(site_url, NAME), NAME)
         dot = root.locator('[data-point="3"]')
         dot.scroll_into_view_if_needed()
