@@ -1,11 +1,11 @@
 """The floor under a cold ``grade``: the imports its two processes cannot skip.
 
 A cold ``python -m grader grade`` is two fresh interpreters working at once:
-the grading process (the grader, pytest, the reference package, the hidden
-suite's modules and the lab's pre-imports) and the sandboxed worker (NumPy,
-the pre-imports, then the student's package).  Before the first test can run
-both must have imported what they import; on this 2-core machine they run
-side by side.  This script starts exactly those two import lists as two
+the grading process (the grader, pytest, the reference package and the hidden
+suite's modules) and the sandboxed worker (NumPy, the lab's pre-imports that
+the submission's code names -- here the reference's -- then the package).
+Before the first test can run both must have imported what they import; on
+this 2-core machine they run side by side.  This script starts exactly those two import lists as two
 plain interpreters at the same moment and times until both end -- no
 sandbox, no tests, no pipes -- which is a floor no grading design that keeps
 pytest and the process split can go under.  It prints the floor beside a cold
@@ -29,12 +29,15 @@ from common import Row, fmt_seconds
 from grader_bench import COLD_GOAL, PY, ROOT, bench_cold, make_submissions
 
 from course.labs import LABS, Lab
+from grader.pipeline import named_preimports
 
 
 def _imports(lab: Lab) -> tuple[str, str]:
-    """(grading process, worker): the two processes' start-up imports as one-liners."""
-    pre = "".join(f"import {m}\n" for m in lab.preimport)
-    grading = (f"import grader.pipeline, pytest, {lab.name}\n{pre}"
+    """(grading process, worker): the two processes' start-up imports as one-liners.
+    The worker pre-imports what the reference's code names (as for any submission)."""
+    sources = {str(p): p.read_text() for p in lab.package_dir.rglob("*.py")}
+    pre = "".join(f"import {m}\n" for m in named_preimports(lab.preimport, sources))
+    grading = (f"import grader.pipeline, pytest, {lab.name}\n"
                f"import importlib, pkgutil, {lab.suite} as s\n"
                f"for m in pkgutil.iter_modules(s.__path__):\n"
                f"    importlib.import_module('{lab.suite}.' + m.name)\n")

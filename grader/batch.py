@@ -102,8 +102,6 @@ def _warm(lab: str, limits: Limits, use_zygote: bool) -> None:
 
     record = lab_record(lab)
     importlib.import_module(lab)
-    for mod in record.preimport:
-        importlib.import_module(mod)
     if use_zygote and zygote_possible():
         zygote = Zygote(limits=limits, preimport=record.preimport).start()
         if zygote.ready(limits.job_seconds):

@@ -15,10 +15,12 @@ left as it was.
 from __future__ import annotations
 
 import importlib
+import io
 import os
 import tempfile
 import time
-from collections.abc import Iterator
+import tokenize
+from collections.abc import Iterator, Mapping
 from contextlib import contextmanager
 from dataclasses import dataclass, field, replace
 from pathlib import Path
@@ -187,17 +189,39 @@ def start_worker(job: Job, got: Received, work: Path) -> Session:
                        sandboxed=job.sandboxed).refuse(
                            f"the submission could not be read: {got.error}")
     return Session(job.lab.name, got.intake.root, work / "output.txt", limits=job.limits,
-                   sandboxed=job.sandboxed, preimport=job.lab.preimport,
+                   sandboxed=job.sandboxed,
+                   preimport=named_preimports(job.lab.preimport, got.intake.sources),
                    zygote=job.zygote).start()
 
 
+def named_preimports(candidates: tuple[str, ...], sources: Mapping[str, str]
+                     ) -> tuple[str, ...]:
+    """The lab's pre-imports that the submission's code names, in their order.
+
+    A pre-import is a courtesy to code that imports a module inside a call (which
+    would cost the call its deadline), and the dearest are dear: ``scipy.stats``
+    takes 0.8 s of a fresh worker's start, twice NumPy and ``scipy.special``
+    together.  So a module is imported for a submission only if the code, read as
+    tokens and never run, uses its last name (``stats`` for ``scipy.stats``: in
+    ``import scipy.stats``, ``from scipy import stats``, ``scipy.stats.chi2``).
+    Names in strings, docstrings and comments do not count.  Code that cannot be
+    tokenised gets every candidate.
+    """
+    if not candidates:
+        return ()
+    names: set[str] = set()
+    for text in sources.values():
+        try:
+            names.update(tok.string for tok in tokenize.generate_tokens(
+                io.StringIO(text).readline) if tok.type == tokenize.NAME)
+        except (tokenize.TokenError, SyntaxError):
+            return tuple(candidates)
+    return tuple(m for m in candidates if m.rpartition(".")[2] in names)
+
+
 def load_reference(job: Job) -> ModuleType:
-    """The reference package, in this trusted process, and what it will need anyway
-    (loaded while the worker loads its own)."""
-    ref = importlib.import_module(job.lab.name)
-    for mod in job.lab.preimport:
-        importlib.import_module(mod)
-    return ref
+    """The reference package, in this trusted process (it imports what it needs)."""
+    return importlib.import_module(job.lab.name)
 
 
 @contextmanager

@@ -35,9 +35,10 @@ class Lab:
 
     name: str
     title: str
-    #: Imported by the grader before the student's package, in the worker (trusted
-    #: code) and in the grading process: most submissions need these.  A batch job's
-    #: warm sandbox imports them once for every worker it forks.
+    #: Imported in the worker (trusted code) before the student's package, for the
+    #: submissions whose code names them (``grader.pipeline.named_preimports``): an
+    #: import inside a call would cost the call its deadline.  A batch job's warm
+    #: sandbox imports all of them once for every worker it forks.
     preimport: tuple[str, ...] = ()
     #: Fraction of the lab's points (hidden tests and public checks together)
     #: taken off, once, by the grader when an explicit inverse is found.

@@ -55,6 +55,17 @@ def prepare(cfg: WorkerConfig) -> None:
             pass
 
 
+def flush_output() -> None:
+    """Push what the student's code printed into the capture now, so it lands in the
+    phase that printed it (stdout into a file is block-buffered, and a worker that is
+    killed never flushes).  The student may have replaced the streams: never raise."""
+    for stream in (sys.stdout, sys.stderr):
+        try:
+            stream.flush()
+        except Exception:
+            pass
+
+
 def import_package(lab: str, sub_root: str) -> tuple[ModuleType | None, Message]:
     """Import the student's package: ``(module, Hello)`` or ``(None, ImportFailed)``."""
     sys.path.insert(0, sub_root)
@@ -63,6 +74,8 @@ def import_package(lab: str, sub_root: str) -> tuple[ModuleType | None, Message]
         module = importlib.import_module(lab)
     except BaseException as exc:           # SystemExit and KeyboardInterrupt too
         return None, ImportFailed(exception_name(exc), str(exc)[:500])
+    finally:
+        flush_output()                     # what the import printed belongs to the import
     public = {n: getattr(module, n, None) for n in dir(module) if not n.startswith("_")}
     return module, Hello(
         functions=tuple(n for n, v in public.items() if callable(v)),
@@ -135,8 +148,7 @@ class Server:
             except BaseException as exc:
                 reply = ErrorReply(ReplyError.RAISED, exception_name(exc), str(exc)[:300],
                                    spy.count() - before)
-        sys.stdout.flush()
-        sys.stderr.flush()
+        flush_output()
         return reply
 
     # -- dependency gating -------------------------------------------------------
