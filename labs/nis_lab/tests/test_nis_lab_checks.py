@@ -10,7 +10,7 @@ properties, scaling).
 
 import numpy as np
 import pytest
-from scipy.stats import chi2
+from scipy.special import gammaincinv
 
 from nis_lab import nis, nis_band, nis_band_wh, whiten, whiteness
 
@@ -31,9 +31,16 @@ def _nis(y, S):
     return float(d[0]) if np.ndim(y) < 2 else d
 
 
+def _chi2_quantile(p, k):
+    """The p-quantile of chi2(k), which is the Gamma(k/2, scale 2) distribution: twice
+    the inverse of the regularised lower incomplete gamma function (what
+    ``scipy.stats.chi2.ppf(p, k)`` returns, without loading all of scipy.stats)."""
+    return 2.0 * float(gammaincinv(k / 2, p))
+
+
 def _band(N, m, alpha=0.05):
     """The chi-square band on the window mean: quantiles of chi2(N m), divided by N."""
-    return (float(chi2.ppf(alpha / 2, N * m) / N), float(chi2.ppf(1 - alpha / 2, N * m) / N))
+    return _chi2_quantile(alpha / 2, N * m) / N, _chi2_quantile(1 - alpha / 2, N * m) / N
 
 
 def _listed(value):
