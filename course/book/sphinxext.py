@@ -11,11 +11,13 @@
   numbers.
 * Every notebook page offers its executed ``.ipynb`` (outputs merged back from the
   execution cache) in the download menu.
+* pybtex's plugin lookups are cached (:func:`cache_pybtex_plugins`).
 """
 
 from __future__ import annotations
 
 import ast
+import functools
 import hashlib
 import json
 import shutil
@@ -29,6 +31,37 @@ logger = logging.getLogger(__name__)
 
 MATHJAX_PARTS = ("tex-chtml.js", "input/tex/extensions", "output/chtml/fonts",
                  "ui", "a11y", "sre")
+
+
+# ---------------------------------------------------------------- pybtex
+def cache_pybtex_plugins() -> None:
+    """Look each pybtex plugin up once per process.
+
+    sphinxcontrib-bibtex asks ``pybtex.plugin.find_plugin`` (and its own
+    ``find_plugin``) for style plugins on every citation, and each lookup scans
+    every installed distribution's entry points (9 ms here): about a second of
+    each Sphinx pass over this book.  The answer cannot change while entry points
+    stay put, so it is cached; a plugin registered with pybtex at run time
+    (``register_plugin``) empties pybtex's cache, and sphinxcontrib-bibtex looks in
+    its own run-time store before it reaches the cached entry points.
+    """
+    import pybtex.plugin as plugin
+    import sphinxcontrib.bibtex.plugin as bibtex_plugin
+
+    if hasattr(plugin._load_entry_point, "cache_clear"):
+        return                                     # already cached in this process
+    bibtex_plugin._entry_points = functools.lru_cache(maxsize=None)(
+        bibtex_plugin._entry_points)
+    lookup = functools.lru_cache(maxsize=None)(plugin._load_entry_point)
+    register = plugin.register_plugin
+
+    @functools.wraps(register)
+    def register_plugin(*args, **kwargs):
+        lookup.cache_clear()
+        return register(*args, **kwargs)
+
+    plugin._load_entry_point = lookup
+    plugin.register_plugin = register_plugin
 
 
 # ---------------------------------------------------------------- MathJax
@@ -312,6 +345,7 @@ def _offer_ipynb(app, pagename, templatename, context, doctree):
 
 
 def setup(app):
+    cache_pybtex_plugins()
     app.add_config_value("course_ledger_docs", [], "env")
     app.connect("builder-inited", _stage_mathjax)
     app.connect("builder-inited", _add_course_static)
