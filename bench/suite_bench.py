@@ -11,7 +11,10 @@ A clone of the repository's ``HEAD`` (committed files only, no ``.venv``, no
 * anchor: ``TEST_JOBS=0 make test`` in the same clone -- the same suite in one
   process, as ``make test`` ran it before.
 
-The goal (issue 9) is the first three together.  The full run takes about
+The goal (issue 9) is the first three together.  A second row is the suite's
+CPU floor: the busy core-seconds of the whole machine during ``make test``
+(``/proc/stat``, so anything else running counts too) divided by the number
+of cores -- the wall time no scheduling of the same work can go under.  The full run takes about
 twenty minutes here; ``--quick`` runs the same steps with the suite cut to
 ``tests/labs`` (to see that the machinery works, not to measure the goal).
 Prints through ``bench/run.py`` (``make bench``); asserts nothing.  Alone:
@@ -47,6 +50,13 @@ def _make(clone: Path, target: str, *assign: str) -> float:
     return elapsed
 
 
+def _busy_seconds() -> float:
+    """Busy CPU seconds of the whole machine since boot, all cores (``/proc/stat``)."""
+    fields = Path("/proc/stat").read_text().splitlines()[0].split()[1:]
+    user, nice, system, _idle, _iowait, irq, softirq, steal = (int(x) for x in fields[:8])
+    return (user + nice + system + irq + softirq + steal) / os.sysconf("SC_CLK_TCK")
+
+
 def _uv_cache_state() -> str:
     cache = Path(os.environ.get("UV_CACHE_DIR") or Path.home() / ".cache" / "uv")
     return "uv cache present" if cache.is_dir() and any(cache.iterdir()) else "uv cache empty"
@@ -62,11 +72,14 @@ def rows(quick: bool = False) -> list[Row]:
         cut = (f"TESTS={QUICK_TESTS}",) if quick else ()
         venv = _make(clone, "venv")
         book = _make(clone, "book")
+        busy = _busy_seconds()
         suite = _make(clone, "test", *cut)
+        busy = _busy_seconds() - busy
         serial = _make(clone, "test", *cut, "TEST_JOBS=0")
     finally:
         shutil.rmtree(scratch, ignore_errors=True)
     total = venv + book + suite
+    cores = os.cpu_count() or 1
     what = f"tests: {QUICK_TESTS} only (--quick)" if quick else "the whole suite"
     return [
         Row(figure=f"make test, fresh clone: venv + book + suite ({what}; {cache})",
@@ -75,4 +88,11 @@ def rows(quick: bool = False) -> list[Row]:
             goal=f"<= {GOAL:.0f} s", met=None if quick else total <= GOAL,
             anchor=f"suite in one process (TEST_JOBS=0): {fmt_seconds(serial)} "
                    f"({serial / suite:.1f}x the suite on every core)"),
+        Row(figure=f"make test's suite: its CPU floor, busy core-seconds / {cores} cores "
+                   f"({what})",
+            now=fmt_seconds(busy / cores),
+            goal=f"<= {GOAL - venv - book:.0f} s (the goal less this run's venv and book)",
+            met=None if quick else busy / cores <= GOAL - venv - book,
+            anchor=f"the suite's wall time: {fmt_seconds(suite)}, the cores "
+                   f"{100 * busy / (cores * suite):.0f} % busy"),
     ]
