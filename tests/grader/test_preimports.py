@@ -8,9 +8,10 @@ sandboxes, through what each package prints when it is imported.
 from __future__ import annotations
 
 import pytest
-from helpers import FAST, make_submission, need_sandbox, write_submission
+from helpers import FAST, grade_set, make_submission, need_sandbox, write_submission
 
 from course.labs import lab
+from grader.launch import zygote_possible
 from grader.pipeline import Options, grade, named_preimports
 
 NIS = lab("nis_lab").preimport                  # ("scipy.special", "scipy.stats")
@@ -76,3 +77,13 @@ def test_the_worker_imports_what_the_package_names_and_nothing_more(sandbox, tmp
     assert seen == {"plain": "PRELOADED ['scipy.special']",
                     "named": "PRELOADED ['scipy.special', 'scipy.stats']",
                     "bare": "PRELOADED []"}
+
+
+def test_a_batch_jobs_warm_sandbox_has_every_pre_import_loaded(sandbox, tmp_path):
+    """A batch job's zygote imports the whole list once, for every worker it forks:
+    a package naming neither module finds both loaded."""
+    if not zygote_possible():
+        pytest.skip("the zygote needs bubblewrap as root")
+    bare = write_submission(tmp_path / "subs" / "bare", PROBE)
+    graded = grade_set({"bare": bare}, tmp_path / "out", jobs=1, zygote=True)["bare"]
+    assert "PRELOADED ['scipy.special', 'scipy.stats']" in graded.results["output"].splitlines()
