@@ -12,6 +12,7 @@ import os
 import shutil
 import subprocess
 import sys
+import time
 from pathlib import Path
 
 import pexpect
@@ -24,6 +25,35 @@ def spawn(args, home):
                PYTHONIOENCODING="utf-8")
     return pexpect.spawn(sys.executable, ["-m", "drills", *args], cwd=str(ROOT), env=env,
                          encoding="utf-8", timeout=60, dimensions=(40, 160))
+
+
+# The read(2) system call's number, as /proc/<pid>/syscall shows it.
+READ_SYSCALL = {"x86_64": 0, "aarch64": 63}.get(os.uname().machine)
+
+
+def wait_until_reading_stdin(child, seconds=30.0):
+    """Block until the child sits in read(2) on its stdin.
+
+    A prompt is written before the read begins.  A Ctrl-C that lands between the
+    two is noted by Python but interrupts nothing (the read has not started), so
+    it would only take effect after the next line is typed; a person would press
+    it again, and a test must not send it early.  Where /proc cannot tell (another
+    machine, no permission), wait a little instead.
+    """
+    path = Path(f"/proc/{child.pid}/syscall")
+    deadline = time.monotonic() + seconds
+    while time.monotonic() < deadline:
+        try:
+            fields = path.read_text().split()          # "running", or "nr arg0 ..."
+        except OSError:
+            fields = None
+        if fields is None or READ_SYSCALL is None:
+            time.sleep(0.5)
+            return
+        if len(fields) > 1 and fields[0] == str(READ_SYSCALL) and int(fields[1], 16) == 0:
+            return
+        time.sleep(0.01)
+    raise AssertionError(f"the drills never waited for input within {seconds:.0f} s")
 
 
 def history(home):
@@ -67,6 +97,7 @@ def test_ctrl_c_saves_the_partial_summary(tmp_path):
     child.expect("Errata")
     child.expect(r"\[2/2\]")
     child.expect("> ")
+    wait_until_reading_stdin(child)
     child.sendintr()                                     # Ctrl-C from the terminal
     child.expect("Session ended early")
     child.expect(r"flops-1515\s+3.48×10\^9 flops\s+4e9\s+no")
