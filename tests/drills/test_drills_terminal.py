@@ -10,6 +10,7 @@ from __future__ import annotations
 import json
 import os
 import shutil
+import signal
 import subprocess
 import sys
 import time
@@ -20,11 +21,20 @@ import pexpect
 from course.paths import ROOT
 
 
+def _as_from_a_terminal():
+    """In the child, before Python starts: Ctrl-C does what it does for a program run
+    from a shell prompt.  A process started in the background of a script inherits
+    SIGINT ignored (POSIX), and Python then installs no KeyboardInterrupt handler:
+    the suite, run that way, saw ^C echoed and nothing happen."""
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
 def spawn(args, home):
     env = dict(os.environ, DRILLS_HOME=str(home), PYTHONUNBUFFERED="1", COLUMNS="120",
                PYTHONIOENCODING="utf-8")
     return pexpect.spawn(sys.executable, ["-m", "drills", *args], cwd=str(ROOT), env=env,
-                         encoding="utf-8", timeout=60, dimensions=(40, 160))
+                         encoding="utf-8", timeout=60, dimensions=(40, 160),
+                         preexec_fn=_as_from_a_terminal)
 
 
 # The read(2) system call's number, as /proc/<pid>/syscall shows it.
