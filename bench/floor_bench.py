@@ -5,12 +5,12 @@ the grading process (the grader, pytest, the reference package and the hidden
 suite's modules) and the sandboxed worker (NumPy, the lab's pre-imports that
 the submission's code names -- here the reference's -- then the package).
 Before the first test can run both must have imported what they import; on
-this 2-core machine they run side by side.  This script starts exactly those two import lists as two
-plain interpreters at the same moment and times until both end -- no
-sandbox, no tests, no pipes -- which is a floor no grading design that keeps
-pytest and the process split can go under.  It prints the floor beside a cold
-``grade`` of the reference measured in the same run, and what the suite's
-tests add on top (the remainder).
+this 2-core machine they run side by side.  This script starts exactly those
+two import lists as two plain interpreters at the same moment and times until
+both end -- no sandbox, no tests, no pipes -- which is a floor no grading
+design that keeps pytest and the process split can go under.  It prints the
+floor beside a cold ``grade`` of the reference measured in the same run, and
+what the suite's tests add on top (the remainder).
 
 The floor leaves out imports a test triggers later (``basin_fold``'s
 reference imports ``scipy.optimize`` inside the call), so for irls_lab the

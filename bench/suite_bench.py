@@ -14,9 +14,11 @@ A clone of the repository's ``HEAD`` (committed files only, no ``.venv``, no
 The goal (issue 9) is the first three together.  A second row is the suite's
 CPU floor: the busy core-seconds of the whole machine during ``make test``
 (``/proc/stat``, so anything else running counts too) divided by the number
-of cores -- the wall time no scheduling of the same work can go under.  The full run takes about
-twenty minutes here; ``--quick`` runs the same steps with the suite cut to
-``tests/labs`` (to see that the machinery works, not to measure the goal).
+of cores -- the wall time no scheduling of the same work can go under.
+
+The full run takes about twenty minutes here; ``--quick`` runs the same steps
+with the suite cut to ``tests/labs`` (to see that the machinery works, not to
+measure the goal).
 Prints through ``bench/run.py`` (``make bench``); asserts nothing.  Alone:
 ``.venv/bin/python bench/run.py --only suite``.
 """

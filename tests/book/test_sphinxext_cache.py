@@ -8,14 +8,15 @@ import sphinxcontrib.bibtex.plugin as bibtex_plugin
 from course.book.sphinxext import cache_pybtex_plugins
 
 
-def _counting(monkeypatch, module, name="entry_points"):
+def _counting(monkeypatch, module):
+    """Count ``module.entry_points`` calls (the scan a lookup makes)."""
     calls = []
-    real = getattr(module, name)
+    real = module.entry_points
 
     def counted(*args, **kwargs):
         calls.append(kwargs.get("name"))
         return real(*args, **kwargs)
-    monkeypatch.setattr(module, name, counted)
+    monkeypatch.setattr(module, "entry_points", counted)
     return calls
 
 

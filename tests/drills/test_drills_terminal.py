@@ -57,10 +57,10 @@ def wait_until_reading_stdin(child, seconds=30.0):
             fields = path.read_text().split()          # "running", or "nr arg0 ..."
         except OSError:
             fields = None
-        if fields is None or READ_SYSCALL is None:
+        if fields is None or READ_SYSCALL is None:     # /proc cannot tell
             time.sleep(0.5)
             return
-        if len(fields) > 1 and fields[0] == str(READ_SYSCALL) and int(fields[1], 16) == 0:
+        if fields[1:] and fields[0] == str(READ_SYSCALL) and int(fields[1], 16) == 0:
             return
         time.sleep(0.01)
     raise AssertionError(f"the drills never waited for input within {seconds:.0f} s")

@@ -8,7 +8,7 @@ sandboxes, through what each package prints when it is imported.
 from __future__ import annotations
 
 import pytest
-from helpers import FAST, grade_set, make_submission, need_sandbox, write_submission
+from helpers import FAST, grade_set, make_submission, write_submission
 
 from course.labs import lab
 from grader.launch import zygote_possible
@@ -63,7 +63,6 @@ def test_the_worker_imports_what_the_package_names_and_nothing_more(sandbox, tmp
     the reference plus a call that imports scipy.stats, and a package naming neither.
     The probe prints without flushing, as students do: what an import prints reaches
     the student even from a package no call ever reaches (the bare one)."""
-    need_sandbox()
     plain = make_submission(tmp_path / "plain", appended="\n" + PROBE)
     named = make_submission(tmp_path / "named", appended=(
         "\n\ndef _quantile(p):\n    from scipy.stats import chi2\n    return chi2.ppf(p, 2)\n"
