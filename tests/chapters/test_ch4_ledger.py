@@ -135,11 +135,10 @@ def test_the_lessons_boundary_is_the_40_sweep_cap(ch4, printed):
 @pytest.mark.book
 def test_the_tail_constant_is_the_inliers_own_cauchy_fit(ch4):
     """Independent: SciPy's Cauchy fit of the thirteen inliers gives the limiting sum of |psi|."""
-    from scipy.optimize import least_squares
+    from oracles import robust_fit
     x, y = il.bench_points()
     m = np.arange(14) != 6
-    res = least_squares(lambda t: y[m] - t[0] - t[1] * x[m], x0=[1.0, 2.0], loss="cauchy",
-                        f_scale=1.0, xtol=1e-15, ftol=1e-15, gtol=1e-15)
+    res = robust_fit(np.column_stack([np.ones(m.sum()), x[m]]), y[m], "cauchy", 1.0, [1.0, 2.0])
     r = y[m] - res.x[0] - res.x[1] * x[m]
     S = np.sum(np.abs(r / (1 + r * r)))
     assert ch4["c_tail_S"]["computed"] == pytest.approx(S, rel=1e-6)

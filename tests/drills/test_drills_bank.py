@@ -10,7 +10,7 @@ import math
 
 import numpy as np
 import pytest
-from scipy.optimize import least_squares
+from oracles import robust_fit
 from scipy.stats import chi2, norm
 
 from drills.bank import BANK, BY_ID, PRACTICE_BUDGET_S, select
@@ -131,9 +131,9 @@ def test_l2_share_variants_keep_the_lone_outlier():
 
 
 def _scipy_cauchy(H, z, c, start):
-    """SciPy's Cauchy fit (f_scale is c), tolerances tight: independent of the lab's IRLS."""
-    res = least_squares(lambda t: z - H @ t, np.asarray(start, float), loss="cauchy", f_scale=c,
-                        xtol=1e-15, ftol=1e-15, gtol=1e-15, max_nfev=100_000)
+    """SciPy's Cauchy fit (f_scale is c), driven to convergence (tests/oracles.py):
+    independent of the lab's IRLS."""
+    res = robust_fit(H, z, "cauchy", c, start, max_nfev=100_000)
     assert res.success
     return res.x
 

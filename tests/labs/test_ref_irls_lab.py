@@ -16,7 +16,8 @@ from fractions import Fraction
 
 import numpy as np
 import pytest
-from scipy.optimize import fsolve, least_squares
+from oracles import robust_fit
+from scipy.optimize import fsolve
 from scipy.stats import median_abs_deviation, norm
 
 import irls_lab as il
@@ -30,9 +31,9 @@ INLIERS = np.arange(14) != K
 
 
 def scipy_fit(H, z, loss, f_scale, x0):
-    """SciPy's robust fit, tolerances tight: the oracle for a converged IRLS."""
-    res = least_squares(lambda t: z - H @ t, np.asarray(x0, float), loss=loss, f_scale=f_scale,
-                        xtol=1e-15, ftol=1e-15, gtol=1e-15, max_nfev=10_000)
+    """SciPy's robust fit, driven to convergence (tests/oracles.py): the oracle for a
+    converged IRLS."""
+    res = robust_fit(H, z, loss, f_scale, x0)
     assert res.success
     return res
 

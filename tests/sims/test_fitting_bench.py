@@ -14,7 +14,7 @@ import math
 
 import numpy as np
 import pytest
-from scipy.optimize import least_squares
+from oracles import robust_fit
 
 import irls_lab as il
 from course.sims import fitting_bench as fb
@@ -35,9 +35,8 @@ def _line(x, y):
 
 
 def _scipy_fit(x, y, loss, scale, x0):
-    res = least_squares(lambda t: y - (t[0] + t[1] * x), x0=x0, loss=loss, f_scale=scale,
-                        xtol=1e-15, ftol=1e-15, gtol=1e-15)
-    return res.x
+    """SciPy's robust fit of a line, driven to convergence (tests/oracles.py)."""
+    return robust_fit(np.column_stack([np.ones_like(x), x]), y, loss, scale, x0).x
 
 
 # ----------------------------------------------------------------- plain data
