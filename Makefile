@@ -2,6 +2,7 @@
 #
 #   make book    bootstrap .venv if needed, execute every chapter (in parallel), build _build/html
 #   make test    bootstrap .venv if needed, build the book, run the whole suite
+#   make check   the contributors' fast tier: lint, then the tests that need no sandbox, browser or book
 #   make lint    ruff over the repository (configuration in pyproject.toml)
 #   make venv    only the bootstrap: .venv from the pinned, hashed requirements.lock
 #   make figures render every figure into _build/figures without building the book
@@ -16,7 +17,7 @@ BIN     := $(VENV)/bin
 STAMP   := $(VENV)/.stamp
 SHELL   := /bin/bash
 
-.PHONY: venv book test lint figures lock clean clean-cache stubs bench release autograder
+.PHONY: venv book test check lint figures lock clean clean-cache stubs bench release autograder
 
 venv: $(STAMP)
 
@@ -58,6 +59,13 @@ TESTS ?=
 
 test: venv book
 	$(BIN)/python -m pytest -n $(TEST_JOBS) --dist loadgroup $(TESTS)
+
+# The contributors' fast tier: what needs neither the sandbox corpora, nor a browser, nor a
+# book build (tests/conftest.py says what --fast leaves out).  make test stays the whole
+# suite, and stays CI's.
+check: venv
+	$(BIN)/ruff check .
+	$(BIN)/python -m pytest -n $(TEST_JOBS) --dist loadgroup --fast $(TESTS)
 
 lint: venv
 	$(BIN)/ruff check .

@@ -37,8 +37,53 @@ SYSTEM_TOOLS = (
 SANDBOX_TESTS = ("tests/grader/", "tests/release/test_gradescope.py")
 
 
+#: What the contributors' fast tier (``make check``, ``pytest --fast``) leaves out: the
+#: sandbox corpora and the browser by path, and by marker whatever needs the built book
+#: (``book``: a test that asks for the ledgers is marked so below), drives a browser, runs a
+#: long subprocess (``background``) or is ``slow``.  ``make test`` runs everything.
+FAST_TIER_SKIPS_PATHS = SANDBOX_TESTS + ("tests/browser/",)
+FAST_TIER_SKIPS_MARKS = ("book", "browser", "background", "slow")
+BOOK_FIXTURES = {"ledgers", "printed"}
+
+
+def pytest_addoption(parser):
+    parser.addoption("--fast", action="store_true",
+                     help="the contributors' tier (make check): no sandbox, no browser, no "
+                          "built book, nothing slow")
+
+
+def _rel(item) -> str | None:
+    try:
+        return item.path.relative_to(ROOT).as_posix()
+    except ValueError:
+        return None
+
+
+def _mark_book_tests(items):
+    """A test that reads the ledgers needs the built book: say so with its marker."""
+    for item in items:
+        if BOOK_FIXTURES & set(getattr(item, "fixturenames", ())) \
+                and not item.get_closest_marker("book"):
+            item.add_marker(pytest.mark.book)
+
+
+def _fast_tier(config, items):
+    keep, drop = [], []
+    for item in items:
+        rel = _rel(item) or ""
+        slow = rel.startswith(FAST_TIER_SKIPS_PATHS) or any(
+            item.get_closest_marker(m) for m in FAST_TIER_SKIPS_MARKS)
+        (drop if slow else keep).append(item)
+    if drop:
+        config.hook.pytest_deselected(items=drop)
+        items[:] = keep
+
+
 @pytest.hookimpl(tryfirst=True)                 # before xdist reads the groups
 def pytest_collection_modifyitems(config, items):
+    _mark_book_tests(items)
+    if config.getoption("--fast"):
+        _fast_tier(config, items)
     if not config.pluginmanager.hasplugin("xdist"):
         return
     for item in items:

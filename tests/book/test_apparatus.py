@@ -53,6 +53,7 @@ def test_every_bib_entry_is_cited_or_listed():
     assert "book/bibliography" in (ROOT / "_toc.yml").read_text()
 
 
+@pytest.mark.book                     # reads the built site
 def test_the_bibliography_page_shows_every_entry():
     html = (HTML / "book" / "bibliography.html").read_text()
     assert html.count('role="doc-biblioentry"') == len(bib_keys())
@@ -94,6 +95,7 @@ def test_every_exercise_has_a_hidden_solution(path):
     assert set(sol) <= set(ex), f"{path.name}: solutions to no exercise: {set(sol) - set(ex)}"
 
 
+@pytest.mark.book                     # reads the built site
 def test_at_least_one_chapter_shows_the_pattern_and_it_renders_hidden():
     labelled = {p.name: exercises(p.read_text())[0] for p in CHAPTERS}
     assert any(labelled.values()), "no chapter has an exercise yet"

@@ -10,6 +10,8 @@ import pytest
 from course.paths import HTML, ROOT
 
 PAGES = sorted(HTML.rglob("*.html")) if HTML.exists() else []
+pytestmark = pytest.mark.book      # every test here reads _build/html
+
 RESOURCE = re.compile(r"<(script|link|img|iframe|source)\b[^>]*\b(src|href)=\"([^\"]+)\"", re.I)
 
 
