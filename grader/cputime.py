@@ -86,21 +86,42 @@ class TreeClock:
 
     A child that has exited and is not yet reaped is counted while the kernel
     still lists it among its parent's children (a zombie).
+
+    A thread the clock saw alive and that has exited since is known to the
+    nanosecond up to its last reading, so the exited part is the larger of two
+    lower bounds: the tick estimate, and the first reading's estimate (threads
+    that exited before the clock started) plus the last readings of the threads
+    seen to exit since.  Without that, a thread's exit moved its time from the exact
+    count to the tick estimate, biased low by up to 2 n + 2 ticks, and the clock
+    stepped backwards (28 ms, seen under load).  What is left -- a reaped child's
+    time moving into its parent's tick count, rounded down -- can still cost a
+    tick, so a reading never returns less than the one before: the clock may
+    stall for a tick, never run backwards.
     """
 
     def __init__(self, pid: int) -> None:
         self.pid = pid
         self._exited: dict[int, int] = {}         # pid -> exited threads' ticks, monotone
+        self._live: dict[int, dict[str, int]] = {}    # pid -> {tid: last schedstat ns}
+        self._gone: dict[int, int] = {}           # pid -> ns of threads seen alive, exited since
+        self._base: dict[int, int] = {}           # pid -> the first reading's exited ticks
+        self._last = 0.0
 
     def __call__(self) -> float:
         total = 0.0
         for p in subtree(self.pid):
             ns, live_ticks, tasks = 0, 0, _tasks(p)
+            seen, now = self._live.get(p, {}), {}
             for tid in tasks:
                 task = PROC / str(p) / "task" / tid
                 first = _read(task / "schedstat").split()[:1]
-                ns += int(first[0]) if first else 0
+                now[tid] = int(first[0]) if first else 0
+                ns += now[tid]
                 live_ticks += _stat_ticks(task / "stat")[0]
+            for tid, last in seen.items():         # exited since the last reading (or a
+                if now.get(tid, -1) < last:        # reused tid whose count started again)
+                    self._gone[p] = self._gone.get(p, 0) + last
+            self._live[p] = now
             ticks, reaped = _stat_ticks(PROC / str(p) / "stat")
             # rounding puts the estimate anywhere in a band 2 n + 2 ticks wide below the
             # truth (n live threads): kept at its first value until it leaves that band,
@@ -109,8 +130,11 @@ class TreeClock:
             kept = self._exited.get(p)
             if kept is None or estimate >= kept + band:
                 kept = self._exited[p] = max(estimate, kept or 0, 0)
-            total += ns / 1e9 + (kept + reaped) / TICK
-        return total
+            base = self._base.setdefault(p, kept)
+            exited = max(kept / TICK, base / TICK + self._gone.get(p, 0) / 1e9)
+            total += ns / 1e9 + exited + reaped / TICK
+        self._last = max(self._last, total)
+        return self._last
 
 
 def _stat_ticks(path: Path) -> tuple[int, int]:

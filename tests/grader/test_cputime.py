@@ -113,6 +113,43 @@ def test_the_clock_does_not_wobble_after_a_thread_has_exited():
         assert 0 <= c1 - c0 <= (a1 - b0) + 0.003, (c1 - c0, a1 - b0)
 
 
+def test_a_thread_that_exits_between_two_readings_does_not_take_its_time_back():
+    """A thread seen alive (its 0.25 s known to the nanosecond) that exits before the next
+    reading: its time moves into the process's tick count, which the clock estimates low by
+    up to 2 n + 2 ticks -- the clock used to step back by that much (28 ms, seen in make
+    test under load).  Now the second reading is at least the first."""
+    code = ("import sys, threading, time\n"
+            "go, burnt = threading.Event(), threading.Event()\n"
+            "def burn():\n    t = time.thread_time()\n"
+            "    while time.thread_time() - t < 0.25: pass\n    burnt.set(); go.wait()\n"
+            "t = threading.Thread(target=burn); t.start()\n"
+            "burnt.wait(); print('ready', flush=True)\n"
+            "sys.stdin.readline(); go.set(); t.join()\n"
+            "print('joined', flush=True)\nsys.stdin.readline()\n")
+    p = subprocess.Popen([sys.executable, "-c", code], stdin=subprocess.PIPE,
+                         stdout=subprocess.PIPE, text=True)
+    try:
+        assert p.stdout.readline().strip() == "ready"
+        tasks = Path(f"/proc/{p.pid}/task")
+        assert len(list(tasks.iterdir())) == 2           # the burnt thread is alive, blocked
+        clock = cputime.TreeClock(p.pid)
+        first = clock()
+        assert first >= 0.25 - 0.02, first
+        p.stdin.write("\n")
+        p.stdin.flush()
+        assert p.stdout.readline().strip() == "joined"
+        deadline = time.monotonic() + 10
+        while len(list(tasks.iterdir())) > 1:            # the OS thread is gone, not only joined
+            assert time.monotonic() < deadline, "the thread did not exit"
+            time.sleep(0.005)
+        second = clock()
+        assert second >= first, (first, second)
+        assert second - first < 0.05, (first, second)    # and it did not jump forward either
+    finally:
+        p.kill()
+        p.wait()
+
+
 def test_a_live_grandchild_is_counted():
     tree, own, _ = _measure("grandchild")
     assert tree >= own + 0.3 - 0.02, (tree, own)     # own: the child alone
