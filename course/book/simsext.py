@@ -27,6 +27,14 @@ def _stage(app) -> None:
         path.parent.mkdir(parents=True, exist_ok=True)
         path.write_text(text, encoding="utf8")
     app.config.html_static_path = list(app.config.html_static_path) + [str(stage)]
+    # Sphinx copies the static path only when some page is written: after an edit to a
+    # front end alone (course/sims/js, which no page's source or cache key holds) it
+    # reports "no targets are out of date" and returns before copying, and the site kept
+    # serving the old script.  So a built site's copy is refreshed here, every build.
+    served = Path(app.outdir) / "_static" / "sims"
+    if served.is_dir():
+        shutil.rmtree(served)
+        shutil.copytree(target, served)
 
 
 def _load_on_pages_with_a_sim(app, pagename, templatename, context, doctree):

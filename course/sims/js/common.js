@@ -135,6 +135,8 @@ const CSS = `
 .course-sim .sim-controls label { font-weight: 600; }
 .course-sim .sim-controls input, .course-sim .sim-controls select { width: 100%; min-width: 0; margin: 0; }
 .course-sim .sim-controls output { font-variant-numeric: tabular-nums; text-align: right; }
+.course-sim .sim-controls input[aria-invalid="true"] { outline: 2px solid #b91c1c; }
+.course-sim .sim-controls input[aria-invalid="true"] + output { color: #b91c1c; }
 .course-sim .sim-controls input:focus-visible, .course-sim .sim-controls select:focus-visible,
 .course-sim button:focus-visible { outline: 2px solid #0b6e70; outline-offset: 2px; }
 .course-sim table.sim-readouts { border-collapse: collapse; margin: 0; width: 100%; }
@@ -183,7 +185,47 @@ export function control(spec) {
     input.value = String(v);
     if (spec.kind === "range") out.textContent = spec.format ? spec.format(v) : String(v);
   };
-  return { spec, label, input, out, read, write };
+  const c = { spec, label, input, out, read, write };
+  if (spec.kind === "number") {
+    // A number box commits what was typed on change (Enter or leaving the box), never on
+    // each keystroke: "-2.5" passes through "-" and "-2." on the way, which are not
+    // numbers yet.  What it cannot take it leaves as typed and says why, beside the box.
+    c.commitOn = "change";
+    // Chromium reports what a number box cannot parse ("abc", a lone "-") as value "",
+    // with validity.badInput set: that is junk, not an empty box.
+    c.read = () => (input.validity && input.validity.badInput
+      ? new Error("not a number") : numberBoxValue(input.value, spec));
+    c.invalid = (why) => {
+      input.setAttribute("aria-invalid", why ? "true" : "false");
+      input.title = why || "";
+      out.textContent = why ? "\u26a0" : "";
+      if (why) {
+        out.removeAttribute("aria-hidden");
+        out.setAttribute("role", "alert");
+        out.setAttribute("aria-label", why);
+      } else {
+        out.setAttribute("aria-hidden", "true");
+        out.removeAttribute("role");
+        out.removeAttribute("aria-label");
+      }
+    };
+    c.write = (v) => { c.invalid(""); write(v); };
+  }
+  return c;
+}
+
+// What a number box holds, as a number, or an Error saying why it holds none: empty,
+// not a number, outside [min, max], or a fraction where the step is a whole number.
+export function numberBoxValue(text, spec) {
+  const t = String(text).trim();
+  if (t === "") return new Error("empty: type a number");
+  const v = Number(t);
+  if (!Number.isFinite(v)) return new Error(`not a number: ${t}`);
+  if (spec.min !== undefined && v < Number(spec.min)) return new Error(`below ${spec.min}`);
+  if (spec.max !== undefined && v > Number(spec.max)) return new Error(`above ${spec.max}`);
+  if (spec.step !== undefined && spec.step !== "any" && Number.isInteger(Number(spec.step))
+      && !Number.isInteger(v)) return new Error(`a whole number, please: ${t}`);
+  return v;
 }
 
 // One readout: <td data-readout="key" data-value="full precision">formatted</td>.
@@ -209,9 +251,11 @@ export function wire(model, controls, update) {
     update(p);
   };
   let local = false;   // a change we are making ourselves: refresh once, not twice
-  const onInput = (c) => () => {
+  const onInput = (c) => (event) => {
+    if (c.commitOn && event.type !== c.commitOn) return;   // a number box, half typed
     const v = c.read();
-    if (c.spec.kind !== "select" && !Number.isFinite(v)) return;   // a half-typed number
+    if (v instanceof Error) { c.invalid(v.message); return; }      // kept as typed, flagged
+    if (c.spec.kind !== "select" && !Number.isFinite(v)) return;
     local = true;
     try {
       model.set(c.spec.key, v);
