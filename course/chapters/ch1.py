@@ -31,6 +31,12 @@ from course.book.figures import glue_figure
 from course.book.lesson import LessonLedger
 from course.book.mdmath import glue_md, matrix, num, table
 from course.numerics import propagation as pr
+from course.numerics.linearisation import (
+    NeesSample,
+    PolarLinearisation,
+    nees_monte_carlo,
+    polar_linearisation,
+)
 from course.sims import propagation_bench as pb
 from course.timing import best_time
 from nis_lab import gate_batch, nis, nis_band, whiten
@@ -39,10 +45,12 @@ from wls_lab import kalman_update
 __all__ = [
     "BENCH_BEARINGS_DEG", "FACTOR_OPS", "LINEARISATION_BEARINGS_DEG", "PAIR_OPS",
     "SampleCovariance", "SmallSampleCoverage", "ContourMass", "PolarExample",
-    "LinearisationRow", "Linearisation", "MahalanobisExample", "GateTable", "KdTreeDemo",
+    "LinearisationRow", "Linearisation", "NeesCell", "LinearisationConsistency",
+    "MahalanobisExample", "GateTable", "KdTreeDemo",
     "SlamCosts", "SquareRootStorage", "ThreeQuestions", "BenchRow", "Exercises",
     "sample_covariance", "small_sample_coverage", "contour_mass", "polar_example",
-    "linearisation_limits", "mahalanobis_example", "gate_table", "kd_tree_demo",
+    "linearisation_limits", "linearisation_consistency", "mahalanobis_example", "gate_table",
+    "kd_tree_demo",
     "slam_costs", "square_root_storage", "three_questions", "propagation_bench",
     "exercises",
 ]
@@ -588,7 +596,7 @@ class LinearisationRow:
 
 @dataclass(frozen=True)
 class Linearisation:
-    """The linearisation table and the rule of thumb.
+    """The linearisation table.
 
     Attributes
     ----------
@@ -597,14 +605,11 @@ class Linearisation:
     rows : tuple of LinearisationRow
     n_mc : int
         Samples per row.
-    rule : dict int -> float
-        Exact mean shift over the cross-range sigma, %, per bearing sigma (deg).
     """
 
     lin_mean: np.ndarray
     rows: tuple[LinearisationRow, ...]
     n_mc: int
-    rule: Mapping[int, float]
 
 
 def linearisation_limits(n_mc: int = 200_000, batches: int = 40) -> Linearisation:
@@ -642,12 +647,7 @@ def linearisation_limits(n_mc: int = 200_000, batches: int = 40) -> Linearisatio
             exact_shift=100 * r_range * (1 - math.exp(-sb * sb / 2)),
             exact_ratio=float(np.trace(ex_cov) / np.trace(C_lin)),
             lin_sd=math.sqrt(np.trace(C_lin))))
-    # the shift measured in cross-range sigmas, to first order sigma_theta / 2
-    rule = {}
-    for deg in (2, 5, 10, 25):
-        sb = math.radians(deg)
-        rule[deg] = 100 * (1 - math.exp(-sb * sb / 2)) / sb
-    return Linearisation(lin_mean=lin_mean, rows=tuple(rows), n_mc=n_mc, rule=rule)
+    return Linearisation(lin_mean=lin_mean, rows=tuple(rows), n_mc=n_mc)
 
 
 def record_linearisation(book: LessonLedger, lz: Linearisation) -> None:
@@ -697,10 +697,129 @@ def record_linearisation(book: LessonLedger, lz: Linearisation) -> None:
     rec("mc_N", lz.n_mc, what="samples per row", fmt=",.0f")
     rec("exact25_shift_over_sr", book["exact25_shift"] / 100 / SIGMA_RANGE,
         what="exact shift at 25 deg over the along-beam sigma the ellipse claims", fmt=".1f")
-    for deg, value in lz.rule.items():
-        rec(f"rule{deg}", value, what=f"exact shift / cross-range sigma at {deg} deg", unit="%",
-            fmt=".1f")
+    # the shift lies along the beam: measure it against the sigma the ellipse claims there
+    rec("exact2_shift_over_sr", book["exact2_shift"] / 100 / SIGMA_RANGE,
+        what="exact shift at 2 deg over the along-beam sigma", fmt=".2f")
     glue_figure("ch1-banana")
+
+
+#: The consistency table: ranges (m) and bearing noises (tag, rad), a lidar's range noise (m).
+NEES_RANGES_M = (10.0, 100.0, 1000.0, 3000.0)
+NEES_BEARINGS = (("5mrad", 0.005), ("2deg", math.radians(2.0)))
+NEES_SIGMA_RANGE = 0.02
+#: E[NEES] within 10 % of its consistent value 2 (the rule's threshold).
+NEES_CONSISTENT = 2.2
+
+
+@dataclass(frozen=True)
+class NeesCell:
+    """One cell of the consistency table: closed form and its Monte-Carlo check."""
+
+    tag: str
+    exact: PolarLinearisation
+    mc: NeesSample
+
+
+@dataclass(frozen=True)
+class LinearisationConsistency:
+    """E[NEES] of the linearised mean and covariance against range and bearing noise.
+
+    Attributes
+    ----------
+    cells : tuple of NeesCell
+        One per (range, bearing noise) of :data:`NEES_RANGES_M` x :data:`NEES_BEARINGS`,
+        sigma_r = :data:`NEES_SIGMA_RANGE`.
+    example_2 : dict int -> PolarLinearisation
+        Worked example 2's return (10 m, sigma_r = 0.10 m) at 2 and 25 deg.
+    crit_10pct : float
+        The criterion r s / sigma_r at which 2 + (3/4) c^2 reaches :data:`NEES_CONSISTENT`.
+    """
+
+    cells: tuple[NeesCell, ...]
+    example_2: Mapping[int, PolarLinearisation]
+    crit_10pct: float
+
+    def cell(self, r_range: float, tag: str) -> NeesCell:
+        """The cell at ``r_range`` (m) and bearing noise ``tag``."""
+        return next(c for c in self.cells if c.exact.r_range == r_range and c.tag == tag)
+
+
+def linearisation_consistency(n_mc: int = 200_000, seed: int = 500) -> LinearisationConsistency:
+    """The consistency table, each cell checked by ``n_mc`` seeded samples (seed + cell index)."""
+    cells = []
+    for k, (r_range, (tag, sb)) in enumerate((r, b) for b in NEES_BEARINGS for r in NEES_RANGES_M):
+        cells.append(NeesCell(tag=tag, exact=polar_linearisation(r_range, NEES_SIGMA_RANGE, sb),
+                              mc=nees_monte_carlo(r_range, NEES_SIGMA_RANGE, sb, n_mc, seed + k)))
+    example_2 = {deg: polar_linearisation(RETURN_RANGE, SIGMA_RANGE, math.radians(deg))
+                 for deg in (2, 25)}
+    return LinearisationConsistency(cells=tuple(cells), example_2=example_2,
+                                    crit_10pct=math.sqrt((NEES_CONSISTENT - 2.0) / 0.75))
+
+
+def _nees_text(x: float) -> str:
+    return num(x, ".2f" if x < 100 else ",.0f")
+
+
+def _mean_se_text(mean: float, se: float) -> str:
+    """``mean ± se`` with the standard error to two significant digits."""
+    decimals = max(0, 1 - math.floor(math.log10(se)))
+    return num(mean, f",.{decimals}f") + " ± " + num(se, f",.{decimals}f")
+
+
+def record_linearisation_consistency(book: LessonLedger, lc: LinearisationConsistency) -> None:
+    """Ledger and table (``nees_table``) of the linearisation's consistency (issue 28)."""
+    rec = book.record
+    book.at("Linearisation consistency")
+    rows, worst_z, worst_gap = [], 0.0, 0.0
+    for r_range in NEES_RANGES_M:
+        row = [num(r_range, ",.0f") + " m"]
+        for tag, _ in NEES_BEARINGS:
+            c = lc.cell(r_range, tag)
+            key = f"nees_{r_range:.0f}m_{tag}"
+            rec(f"crit_{r_range:.0f}m_{tag}", c.exact.criterion,
+                what=f"r sigma_theta^2 / sigma_r at {r_range:.0f} m, {tag}", fmt=".3f")
+            rec(key, c.exact.nees, what=f"E[NEES], closed form, {r_range:.0f} m, {tag}",
+                fmt=".2f")
+            rec(key + "_mc", c.mc.mean, what=f"mean NEES of {c.mc.n:,} samples, {r_range:.0f} m, "
+                f"{tag}", fmt=".2f", mc_se=c.mc.se)
+            worst_z = max(worst_z, abs(c.mc.mean - c.exact.nees) / c.mc.se)
+            worst_gap = max(worst_gap, abs(c.exact.nees_small_noise / c.exact.nees - 1))
+            row += [num(c.exact.criterion, ".3f"), _nees_text(c.exact.nees),
+                    _mean_se_text(c.mc.mean, c.mc.se)]
+        rows.append(row)
+    glue_md("nees_table", table(
+        ["range", r"$c$, 5 mrad", "E[NEES], 5 mrad", "sampled ± SE",
+         r"$c$, 2°", "E[NEES], 2°", "sampled ± SE"], rows,
+        align=["r", "r", "r", "r", "r", "r", "r"]))
+    rec("nees_mc_n", lc.cells[0].mc.n, what="samples per cell of the NEES table", fmt=",.0f")
+    book.claim("nees_mc_agrees", worst_z, "<", 4.0,
+               says="every sampled mean NEES agrees with the closed form (8 cells, 4 SE each)",
+               what="largest |sampled - closed form| in standard errors", fmt=".1f")
+    book.claim("nees_small_noise_form", 100 * worst_gap, "<", 0.2,
+               says="2 + (3/4) c^2 gives E[NEES] to 0.2 % in every cell of the table",
+               what="largest relative gap of 2 + 0.75 c^2 to the closed form", unit="%",
+               fmt=".2f")
+    book.claim("nees_lidar_10m_consistent", lc.cell(10.0, "5mrad").exact.nees, "<", 2.02,
+               says="a 5 mrad bearing is consistent at 10 m", fmt=".2f")
+    book.claim("nees_lidar_1km_inconsistent", lc.cell(1000.0, "5mrad").exact.nees, ">",
+               NEES_CONSISTENT, says="the same 5 mrad bearing is not consistent at 1 km",
+               fmt=".2f")
+    book.claim("nees_grows_with_range", lc.cell(3000.0, "5mrad").exact.nees
+               / lc.cell(10.0, "5mrad").exact.nees, ">", 5.0,
+               says="at one bearing noise E[NEES] grows with range", fmt=".1f")
+    book.claim("nees_radar_100m_inconsistent", lc.cell(100.0, "2deg").exact.nees, ">", 20.0,
+               says="a 2 deg bearing at 100 m is an order of magnitude past consistent", fmt=".1f")
+    rec("nees_consistent", NEES_CONSISTENT, what="E[NEES] within 10 % of 2", fmt=".1f")
+    rec("crit_10pct", lc.crit_10pct, what="criterion at which 2 + 0.75 c^2 = 2.2", fmt=".2f")
+    nees_3km = lc.cell(3000.0, "5mrad").exact.nees
+    book.claim("lesson_range_free_rule", nees_3km, "<", NEES_CONSISTENT,
+               values={"nees": nees_3km}, what="E[NEES] at 3 km, 5 mrad, sigma_r = 2 cm",
+               fmt=".1f")
+    for deg, p in lc.example_2.items():
+        rec(f"ex2_crit_{deg}", p.criterion, what=f"criterion of worked example 2 at {deg} deg",
+            fmt=".2f")
+        rec(f"ex2_nees_{deg}", p.nees, what=f"E[NEES] of worked example 2 at {deg} deg",
+            fmt=".2f" if p.nees < 100 else ".0f")
 
 
 def record_beyond_linearisation(book: LessonLedger) -> None:

@@ -251,3 +251,18 @@ def test_lesson_ledger_takes_the_lessons_side_from_the_file(tmp_path):
         book.publish()                                    # d was never recorded
     with pytest.raises(ValueError):
         book.claim("z", 1.0, "<", 2.0)                    # the chapter's own claim needs says=
+
+
+def test_linearisation_consistency_table():
+    lc = ch1.linearisation_consistency(n_mc=20_000, seed=9)
+    assert len(lc.cells) == 8
+    for c in lc.cells:
+        r, sr, sb = c.exact.r_range, c.exact.sigma_range, c.exact.sigma_bearing
+        assert sr == 0.02
+        assert c.exact.criterion == pytest.approx(r * sb * sb / sr)
+        assert abs(c.mc.mean - c.exact.nees) < 4 * c.mc.se
+    # consistency governed by r s / sigma_r: the same bearing noise, four ranges, rising NEES
+    lidar = [lc.cell(r, "5mrad").exact.nees for r in ch1.NEES_RANGES_M]
+    assert lidar == sorted(lidar) and lidar[0] == pytest.approx(2.0, abs=1e-3)
+    assert 2 + 0.75 * lc.crit_10pct ** 2 == pytest.approx(2.2)
+    assert lc.example_2[25].criterion == pytest.approx(10 * math.radians(25) ** 2 / 0.10)
