@@ -117,6 +117,24 @@ export const pathOf = (xs, ys) =>
   xs.map((x, i) => `${i ? "L" : "M"}${x.toFixed(2)},${ys[i].toFixed(2)}`).join("");
 
 // ------------------------------------------------------------ formatting
+// Text in a palette colour is drawn in that colour's ink: the palette's lines and fills
+// sit behind text well, but as text they read at 3.1-4.4:1 on white, under WCAG AA's 4.5.
+// One table, so a colour and its ink are named once (tests/browser/test_sims_text_contrast.py
+// measures the rendered result).
+export const INK = { "#0f8b8d": "#0a6466", "#e8710a": "#a34a06", "#d1495b": "#a12d42",
+  "#7a7a7a": "#595959", "#888": "#595959", "#777": "#595959", "#999": "#666" };
+export const ink = (colour) => INK[colour] || colour;
+// White or near-black text, whichever reads better on a filled shape of colour bg.
+export function inkOn(bg) {
+  const c = bg.replace("#", "");
+  const full = c.length === 3 ? [...c].map((x) => x + x).join("") : c;
+  const lin = [0, 2, 4].map((i) => {
+    const v = parseInt(full.slice(i, i + 2), 16) / 255;
+    return v <= 0.03928 ? v / 12.92 : ((v + 0.055) / 1.055) ** 2.4;
+  });
+  const L = 0.2126 * lin[0] + 0.7152 * lin[1] + 0.0722 * lin[2];
+  return (1.05 / (L + 0.05)) >= ((L + 0.05) / 0.0625) ? "#fff" : "#111";
+}
 export const fixed = (d) => (v) => (v === null ? "\u2014" : v.toFixed(d).replace("-", "\u2212"));
 export const percent = (d) => (v) => `${(100 * v).toFixed(d)} %`;
 export const cm = (d) => (v) => `${(100 * v).toFixed(d)} cm`;
@@ -148,7 +166,10 @@ const CSS = `
   background: #e9f5ee; color: #14532d; }
 .course-sim .sim-verdict.bad { background: #fdecec; color: #7f1d1d; }
 .course-sim .sim-note { color: var(--pst-color-text-muted, #555); font-size: 0.85rem; }
-.course-sim svg text { font: 12px sans-serif; fill: currentColor; }
+/* text the simulation colours itself keeps its colour (a CSS fill beats the attribute);
+   the rest takes the page's text colour */
+.course-sim svg text { font: 12px sans-serif; }
+.course-sim svg text:not([fill]) { fill: currentColor; }
 .course-sim svg .axis { stroke: #888; stroke-width: 1; fill: none; }
 .course-sim svg .grid { stroke: #ddd; stroke-width: 1; fill: none; }
 `;

@@ -6,7 +6,7 @@
 // NumPy's pairwise sum along a row, a plain running sum down a column, the
 // same stopping rule.  Every readout equals `python -m course.sims
 // fitting-bench` at the same parameters.
-import { control, fixed, frame, h, pathOf, percent, readout, s, scale, wire } from "./common.js";
+import { control, fixed, frame, h, ink, pathOf, percent, readout, s, scale, wire } from "./common.js";
 
 export const name = "fitting-bench";
 export const defaults = { preset: "throw_one_outlier", delta: 1.0, c: 1.0, point: -1, y: 0.0,
@@ -247,7 +247,7 @@ function buildCanvas() {
   }
   svg.append(s("line", { x1: m.l, x2: W - m.r, y1: PY(DRAG_FLOOR), y2: PY(DRAG_FLOOR),
     stroke: "#bbb", "stroke-dasharray": "4 3" }),
-  s("text", { x: W - m.r - 2, y: PY(DRAG_FLOOR) - 3, "text-anchor": "end", fill: "#888",
+  s("text", { x: W - m.r - 2, y: PY(DRAG_FLOOR) - 3, "text-anchor": "end", fill: ink("#888"),
     text: "drag floor" }));
   const lines = {};
   const g = s("g", { "clip-path": `url(#${clipId})` });
@@ -351,11 +351,11 @@ function drawBars(box, sim) {
   svg.append(s("text", { x: 0, y: 12, text: `point ${sim.k}'s share of the pull` }),
     s("line", { x1: B(1 / N), x2: B(1 / N), y1: m.t, y2: H - 8, stroke: "#999", "stroke-dasharray": "3 3" }),
     s("line", { x1: B(0.5), x2: B(0.5), y1: m.t, y2: H - 8, stroke: "#999", "stroke-dasharray": "3 3" }),
-    s("text", { x: B(0.5), y: H, "text-anchor": "middle", fill: "#777", text: "1/2" }),
-    s("text", { x: B(1 / N), y: H, "text-anchor": "middle", fill: "#777", text: "1/14" }));
+    s("text", { x: B(0.5), y: H, "text-anchor": "middle", fill: ink("#777"), text: "1/2" }),
+    s("text", { x: B(1 / N), y: H, "text-anchor": "middle", fill: ink("#777"), text: "1/14" }));
   ESTIMATORS.forEach((e, i) => {
     const f = sim.fits[e];
-    svg.append(s("text", { x: 0, y: m.t + 12 + i * 50, fill: COLORS[e], "font-weight": 600,
+    svg.append(s("text", { x: 0, y: m.t + 12 + i * 50, fill: ink(COLORS[e]), "font-weight": 600,
       text: LABELS[e] }));
     [["intercept", f.share_intercept], ["slope", f.share_slope]].forEach(([arm, v], j) => {
       const y = m.t + 16 + i * 50 + j * 15;

@@ -3,7 +3,7 @@
 // A port of course/sims/influence.py (readouts) over the kernels of
 // irls_lab.kernels, formula for formula; every readout equals
 // `python -m course.sims influence-functions` at the same parameters.
-import { control, fixed, frame, h, pathOf, readout, s, scale, wire } from "./common.js";
+import { control, fixed, frame, h, ink, pathOf, readout, s, scale, wire } from "./common.js";
 
 export const name = "influence-functions";
 export const defaults = { delta: 1.0, c: 1.0, r: 3.0 };
@@ -119,7 +119,7 @@ function panel(q, p, ro) {
       const top = v > y1;
       svg.append(s("text", { x: Math.min(Math.max(X(p.r), m.l + 30), W - m.r - 30),
         y: top ? m.t + 12 + 12 * i : H - m.b - 6 - 12 * i, "text-anchor": "middle",
-        fill: COLORS[k], text: `${top ? "\u2191" : "\u2193"} ${fixed(2)(v)}` }));
+        fill: ink(COLORS[k]), text: `${top ? "\u2191" : "\u2193"} ${fixed(2)(v)}` }));
     }
   });
   return svg;

@@ -2,7 +2,7 @@
 // prior, stacked as information.  A port of course/sims/information_bench.py
 // (run and readouts); every readout equals
 // `python -m course.sims information-stacking` at the same parameters.
-import { control, fixed, frame, h, percent, readout, s, scale, wire } from "./common.js";
+import { control, fixed, frame, h, inkOn, percent, readout, s, scale, wire } from "./common.js";
 
 export const name = "information-stacking";
 export const defaults = { estimator: "WLS", sigma_ultrasonic: 1.0, prior_mean: 9.5, prior_sigma: 0.2 };
@@ -86,7 +86,7 @@ function drawPlot(box, ro, p) {
       svg.append(s("rect", { x: B(acc), y: 18, width: Math.max(B(acc + share) - B(acc), 0.5),
         height: 26, fill: COLORS[i] }));
       if (share > 0.06) {
-        svg.append(s("text", { x: B(acc + share / 2), y: 35, "text-anchor": "middle", fill: "#fff",
+        svg.append(s("text", { x: B(acc + share / 2), y: 35, "text-anchor": "middle", fill: inkOn(COLORS[i]),
           text: `${NAMES[i]} ${(100 * share).toFixed(0)} %` }));
       }
     }

@@ -3,7 +3,7 @@
 // readouts), drawing from the portable generator in common.js so that every
 // readout equals `python -m course.sims overconfidence-meter` at the same
 // parameters.
-import { Xoshiro128, control, fixed, frame, h, pathOf, percent, readout, s, scale, wire }
+import { Xoshiro128, control, fixed, frame, h, ink, pathOf, percent, readout, s, scale, wire }
   from "./common.js";
 
 export const name = "overconfidence-meter";
@@ -134,8 +134,8 @@ function drawPlot(box, sim, p) {
     s("text", { x: m.l - 6, y: Y(ymax * 0.9) + 4, "text-anchor": "end", text: (ymax * 0.9).toFixed(1) }),
     s("text", { x: m.l - 6, y: Y(0) + 4, "text-anchor": "end", text: "0" }),
     s("text", { x: m.l - 6, y: Y(-ymax * 0.9) + 4, "text-anchor": "end", text: (-ymax * 0.9).toFixed(1) }),
-    s("text", { x: m.l + 6, y: m.t + 10, fill: ORANGE, text: "error x \u2212 x\u0302" }),
-    s("text", { x: m.l + 110, y: m.t + 10, fill: TEAL, text: "\u00b13\u03c3 the filter claims" }),
+    s("text", { x: m.l + 6, y: m.t + 10, fill: ink(ORANGE), text: "error x \u2212 x\u0302" }),
+    s("text", { x: m.l + 110, y: m.t + 10, fill: ink(TEAL), text: "\u00b13\u03c3 the filter claims" }),
     s("text", { x: W - m.r, y: m.t + H1 - m.b + 14, "text-anchor": "end", text: `step (N = ${N})` }),
   );
   // the NIS bar against its band

@@ -2,7 +2,7 @@
 // A port of course/sims/propagation_bench.py (run and readouts) with the
 // cloud drawn from the portable generator, so every readout equals
 // `python -m course.sims propagation-bench` at the same parameters.
-import { Xoshiro128, cm, control, degrees, fixed, frame, h, percent, radians, readout, s, scale,
+import { Xoshiro128, cm, control, degrees, fixed, frame, h, ink, percent, radians, readout, s, scale,
   wire } from "./common.js";
 
 export const name = "propagation-bench";
@@ -163,8 +163,8 @@ function drawPlot(box, sim) {
     s("circle", { cx, cy, r: 4, fill: TEAL }),
     s("path", { d: `M${px(sim.exact[0]) - 5},${py(sim.exact[1]) - 5}l10,10m0,-10l-10,10`,
       stroke: "#222", "stroke-width": 2 }),
-    s("text", { x: pad, y: pad + 4, fill: TEAL, text: "linearised 95 % ellipse, \u25cf its mean" }),
-    s("text", { x: pad, y: pad + 18, fill: ORANGE, text: `${X.length} samples of the exact map` }),
+    s("text", { x: pad, y: pad + 4, fill: ink(TEAL), text: "linearised 95 % ellipse, \u25cf its mean" }),
+    s("text", { x: pad, y: pad + 18, fill: ink(ORANGE), text: `${X.length} samples of the exact map` }),
     s("text", { x: pad, y: pad + 32, text: "\u2715 exact mean" }),
     s("text", { x: W - pad, y: H - pad + 4, "text-anchor": "end",
       text: `window ${(2 * half).toFixed(2)} m across` }),
