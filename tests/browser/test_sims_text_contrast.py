@@ -38,7 +38,10 @@ root => {
   };
   const SHAPES = new Set(["rect", "circle", "ellipse", "polygon", "path"]);
   const lum = (c) => {
-    const l = c.map((v) => { v /= 255; return v <= 0.03928 ? v / 12.92 : ((v + 0.055) / 1.055) ** 2.4; });
+    const l = c.map((v) => {
+      v /= 255;
+      return v <= 0.03928 ? v / 12.92 : ((v + 0.055) / 1.055) ** 2.4;
+    });
     return 0.2126 * l[0] + 0.7152 * l[1] + 0.0722 * l[2];
   };
   const out = [];
