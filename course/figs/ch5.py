@@ -52,7 +52,7 @@ def tree():
                     bbox={"boxstyle": "round,pad=0.3", "fc": "#f3f3f3", "ec": GREY}, zorder=3)
         else:
             family, noise, prior = node["leaf"].split("-")
-            label = {"ls": "LS", "robust": "Huber\nIRLS", "consensus": "RANSAC\n→ IRLS"}[family]
+            label = {"ls": "LS", "robust": "Huber\nIRLS", "consensus": "RANSAC\n→ refit"}[family]
             label += "\n" + ("WLS (R)" if noise == "wls" else "σ²I")
             label += "\n" + ("+ prior\n(MAP)" if prior == "map" else "no prior")
             ax.text(x, leaf_y, label, fontsize=6.8, ha="center", va="top", color="white",

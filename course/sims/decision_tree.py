@@ -22,8 +22,9 @@ The questions, in the order the tree asks them (:data:`QUESTIONS`):
 Each answer is the string ``"yes"`` or ``"no"``.  The leaf is the product of
 three independent choices, which is why the tables below are short:
 
-* the *family* -- least squares (no outliers), a robust M-estimator solved by
-  IRLS (some outliers), or consensus followed by IRLS (many);
+* the *family* -- least squares (no outliers), Huber's M-estimator solved by
+  IRLS with the scale fixed (some outliers), or consensus followed by a refit
+  on the consensus inliers (many);
 * the *data term's whitening* -- ``sigma^2 I`` or a full ``R``;
 * the *prior term* -- absent, or added as extra rows that a robust kernel never
   touches (a kernel on the prior makes the estimator forget its own history).
@@ -45,16 +46,59 @@ That gives 4 leaves on the ``outliers = no`` side and 8 on the other: 12.
 
 ``tree()`` returns the whole tree (every node, every leaf) as nested dicts,
 for the chapter's figure and for a front end that draws it.
+
+What the robust leaves run
+--------------------------
+:func:`fit_line` runs a leaf's recipe on a line, calling the lab as the leaf's
+``lab_call`` says: whitened rows (``H/sigma``, ``z/sigma``), so the scale is
+fixed at 1 and ``delta = 1.345`` counts standard deviations.  Why the consensus
+leaf refits instead of handing its start to Huber: Huber with a fixed scale is
+convex, so it has one minimum and every start reaches it; the consensus start
+is forgotten.  Measured by :func:`benchmark` (200 seeded trials, N = 40, 40 %
+of the points on a second line ``z = 12 - 0.5 x``, the truth ``z = 1 + 2 x``,
+sigma = 0.5; the error is ``|theta_hat - theta|``, mean +- SE), and held by
+``tests/sims/test_decision_tree_consensus.py``:
+
+==================================================  ==============
+the LMedS start alone                               0.275 +- 0.015
+Huber, scale fixed, from the LS or the LMedS start  1.39 +- 0.10
+Huber, ``scale="mad"`` (what the tree used to run)  3.95 +- 0.10
+Cauchy from the LMedS start, scale fixed            0.34 +- 0.02
+refit on the consensus inliers (this leaf)          0.171 +- 0.010
+==================================================  ==============
+
+With the scale fixed the two starts reach one minimum.  Huber with
+``scale="mad"`` from the LMedS start is worse than that start in 200 of 200
+trials: it walks back to the minimum least squares leads to.  With a re-estimated MAD scale
+the cost is no longer convex (the scale moves with the fit), and the two
+starts still agree in 185 of 200 trials.  The
+contamination threshold (:data:`HEAVY_FRACTION`) is where Huber's one minimum
+drifts: with the same data its error is 0.19, 0.33, 0.58 and 1.39 at 10, 20,
+30 and 40 % against the refit's 0.14 to 0.17.
 """
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
+import numpy as np
+
+import irls_lab as il
+import wls_lab
 from course.sims.registry import merge_params
 
 ANSWERS = ("yes", "no")
-#: Above this contaminated fraction a kernel started from least squares is no
-#: longer trusted to find the right basin; find the inliers by consensus first.
+#: Above this contaminated fraction Huber's single minimum is dragged by the
+#: outliers themselves (a convex kernel has no wrong basin to escape; its one
+#: basin moves): find the inliers by consensus and refit on them.
 HEAVY_FRACTION = "30 %"
+#: Huber's constant, in whitened units (95 % efficiency at the Gaussian).
+HUBER_DELTA = 1.345
+#: IRLS sweeps the robust leaf allows.
+HUBER_ITERS = 500
+#: The consensus leaf keeps a point as an inlier when its whitened residual to
+#: the consensus line is at most this many standard deviations.
+INLIER_GATE = 3.0
 
 #: The questions, in the order the tree asks them: id -> the question.
 QUESTIONS = {
@@ -85,20 +129,22 @@ _FAMILY = {
     },
     "robust": {
         "name": "Huber M-estimator",
-        "solver": "IRLS: weighted QR solves with w = ψ(u)/u, δ = 1.345 on whitened residuals, "
-                  "started from the least-squares fit",
-        "lab_call": "irls_lab.irls",
+        "solver": "IRLS: weighted QR solves with w = ψ(u)/u, δ = 1.345 on whitened residuals "
+                  "(scale fixed at 1, not re-estimated), started from the least-squares fit: "
+                  "Huber is convex, so any start reaches its one minimum",
+        "lab_call": 'irls_lab.irls(H_w, z_w, "huber", 1.345, scale=1.0, iters=500)',
         "say": "A few measurements are wrong, so I bound their pull with Huber's kernel; IRLS "
                "runs it on the WLS solver I already have, and I log the weights to prove it "
                "engaged.",
     },
     "consensus": {
-        "name": "consensus, then a robust polish",
-        "solver": "RANSAC or LMedS for the start (k = log(1−p)/log(1−wˢ) draws), "
-                  "then IRLS from that start",
-        "lab_call": "irls_lab.lmeds_line, then irls_lab.irls",
-        "say": "So many measurements are wrong that a kernel started from least squares can land "
-               "in the wrong basin; consensus finds the inliers, the kernel refines them.",
+        "name": "consensus, then a refit on its inliers",
+        "solver": "RANSAC or LMedS finds the inliers (k = log(1−p)/log(1−wˢ) draws), "
+                  "|u| ≤ 3 on whitened residuals to the consensus fit; then least squares on "
+                  "those rows alone (a convex kernel restarted on all rows would forget the start)",
+        "lab_call": "irls_lab.lmeds_line(x, z), then irls_lab.weighted_lstsq(H_w, z_w, |u| ≤ 3)",
+        "say": "So many measurements are wrong that even a bounded kernel's one minimum is "
+               "dragged; consensus finds the inliers and I refit on them alone.",
     },
 }
 
@@ -146,7 +192,12 @@ def _data_term(family: str, noise: str) -> tuple[str, str]:
         if noise == "ols":
             return "½‖(z − Hx)/σ‖²", r"\tfrac12 \lVert (z - Hx)/\sigma \rVert^2"
         return "½(z − Hx)ᵀR⁻¹(z − Hx)", r"\tfrac12 (z - Hx)^\mathsf{T} R^{-1} (z - Hx)"
-    # a robust kernel acts on each whitened residual u_i
+    if family == "consensus":
+        # the refit on the inliers is one step of truncated least squares from the
+        # consensus fit: a redescending cost, which is why its start matters
+        return (f"Σᵢ ½ min(uᵢ², 3²), u = {res}",
+                rf"\textstyle\sum_i \tfrac12 \min(u_i^2, 3^2),\ u = {res_tex}")
+    # Huber's kernel acts on each whitened residual u_i
     return f"Σᵢ ρ(uᵢ), u = {res}", rf"\textstyle\sum_i \rho(u_i),\ u = {res_tex}"
 
 
@@ -286,3 +337,131 @@ def tree() -> dict:
         return {"question": q, "text": QUESTIONS[q],
                 **{a: build({**answers, q: a}) for a in ANSWERS}}
     return build({})
+
+
+# ---------------------------------------------------------------------------
+# what a leaf runs, on a line: the lab called as the leaf's lab_call says
+# ---------------------------------------------------------------------------
+
+@dataclass(frozen=True)
+class LineFit:
+    """What :func:`fit_line` returns.
+
+    Attributes
+    ----------
+    theta : ndarray, shape (2,), float64
+        Intercept and slope, model units.
+    inliers : ndarray, shape (N,), bool
+        The rows the final solve used with weight one (every row for least
+        squares and Huber; the consensus inliers for the consensus leaf).
+    """
+
+    theta: np.ndarray
+    inliers: np.ndarray
+
+
+def fit_line(family: str, x, z, sigma: float) -> LineFit:
+    """Run a leaf's estimator family on the line ``z = a + b x`` with noise ``sigma``.
+
+    The rows are whitened first (``H/sigma``, ``z/sigma``), so every kernel
+    threshold is a count of standard deviations and the scale is fixed at 1:
+    the lab is called exactly as the leaf's ``lab_call`` reads.
+
+    Parameters
+    ----------
+    family : {"ls", "robust", "consensus"}
+    x, z : array_like, shape (N,), float64
+        Abscissae and measurements.
+    sigma : float
+        The measurements' standard deviation (the ``ols`` noise model), > 0.
+
+    Returns
+    -------
+    LineFit
+
+    Examples
+    --------
+    Chapter 3's four points (one bad association) with sigma = 0.1: least
+    squares is dragged, the consensus refit is exact.
+
+    >>> x, z = [0.0, 1.0, 2.0, 3.0], [1.0, 3.0, 5.0, 0.0]
+    >>> fit_line("ls", x, z, 0.1).theta.round(2)
+    array([ 2.4, -0.1])
+    >>> f = fit_line("consensus", x, z, 0.1)
+    >>> f.theta.round(6), f.inliers.tolist()
+    (array([1., 2.]), [True, True, True, False])
+    """
+    if family not in _FAMILY:
+        raise ValueError(f"family must be one of {sorted(_FAMILY)}; got {family!r}")
+    x, z = np.asarray(x, dtype=float), np.asarray(z, dtype=float)
+    Hw, zw = il.line_design(x) / sigma, z / sigma
+    every = np.ones(x.size, dtype=bool)
+    if family == "ls":
+        return LineFit(wls_lab.wls_sqrt(il.line_design(x), z, sigma)[0], every)
+    if family == "robust":
+        # fixed scale: on whitened rows s = 1, so delta is 1.345 standard deviations.  IRLS
+        # converges linearly and can crawl when rows sit near delta (one of the 200 benchmark
+        # sets was still 0.01 off after 50 sweeps), hence the generous cap
+        return LineFit(il.irls(Hw, zw, "huber", HUBER_DELTA, scale=1.0, iters=HUBER_ITERS).theta,
+                       every)
+    start = il.lmeds_line(x, z)
+    inl = np.abs(zw - Hw @ start) <= INLIER_GATE
+    return LineFit(il.weighted_lstsq(Hw, zw, inl.astype(float)), inl)
+
+
+#: The benchmark's line, noise and wrong line (see the module docstring).
+BENCH_THETA = (1.0, 2.0)
+BENCH_SIGMA = 0.5
+BENCH_WRONG = (12.0, -0.5)
+
+
+def structured_line(seed: int, N: int = 40, fraction: float = 0.4):
+    """One seeded data set: N points on ``1 + 2x`` (sigma 0.5), a fraction moved to ``12 - 0.5x``.
+
+    Returns ``(x, z, wrong)``: (N,) abscissae in [0, 10], (N,) measurements and
+    the (k,) indices of the points on the wrong line, ``k = round(fraction N)``.
+    Structured outliers -- a second consistent line, like a wrong aisle -- are
+    the hard case for a robust kernel: they pull together.
+    """
+    rng = np.random.default_rng(seed)
+    x = np.sort(rng.uniform(0.0, 10.0, N))
+    z = BENCH_THETA[0] + BENCH_THETA[1] * x + BENCH_SIGMA * rng.standard_normal(N)
+    k = int(round(fraction * N))
+    wrong = rng.choice(N, k, replace=False)
+    z[wrong] = BENCH_WRONG[0] + BENCH_WRONG[1] * x[wrong] + BENCH_SIGMA * rng.standard_normal(k)
+    return x, z, wrong
+
+
+@dataclass(frozen=True)
+class Benchmark:
+    """What :func:`benchmark` returns: mean errors ``|theta_hat - theta|`` and their SEs.
+
+    ``*_err`` and ``*_se`` are in model units (the (a, b) Euclidean norm);
+    ``trials`` is the count of data sets.
+    """
+
+    trials: int
+    fraction: float
+    start_err: float
+    start_se: float
+    huber_err: float
+    huber_se: float
+    refit_err: float
+    refit_se: float
+
+
+def benchmark(trials: int = 200, fraction: float = 0.4) -> Benchmark:
+    """The consensus leaf against Huber over ``trials`` seeded :func:`structured_line` sets."""
+    truth = np.array(BENCH_THETA)
+    errs = {"start": [], "huber": [], "refit": []}
+    for seed in range(trials):
+        x, z, _ = structured_line(seed, fraction=fraction)
+        errs["start"].append(il.lmeds_line(x, z))
+        errs["huber"].append(fit_line("robust", x, z, BENCH_SIGMA).theta)
+        errs["refit"].append(fit_line("consensus", x, z, BENCH_SIGMA).theta)
+    out = {}
+    for k, thetas in errs.items():
+        e = np.linalg.norm(np.array(thetas) - truth, axis=1)
+        out[f"{k}_err"] = float(e.mean())
+        out[f"{k}_se"] = float(e.std(ddof=1) / np.sqrt(trials))
+    return Benchmark(trials=trials, fraction=fraction, **out)

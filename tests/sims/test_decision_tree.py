@@ -35,7 +35,12 @@ EXPECTED = {
 }
 NAMES = ("outliers", "heavy", "unequal", "prior")
 LAB_CALL = {"ls": ["wls_lab.wls_sqrt"], "robust": ["irls_lab.irls"],
-            "consensus": ["irls_lab.lmeds_line", "irls_lab.irls"]}
+            "consensus": ["irls_lab.lmeds_line", "irls_lab.weighted_lstsq"]}
+
+
+def called(lab_call):
+    """The dotted names a lab_call readout calls, arguments dropped."""
+    return [step.split("(")[0] for step in lab_call.split(", then ")]
 
 
 def answers(combo):
@@ -59,9 +64,11 @@ def test_every_leaf(combo):
     assert out["path"] == " > ".join(f"{q}={a[q]}" for q in asked)
     assert out["depth"] == str(len(asked)) == ("4" if a["outliers"] == "yes" else "3")
     assert out["heavy"] == (a["heavy"] if a["outliers"] == "yes" else "skipped")
-    # the cost: a kernel rho exactly when something can be wrong, R exactly when
+    # the cost: Huber's rho exactly on the robust leaf, R exactly when
     # the noise is unequal, the prior's quadratic exactly when there is a prior
-    assert ("ρ" in out["cost"]) == (family != "ls") == ("\\rho" in out["cost_tex"])
+    assert ("ρ" in out["cost"]) == (family == "robust") == ("\\rho" in out["cost_tex"])
+    # the consensus leaf's refit is truncated least squares at the inlier gate, 3 sigma
+    assert ("min(uᵢ², 3²)" in out["cost"]) == (family == "consensus")
     assert ("R" in out["cost"]) == (noise == "wls") == ("R" in out["cost_tex"])
     assert ("P₀⁻¹" in out["cost"]) == (prior == "map") == ("P_0^{-1}" in out["cost_tex"])
     # the estimator's name and solver say the same three choices
@@ -69,12 +76,18 @@ def test_every_leaf(combo):
     assert ("weighted" in out["estimator"]) == (noise == "wls")
     assert ("Huber" in out["estimator"]) == (family == "robust")
     assert ("consensus" in out["estimator"]) == (family == "consensus")
-    assert ("IRLS" in out["solver"]) == (family != "ls")
+    assert ("IRLS" in out["solver"]) == (family == "robust")
+    # the scale the text states is the scale the call fixes: 1 on whitened rows, never MAD
+    assert ("δ = 1.345 on whitened residuals" in out["solver"]) == (family == "robust")
+    assert ('"huber", 1.345, scale=1.0' in out["lab_call"]) == (family == "robust")
+    assert "mad" not in out["lab_call"]
+    # the consensus leaf refits on its inliers; it does not hand its start to a convex kernel
+    assert ("least squares on those rows alone" in out["solver"]) == (family == "consensus")
     assert ("RANSAC" in out["solver"]) == (family == "consensus")
     # the prior is never robustified
     assert ("weight exactly 1" in out["solver"]) == (prior == "map")
     assert "inv(" not in out["solver"]
-    assert out["lab_call"].split(", then ") == LAB_CALL[family]
+    assert called(out["lab_call"]) == LAB_CALL[family]
     # the sentence names what decided the leaf
     assert ("Kalman" in out["say"]) == (prior == "map")
     assert ("Cholesky factor of R" in out["say"]) == (noise == "wls")

@@ -24,15 +24,15 @@ const FAMILY = {
   },
   "robust": {
     "name": "Huber M-estimator",
-    "solver": "IRLS: weighted QR solves with w = ψ(u)/u, δ = 1.345 on whitened residuals, started from the least-squares fit",
-    "lab_call": "irls_lab.irls",
+    "solver": "IRLS: weighted QR solves with w = ψ(u)/u, δ = 1.345 on whitened residuals (scale fixed at 1, not re-estimated), started from the least-squares fit: Huber is convex, so any start reaches its one minimum",
+    "lab_call": "irls_lab.irls(H_w, z_w, \"huber\", 1.345, scale=1.0, iters=500)",
     "say": "A few measurements are wrong, so I bound their pull with Huber's kernel; IRLS runs it on the WLS solver I already have, and I log the weights to prove it engaged."
   },
   "consensus": {
-    "name": "consensus, then a robust polish",
-    "solver": "RANSAC or LMedS for the start (k = log(1−p)/log(1−wˢ) draws), then IRLS from that start",
-    "lab_call": "irls_lab.lmeds_line, then irls_lab.irls",
-    "say": "So many measurements are wrong that a kernel started from least squares can land in the wrong basin; consensus finds the inliers, the kernel refines them."
+    "name": "consensus, then a refit on its inliers",
+    "solver": "RANSAC or LMedS finds the inliers (k = log(1−p)/log(1−wˢ) draws), |u| ≤ 3 on whitened residuals to the consensus fit; then least squares on those rows alone (a convex kernel restarted on all rows would forget the start)",
+    "lab_call": "irls_lab.lmeds_line(x, z), then irls_lab.weighted_lstsq(H_w, z_w, |u| ≤ 3)",
+    "say": "So many measurements are wrong that even a bounded kernel's one minimum is dragged; consensus finds the inliers and I refit on them alone."
   }
 };
 const NOISE = {
@@ -72,13 +72,18 @@ const QUESTIONS = {
   "prior": "Is there a prior estimate with a covariance?"
 };
 
-// decision_tree._data_term: a least-squares cost is a squared norm; a robust one
-// is a sum of the kernel over the whitened residuals.
+// decision_tree._data_term: a least-squares cost is a squared norm; Huber's is a sum
+// of the kernel over the whitened residuals; the consensus refit's a truncated square.
 function dataTerm(family, noise) {
   const { residual, residual_tex: residualTex } = NOISE[noise];
   if (family === "ls") {
     if (noise === "ols") return ["\u00bd\u2016(z \u2212 Hx)/\u03c3\u2016\u00b2", "\\tfrac12 \\lVert (z - Hx)/\\sigma \\rVert^2"];
     return ["\u00bd(z \u2212 Hx)\u1d40R\u207b\u00b9(z \u2212 Hx)", "\\tfrac12 (z - Hx)^\\mathsf{T} R^{-1} (z - Hx)"];
+  }
+  // the refit on the consensus inliers is truncated least squares at the 3-sigma gate
+  if (family === "consensus") {
+    return [`\u03a3\u1d62 \u00bd min(u\u1d62\u00b2, 3\u00b2), u = ${residual}`,
+      `\\textstyle\\sum_i \\tfrac12 \\min(u_i^2, 3^2),\\ u = ${residualTex}`];
   }
   return [`\u03a3\u1d62 \u03c1(u\u1d62), u = ${residual}`, `\\textstyle\\sum_i \\rho(u_i),\\ u = ${residualTex}`];
 }
