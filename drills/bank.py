@@ -26,7 +26,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from functools import cache, cached_property
 
 import numpy as np
@@ -52,6 +52,7 @@ class Solution:
     arithmetic: str
     parts: dict = field(default_factory=dict)
     alternates: tuple = ()
+    canonical: tuple = ()          # published values (their digits as strings): check.Rule
 
 
 @dataclass(frozen=True)
@@ -88,7 +89,7 @@ class Question:
     id: str
     source: str
     where: str                         # where in the lesson
-    title: str                         # short label for tables
+    title: str                         # short label for tables, at the lesson's parameters
     unit: str                          # a key of check.UNITS
     ask: Callable[[dict], str]
     solve: Callable[[dict], Solution]
@@ -100,6 +101,9 @@ class Question:
     printed: tuple = ()
     convention: str = ""
     erratum: str = ""                  # one-line summary shown with the answer
+    # the label at other parameters (a variant): a row whose title names a parameter
+    # must say the variant's value, not the lesson's
+    title_for: Callable[[dict], str] | None = None
 
     def item(self, params: dict | None = None) -> Item:
         return Item(self, dict(self.lesson if params is None else params), params is None)
@@ -126,16 +130,22 @@ class Item:
     def text(self) -> str:
         return self.question.ask(self.params)
 
+    @property
+    def title(self) -> str:
+        """The row's label at these parameters (the lesson's title for the lesson's)."""
+        q = self.question
+        return q.title if self.is_lesson or q.title_for is None else q.title_for(self.params)
+
     @cached_property
     def solution(self) -> Solution:
         return self.question.solve(self.params)
 
     @property
     def rule(self) -> Rule:
-        r = self.question.rule
-        if self.solution.alternates:
-            r = Rule(r.min_sig, tuple(r.alternates) + tuple(self.solution.alternates),
-                     r.rel_tol, r.why)
+        r, sol = self.question.rule, self.solution
+        if sol.alternates or sol.canonical:
+            r = replace(r, alternates=tuple(r.alternates) + tuple(sol.alternates),
+                        canonical=tuple(r.canonical) + tuple(sol.canonical))
         return r
 
 
@@ -178,6 +188,11 @@ def _gate_solve(p):
     return Solution(q, line, {"radius": math.sqrt(q)})
 
 
+def _gate_title(p):
+    m = p["m"]
+    return (f"{m}-DOF gate" if m == 6 else f"{m}-D gate") + f", {100 * p['p']:g} %"
+
+
 def _gate_vary(rng):
     return {"m": int(rng.choice([1, 2, 3, 4, 6])), "p": float(rng.choice([0.90, 0.95, 0.99]))}
 
@@ -205,16 +220,19 @@ def _slam_solve(p):
 
 
 def _flops_ask(p):
-    return (f"Dense covariance propagation at n = {p['n']:,} states: how many flops, counting "
-            f"n³ (one dense product, a multiply-add counted as one flop)?")
+    return (f"A dense covariance propagation F P Fᵀ at n = {p['n']:,} states: how many flops "
+            f"(a multiply and an add count as two)?")
 
 
 def _flops_solve(p):
+    # the course's convention (Chapter 1): an n×n by n×n product is 2n³ flops, n³ multiplies
+    # and n³ adds, so the two products of F P Fᵀ are 4n³
     n = p["n"]
-    v = float(n) ** 3
-    return Solution(v, f"n³ = {n:,}³ = {_sci(v)} (the full F P Fᵀ is 2n³ = {_sci(2 * v)} "
-                       f"multiply-adds, {_sci(4 * v)} flops if the multiply and the add count "
-                       f"separately)", {"FPFT_mac": 2 * v, "FPFT_flop": 4 * v})
+    n3 = float(n) ** 3
+    v = 4.0 * n3
+    return Solution(v, f"two n×n products of 2n³ flops each: 4 × {n:,}³ = 4 × {_sci(n3)} = "
+                       f"{_sci(v)} flops ({_sci(2 * n3)} multiply-adds)",
+                    {"n_cubed": n3, "FPFT_mac": 2 * n3})
 
 
 def _nis_ask(p):
@@ -276,11 +294,18 @@ def huber_efficiency(k: float) -> float:
     return inside ** 2 / second
 
 
+#: Huber's published constant at 95 % efficiency, with its published digits.
+HUBER_CANONICAL = {0.95: "1.345"}
+
+
 def _huber_solve(p):
     e = p["eff"]
     k = brentq(lambda t: huber_efficiency(t) - e, 1e-3, 10.0, xtol=1e-12)
-    return Solution(k, f"solve (2Φ(δ) − 1)² / E[ψ²] = {e:g} for δ: {k:.3f} × the robust scale, "
-                       f"in whitened units")
+    # the root at 95 % is 1.3449975, published as 1.345: its roundings (1.35) are right too
+    canon = HUBER_CANONICAL.get(e)
+    return Solution(k, f"solve (2Φ(δ) − 1)² / E[ψ²] = {e:g} for δ: {k:.7f} × the robust scale, "
+                       f"in whitened units" + (f" (published as {canon})" if canon else ""),
+                    canonical=(canon,) if canon else ())
 
 
 def _huber_ask(p):
@@ -341,23 +366,37 @@ def _digits_ask(p):
             f"10^{p['e']}?")
 
 
+# decimal digits a format carries: log10 of 2^(mantissa bits), 15.95 and 7.22
+_DIGITS = {"float64": 53 * math.log10(2.0), "float32": 24 * math.log10(2.0)}
+
+
 def _digits_solve(p):
     kappa = 10.0 ** p["e"]
     v = math.log10(kappa ** 2)
-    return Solution(v, f"κ² = 10^{2 * p['e']}: {v:g} digits; float64 keeps {16 - v:g}, "
-                       f"float32 keeps {7 - v:g}")
+
+    def kept(fmt):
+        left = _DIGITS[fmt] - v
+        if left < 1:
+            # nothing survives: κ(HᵀH) is at or beyond 1/ε, so HᵀH is singular to working
+            # precision (a "keeps −1" is a format that has run out, not a count)
+            return f"{fmt} keeps none (κ² = 10^{2 * p['e']} ≥ 1/ε, HᵀH is numerically singular)"
+        return f"{fmt} keeps about {left:.0f} of its {_DIGITS[fmt]:.1f}"
+    return Solution(v, f"κ² = 10^{2 * p['e']}: {v:g} digits lost; {kept('float64')}, "
+                       f"{kept('float32')}")
 
 
 NUMBERS = [
     Question(id="gate-2d", source="numbers", where="Ch. 5 §7 row 1",
              title="2-D gate, 95 %", unit="number", ask=_gate_ask,
              solve=_gate_solve, lesson={"m": 2, "p": 0.95}, show=_plain(4), vary=_gate_vary,
+             title_for=_gate_title,
              printed=(Printed("6", what="2-D 95 % gate, one significant figure"),
                       Printed("5.991", what="χ²₂(0.95)"),
                       Printed("2.45", part="radius", unit="σ", what="2-D 95 % radius"))),
     Question(id="gate-6dof", source="numbers", where="Ch. 5 §7 row 2",
              title="6-DOF gate, 95 %", unit="number", ask=_gate_ask,
              solve=_gate_solve, lesson={"m": 6, "p": 0.95}, show=_plain(4), vary=_gate_vary,
+             title_for=_gate_title,
              rule=Rule(min_sig=2, why="one figure (10) would be a gate that keeps only 87.5 % "
                                       "of honest 6-DOF measurements"),
              convention="Judged at two significant figures: the lesson's column heading says one, "
@@ -369,6 +408,7 @@ NUMBERS = [
              title="P bytes, 15 states", unit="bytes", ask=_bytes_ask,
              solve=_bytes_solve, lesson={"n": 15}, show=_bytes,
              vary=lambda rng: {"n": int(rng.choice([6, 9, 12, 18, 21, 24, 30]))},
+             title_for=lambda p: f"P bytes, {p['n']} states",
              convention="Decimal units: 1 kB = 1000 B.",
              printed=(Printed("2", scale=1e3, unit="kB", what="P of a 15-state INS"),
                       Printed("1,800", unit="B", what="P of a 15-state INS"))),
@@ -383,25 +423,29 @@ NUMBERS = [
                       Printed("18.4", scale=1e6, unit="MB",
                               what="P for 500 landmarks + 15 states"))),
     Question(id="flops-1515", source="numbers", where="Ch. 5 §7 row 5",
-             title="Propagation flops, n = 1,515", unit="flop",
+             title="Dense F P Fᵀ flops, n = 1,515", unit="flop",
              ask=_flops_ask, solve=_flops_solve, lesson={"n": 1515},
              show=lambda v: _sci(v, 3) + " flops",
              vary=lambda rng: {"n": int(rng.choice([315, 615, 915, 2015, 3015]))},
-             convention="n³ multiply-adds, one flop each (the leading term of one dense n×n "
-                        "product, as the lesson's table counts O(n³)). The full F P Fᵀ is two "
-                        "products: 2n³ multiply-adds, or 4n³ flops counting multiply and add.",
-             erratum="The lesson's one-figure answer 4×10⁹ does not follow from its own n³ = "
-                     "3.48×10⁹, which is 3×10⁹ to one figure.",
+             title_for=lambda p: f"Dense F P Fᵀ flops, n = {p['n']:,}",
+             convention="The course's flop convention (Chapter 1): a multiply and an add are two "
+                        "flops, so an n×n by n×n product is 2n³ and the two products of F P Fᵀ "
+                        "are 4n³. (With static landmarks nobody forms it densely: Chapter 1's "
+                        "structured prediction costs 4n_r³ + 2n_r²n_l.)",
+             erratum="The lesson's 4×10⁹ counts n³ = 3.48×10⁹ (one product's multiply-adds) "
+                     "as the flops of a propagation, and rounds it up besides; the dense F P Fᵀ "
+                     "is 4n³ = 1.4×10¹⁰ flops.",
              printed=(Printed("4×10^9", what="flops per dense propagation, one significant "
                                              "figure",
-                              erratum="1515³ = 3.48×10⁹ is 3×10⁹ to one figure; 4×10⁹ rounds "
-                                      "the already-rounded 3.5×10⁹ a second time (n³ convention: "
-                                      "one multiply-add = one flop)"),
-                      Printed("3.5×10^9", what="1515³"))),
+                              erratum="4×10⁹ is n³ = 1515³ = 3.48×10⁹ (one product's "
+                                      "multiply-adds) rounded up; a dense F P Fᵀ is two products "
+                                      "of 2n³ flops, 4n³ = 1.39×10¹⁰ flops"),
+                      Printed("3.5×10^9", part="n_cubed", what="1515³"))),
     Question(id="nis-20x", source="numbers", where="Ch. 5 §7 row 6",
              title="NIS of a 20× lie", unit="number", ask=_nis_ask,
              solve=_nis_solve, lesson={"k": 20}, show=_plain(4),
              vary=lambda rng: {"k": int(rng.choice([2, 3, 5, 8, 10, 30, 50]))},
+             title_for=lambda p: f"NIS of a {p['k']}× lie",
              printed=(Printed("400", what="NIS when sigma is 20× too small"),)),
     Question(id="wire-6x6", source="numbers", where="Ch. 5 §7 row 7",
              title="Covariance on the wire", unit="bytes/s",
@@ -440,8 +484,10 @@ NUMBERS = [
              title="Huber δ, 95 % efficiency", unit="sigma",
              ask=_huber_ask, solve=_huber_solve, lesson={"eff": 0.95}, show=_plain(4, "σ"),
              vary=lambda rng: {"eff": float(rng.choice([0.80, 0.90, 0.99]))},
+             title_for=lambda p: f"Huber δ, {100 * p['eff']:g} % efficiency",
              rule=Rule(min_sig=2, why="one figure (1σ) is a different kernel, 90 % efficient"),
-             convention="Judged at two significant figures, like the lesson's 1.3σ.",
+             convention="Judged at two significant figures, like the lesson's 1.3σ. The root "
+                        "is 1.3449975; the published 1.345 and its roundings are right too.",
              printed=(Printed("1.3", unit="σ", what="Huber δ for 95 % efficiency"),
                       Printed("1.345", unit="σ", what="Huber δ for 95 % efficiency"))),
     Question(id="cross-range", source="numbers", where="Ch. 5 §7 row 11",
@@ -510,7 +556,10 @@ CONSTANTS = [
              ask=lambda p: "Where does 1.345 come from? Give it to three significant figures or "
                        "more.",
              solve=_huber_solve, lesson={"eff": 0.95}, show=_plain(4, "σ"),
-             rule=Rule(min_sig=3, why="a constant is its digits"),
+             rule=Rule(min_sig=3, why="a constant is its digits; the published 1.345 and its "
+                                      "roundings (1.35) count as well as the root 1.3449975's"),
+             convention="The root of the efficiency equation is 1.3449975, which rounds to 1.34; "
+                        "the constant is published as 1.345, so 1.35 is accepted too.",
              printed=(Printed("1.345", unit="σ", what="Huber constant, 95 % efficiency"),)),
 ]
 
@@ -1216,6 +1265,7 @@ REHEARSAL = [
                        f"probability does it hold?",
              solve=_mass_solve, lesson={"k": 1.96}, show=_plain(3, " %"),
              vary=lambda rng: {"k": float(rng.choice([1.0, 2.0, 3.0]))},
+             title_for=lambda p: f"Mass inside a {p['k']:g}σ ellipse",
              rule=Rule(min_sig=2), target_s=REHEARSAL_TARGET_S,
              printed=(Printed("85.4", unit="%", what="2-D mass inside 1.96σ"),)),
     Question(id="r-nis-sigmas", source="rehearsal", where="Ch. 5 §4, worked example 9",
@@ -1226,6 +1276,7 @@ REHEARSAL = [
                                           "N": 50}, show=lambda v: f"{v:,.0f}",
              vary=lambda rng: {"nis": float(rng.choice([2.0, 5.0, 50.0])),
                                "N": int(rng.choice([20, 100, 500]))},
+             title_for=lambda p: f"How far out a window NIS of {p['nis']:g} sits",
              rule=Rule(min_sig=1), target_s=REHEARSAL_TARGET_S,
              printed=(Printed("2,000", what="standard deviations outside the band",
                               tol=500.0, tol_basis="the lesson writes ≈ 2,000: one significant "

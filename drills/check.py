@@ -18,7 +18,16 @@ Two further rules close the loopholes:
   answer to 12.59 on a row judged to two figures);
 * a row may name alternative values that are equally right (an iteration
   count may be given as the ceiling 72 or as the unrounded 71.4), or replace
-  the rule with a relative tolerance.
+  the rule with a relative tolerance;
+* a row may name its *canonical published value*, written with the digits it
+  is published with (Huber's ``"1.345"``): the roundings of that value are
+  right as well as the roundings of the computed one.  A constant whose
+  defining equation has the root 1.3449975 is published, taught and typed
+  into every library as 1.345, so ``1.35`` -- 1.345 correctly rounded -- is
+  right, although the root itself rounds to 1.34.  A canonical value is
+  admitted only where it *is* the computed value to its own digits
+  (``|1.345 - 1.3449975|`` is within half a unit of its last digit); one
+  that is not raises, because it would be a second answer, not a rounding.
 
 Accepted forms: ``6``, ``6.0``, ``-0.09``, ``2e4``, ``2E4``, ``4x10^9``,
 ``4×10⁹``-style ``4 x 10^9``, ``20000``, ``20,000``, ``20k``, ``3.5 G``,
@@ -215,11 +224,15 @@ class Rule:
     alternates : further values that are equally right.
     rel_tol : if set, replaces the significant-figure rule by
         ``|answer - value| <= rel_tol * |value|``.
+    canonical : the published values (strings, with their published digits)
+        whose roundings are right too; each must equal the computed value to
+        its own digits (see the module docstring).
     """
     min_sig: int = 1
     alternates: tuple = ()
     rel_tol: float | None = None
     why: str = ""
+    canonical: tuple = ()
 
     def describe(self) -> str:
         if self.rel_tol is not None:
@@ -246,6 +259,22 @@ def _within(reading: Reading, target: float, rule: Rule) -> bool:
     return abs(a - target) <= tol * (1 + 1e-9) + 1e-12 * abs(target)
 
 
+def _canonical_targets(value: float, rule: Rule) -> tuple:
+    """The canonical published values as numbers, each checked against ``value``.
+
+    Raises ``ValueError`` when a published value is not the computed value
+    to its own digits: a typo or a stale constant must not become a second
+    right answer.
+    """
+    out = []
+    for text in rule.canonical:
+        c = read_answer(text)
+        if c.sig is None or abs(c.value - value) > c.half_unit * (1 + 1e-9):
+            raise ValueError(f"the canonical value {text} is not {value!r} to its own digits")
+        out.append(c.value)
+    return tuple(out)
+
+
 def judge(reading: Reading, value: float, rule: Rule = Rule()) -> Verdict:
     """Is ``reading`` a right answer for the computed ``value`` under ``rule``?
 
@@ -258,8 +287,15 @@ def judge(reading: Reading, value: float, rule: Rule = Rule()) -> Verdict:
     'wrong: the answer is 13 (to 2 significant figures), not 400'
     >>> judge(read_answer("10"), 12.59, Rule(min_sig=2)).message
     'right to the 1 significant figure you gave, but this row wants at least 2: 13'
+
+    Huber's root is 1.3449975; its published 1.345 rounds to 1.35:
+
+    >>> judge(read_answer("1.35"), 1.3449975, Rule(min_sig=3)).correct
+    False
+    >>> judge(read_answer("1.35"), 1.3449975, Rule(min_sig=3, canonical=("1.345",))).correct
+    True
     """
-    targets = (value,) + tuple(rule.alternates)
+    targets = (value,) + tuple(rule.alternates) + _canonical_targets(value, rule)
     if any(_within(reading, t, rule) for t in targets):
         return Verdict(True, "right")
     k = max(reading.sig or rule.min_sig, rule.min_sig)

@@ -15,7 +15,7 @@ live bank except :func:`table`.
 from __future__ import annotations
 
 import json
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from functools import cache
 from pathlib import Path
 from typing import Any
@@ -29,7 +29,7 @@ VARIANTS = 6
 #: Seed of the variants' generator (each row draws from its own stream of it).
 SEED = 20260101
 TABLE = "answers.json"
-FORMAT = 1
+FORMAT = 2          # 2: canonical published values and per-instance titles
 
 
 def _plain(v: Any) -> Any:
@@ -47,8 +47,8 @@ def _entry(item) -> dict[str, Any]:
     s = item.solution
     return {"params": _plain(item.params), "is_lesson": item.is_lesson, "text": item.text,
             "value": float(s.value), "arithmetic": s.arithmetic, "parts": _plain(s.parts),
-            "alternates": _plain(list(s.alternates)),
-            "shown": item.question.show(s.value)}
+            "alternates": _plain(list(s.alternates)), "canonical": list(s.canonical),
+            "title": item.title, "shown": item.question.show(s.value)}
 
 
 @cache
@@ -71,7 +71,8 @@ def table(variants: int = VARIANTS, seed: int = SEED) -> dict[str, Any]:
                      "unit": q.unit, "target_s": q.target_s, "convention": q.convention,
                      "erratum": q.erratum,
                      "rule": {"min_sig": r.min_sig, "alternates": _plain(list(r.alternates)),
-                              "rel_tol": r.rel_tol, "why": r.why},
+                              "rel_tol": r.rel_tol, "why": r.why,
+                              "canonical": list(r.canonical)},
                      "items": [_entry(it) for it in items]})
     return {"format": FORMAT, "sources": list(bank.SOURCES), "errata_page": bank.ERRATA_PAGE,
             "variants": variants, "seed": seed, "questions": rows}
@@ -100,6 +101,7 @@ class Solution:
     arithmetic: str
     parts: dict = field(default_factory=dict)
     alternates: tuple = ()
+    canonical: tuple = ()
 
 
 @dataclass
@@ -111,13 +113,14 @@ class Item:
     is_lesson: bool
     text: str
     solution: Solution
+    title: str
 
     @property
     def rule(self) -> Rule:
-        r = self.question.rule
-        if self.solution.alternates:
-            r = Rule(r.min_sig, tuple(r.alternates) + tuple(self.solution.alternates),
-                     r.rel_tol, r.why)
+        r, sol = self.question.rule, self.solution
+        if sol.alternates or sol.canonical:
+            r = replace(r, alternates=tuple(r.alternates) + tuple(sol.alternates),
+                        canonical=tuple(r.canonical) + tuple(sol.canonical))
         return r
 
 
@@ -137,8 +140,9 @@ class Question:
     entries: tuple                      # the lesson's instance first, then the variants
 
     def _make(self, e: dict) -> Item:
-        s = Solution(e["value"], e["arithmetic"], dict(e["parts"]), tuple(e["alternates"]))
-        return Item(self, dict(e["params"]), e["is_lesson"], e["text"], s)
+        s = Solution(e["value"], e["arithmetic"], dict(e["parts"]), tuple(e["alternates"]),
+                     tuple(e["canonical"]))
+        return Item(self, dict(e["params"]), e["is_lesson"], e["text"], s, e["title"])
 
     def item(self, params: dict | None = None) -> Item:
         if params is None:
@@ -172,7 +176,7 @@ def load_bank(path: Path) -> tuple[dict[str, Any], list[Question]]:
     rows = []
     for r in data["questions"]:
         rule = Rule(r["rule"]["min_sig"], tuple(r["rule"]["alternates"]),
-                    r["rule"]["rel_tol"], r["rule"]["why"])
+                    r["rule"]["rel_tol"], r["rule"]["why"], tuple(r["rule"]["canonical"]))
         rows.append(Question(id=r["id"], source=r["source"], where=r["where"],
                              title=r["title"], unit=r["unit"], target_s=r["target_s"],
                              convention=r["convention"], erratum=r["erratum"], rule=rule,

@@ -127,7 +127,7 @@ class Session:
         unit = UNITS[q.unit]
         target = self._target(item)
         say("")
-        say(f"[{i}/{n}] {q.title}{'  (variant)' if not item.is_lesson else ''}")
+        say(f"[{i}/{n}] {item.title}{'  (variant)' if not item.is_lesson else ''}")
         say(f"  {item.text}")
         say(f"  answer in {unit.shown}; known within {target:.0f} s  (s: skip, q: quit)")
         t0 = self.clock()
@@ -165,7 +165,7 @@ class Session:
 
     def _record(self, item, answer, correct, dt, target, known=False, skipped=False):
         q = item.question
-        self.results.append(Result(q.id, q.title, q.source, not item.is_lesson,
+        self.results.append(Result(q.id, item.title, q.source, not item.is_lesson,
                                    _jsonable(item.params), float(item.solution.value),
                                    q.show(item.solution.value), answer, bool(correct),
                                    None if dt is None else round(float(dt), 3), float(target),

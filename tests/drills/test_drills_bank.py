@@ -7,6 +7,7 @@ Each expected value is an independent computation written out in the test
 from __future__ import annotations
 
 import math
+import re
 
 import numpy as np
 import pytest
@@ -20,7 +21,8 @@ INDEPENDENT = {
     "gate-6dof": lambda p: chi2.ppf(p["p"], p["m"]),
     "bytes-ins": lambda p: 8.0 * p["n"] ** 2,
     "bytes-slam": lambda p: 8.0 * (p["nav"] + p["L"] * p["d"]) ** 2,
-    "flops-1515": lambda p: float(p["n"]) ** 3,
+    # Chapter 1's convention: an n x n product is 2n^3 flops, F P F^T two of them
+    "flops-1515": lambda p: 4.0 * float(p["n"]) ** 3,
     "nis-20x": lambda p: float(p["k"]) ** 2,
     "wire-6x6": lambda p: float(p["blocks"] * p["dim"] ** 2 * 8 * p["hz"]),
     "ransac-h": lambda p: math.ceil(math.log(1 - p["p"]) / math.log(1 - p["w"] ** p["s"])),
@@ -189,3 +191,51 @@ def test_practice_targets_share_the_ten_minute_budget():
 def test_select_reports_an_unknown_row():
     with pytest.raises(KeyError, match="no drill row"):
         select(("numbers",), ["no-such-row"])
+
+
+NUMBER = re.compile(r"\d+(?:[.,]\d+)*")
+
+
+def _numbers(text):
+    """The numbers a label or a question names; an index in brackets (Σy[0,0]) is no parameter."""
+    return {x.replace(",", "") for x in NUMBER.findall(re.sub(r"\[[^\]]*\]", "", text))}
+
+
+@pytest.mark.parametrize("qid", [q.id for q in BANK])
+def test_a_title_names_only_numbers_its_question_asks(qid):
+    """A variant's title follows its parameters: "[1/15] 2-D gate" may not ask a 6-D gate."""
+    q = BY_ID[qid]
+    items = [q.item()] + ([q.variant(np.random.default_rng(s)) for s in range(8)] if q.vary
+                          else [])
+    for item in items:
+        assert _numbers(item.title) <= _numbers(item.text), (item.title, item.text)
+    assert q.item().title == q.title
+
+
+def test_the_gate_title_follows_the_variant():
+    item = BY_ID["gate-2d"].item({"m": 6, "p": 0.99})
+    item.is_lesson = False
+    assert item.title == "6-DOF gate, 99 %"
+    item = BY_ID["gate-6dof"].item({"m": 3, "p": 0.9})
+    item.is_lesson = False
+    assert item.title == "3-D gate, 90 %"
+
+
+@pytest.mark.parametrize("e", [2, 3, 4, 5, 6])
+def test_digits_lost_never_keeps_a_negative_count(e):
+    """float32 carries 24 log10 2 = 7.22 digits: past kappa^2 = 10^7.22 nothing is left, which the
+    arithmetic says in words (the old line read "float32 keeps -1" at kappa = 10^4)."""
+    text = BY_ID["digits-lost"].item({"e": e}).solution.arithmetic
+    assert not re.search(r"keeps (about )?-|keeps (about )?\u2212", text), text
+    f32_left = 24 * math.log10(2) - 2 * e
+    assert ("float32 keeps none" in text) == (f32_left < 1), text
+    f64_left = 53 * math.log10(2) - 2 * e
+    assert f"float64 keeps about {f64_left:.0f} " in text
+
+
+def test_the_flops_row_counts_flops_as_chapter_one_does():
+    """4n^3 flops (two products of 2n^3), the arithmetic shows n^3 and the multiply-adds."""
+    sol = BY_ID["flops-1515"].item().solution
+    assert sol.value == 4 * 1515 ** 3
+    assert sol.parts["n_cubed"] == 1515 ** 3 and sol.parts["FPFT_mac"] == 2 * 1515 ** 3
+    assert "flops" in BY_ID["flops-1515"].title and "4 × 1,515³" in sol.arithmetic

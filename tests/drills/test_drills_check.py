@@ -11,6 +11,7 @@ import math
 import pytest
 from scipy.stats import chi2
 
+from drills.bank import BY_ID
 from drills.check import Rule, Unreadable, judge, read_answer
 
 FLOPS_1515 = 1515.0 ** 3                       # lesson Ch. 5 §7 row 5: "1,515³ = 3.5 × 10⁹"
@@ -122,3 +123,44 @@ def test_a_wrong_answer_is_told_it_is_wrong_before_precision(text):
     assert v.message.startswith("wrong") and "significant figures (" not in v.message
     assert "13" in v.message and text in v.message
     assert "wants" not in v.message
+
+
+# -- the canonical published value ------------------------------------------------------------
+
+def test_huber_accepts_the_published_constants_roundings():
+    """The root is 1.3449975 (it rounds to 1.34); the constant is published as 1.345, which rounds
+    to 1.35. Both roundings are right on the three-figure constants row, 1.346 is not."""
+    from scipy.integrate import quad
+    from scipy.optimize import brentq
+    from scipy.stats import norm
+
+    def eff(k):
+        e2 = quad(lambda z: min(abs(z), k) ** 2 * norm.pdf(z), -40, 40, points=[-k, k])[0]
+        return (norm.cdf(k) - norm.cdf(-k)) ** 2 / e2
+    root = brentq(lambda k: eff(k) - 0.95, 1.0, 2.0, xtol=1e-13)
+    assert round(root, 2) == 1.34 and abs(root - 1.345) < 5e-4       # why the rule is needed
+    item = BY_ID["const-1345"].item()
+    assert item.solution.value == pytest.approx(root, abs=1e-9)
+    for text, right in (("1.35", True), ("1.34", True), ("1.345", True), ("1.3450", True),
+                        ("1.346", False), ("1.36", False), ("1.3", False)):
+        verdict = judge(read_answer(text, "sigma"), item.solution.value, item.rule)
+        assert verdict.correct is right, text
+    # without the canonical value 1.35 is wrong: the rule is what admits it
+    bare = Rule(min_sig=3)
+    assert not judge(read_answer("1.35", "sigma"), item.solution.value, bare).correct
+
+
+def test_the_canonical_value_applies_only_at_its_own_parameters():
+    """At 90 % efficiency 1.345 is no answer, and no canonical value rides along."""
+    item = BY_ID["huber-delta"].item({"eff": 0.90})
+    assert item.rule.canonical == ()
+    assert not judge(read_answer("1.345", "sigma"), item.solution.value, item.rule).correct
+
+
+def test_a_canonical_value_that_is_not_the_computation_is_refused():
+    """Fail closed: a published value that differs from the computed value beyond its own digits
+    is a bug (a typo, a stale constant), not a second right answer."""
+    with pytest.raises(ValueError, match="canonical"):
+        judge(read_answer("1.35"), 1.3449975, Rule(min_sig=3, canonical=("1.347",)))
+    with pytest.raises(ValueError, match="canonical"):
+        judge(read_answer("1.35"), 1.3449975, Rule(min_sig=3, canonical=("1.35",)))

@@ -35,7 +35,7 @@ def test_wrong_is_neither_and_the_arithmetic_is_shown():
     s, text = run(["flops-1515"], ["4e9"], [1.0])
     (r,) = s.results
     assert not r.correct and not r.known
-    assert "3×10^9" in text and "n³ = 1,515³" in text
+    assert "1×10^10" in text and "4 × 1,515³" in text
     assert "Errata" in text                       # the row links to the errata page
 
 

@@ -110,7 +110,7 @@ def test_ctrl_c_saves_the_partial_summary(tmp_path):
     wait_until_reading_stdin(child)
     child.sendintr()                                     # Ctrl-C from the terminal
     child.expect("Session ended early")
-    child.expect(r"flops-1515\s+3.48×10\^9 flops\s+4e9\s+no")
+    child.expect(r"flops-1515\s+1.39×10\^10 flops\s+4e9\s+no")
     child.expect(pexpect.EOF)
     child.close()
     assert child.exitstatus == 0
