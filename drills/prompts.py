@@ -25,6 +25,18 @@ def _n(qid: str, k: int = 3) -> str:
     return q.show(q.item().solution.value)
 
 
+def _structured_prediction(n_r: int = 15, n_l: int = 1500, hz: float = 200.0) -> str:
+    """Chapter 1's count of an EKF-SLAM prediction with static landmarks, for a checklist line.
+
+    F is the identity outside the n_r x n_r robot block, so only F_r P_rr F_rᵀ
+    (two products, 4 n_r³ flops) and the robot-landmark rows F_r P_rl
+    (2 n_r² n_l) change.
+    """
+    flops = 4 * n_r ** 3 + 2 * n_r ** 2 * n_l
+    return (f"4·{n_r}³ + 2·{n_r}²·{n_l:,} = {flops:,} flops, {hz * flops / 1e9:.2f} Gflop/s "
+            f"at {hz:g} Hz")
+
+
 @dataclass(frozen=True)
 class Prompt:
     id: str
@@ -49,11 +61,16 @@ def _diagnosis():
             "Said NIS needs no ground truth, so it runs on the logs of a robot in the field.",
             "Named all three cause families: process noise Q too small, correlated measurements "
             "treated as independent, linearisation error.",
-            "Gave the discriminating signal of each: trace(P) shrinking while the error grows; a "
-            "lag-1 innovation autocorrelation far from zero that worsens with sensor rate; "
-            "trouble only where curvature is high, checked against a Monte Carlo push-through.",
-            "Committed to a first action with a reason (the whiteness check first: cheap, needs "
-            "only the innovations, and overlapping scan matches are the usual culprit).",
+            "Gave the discriminating signal of each: a Q too small pushes mean NIS above m "
+            "(trace(P) shrinking while the error grows); correlated measurements pull it below m, "
+            "worse as the sensor rate rises; linearisation trouble only where curvature is high, "
+            "checked against a Monte Carlo push-through. Said the lag-1 autocorrelation cannot "
+            "separate the first two: a starved Q colours the innovations too.",
+            f"Committed to a first action with a reason: NIS = {_n('nis-20x')} is far above m, "
+            "where correlated measurements would read below it, so Q (or an R that claims far "
+            "too little) comes first; the whiteness check on the same logs should recover as Q "
+            "is fixed, and if NIS returns to m while the innovations stay coloured, the "
+            "correlated stream is next.",
             f"Closed the loop: the NIS acceptance band (m = 2, N = 50: "
             f"[{BY_ID['nis-window-sd'].item().solution.parts['band_lo']:.2f}, "
             f"{BY_ID['nis-window-sd'].item().solution.parts['band_hi']:.2f}]) goes into CI on a "
@@ -88,12 +105,16 @@ PROMPTS_SPEC = {
           "Your team wants to replace an EKF with a factor graph. Argue for or against the "
           "rewrite with numbers, and say what could go wrong. Three minutes.",
           lambda: (
-              f"Priced the dense filter at scale: n = 1,515 → P is {_n('bytes-slam')} and one "
-              f"propagation ≈ {_n('flops-1515')} (n³ convention), hopeless at 200 Hz.",
+              f"Priced the filter on the right operations: n = 1,515 → P is {_n('bytes-slam')}; "
+              f"with static landmarks prediction is structured ({_structured_prediction()}), "
+              "not the bottleneck; every update touches all of P (O(n²) per measurement) and "
+              "streams it through the cache.",
               f"Explained the sparse alternative: information form, landmarks eliminated by a "
               f"Schur complement ({_n('schur')} cheaper factorisation on the example window).",
               "Named incremental solving (iSAM2: cost follows what a new factor disturbs) and "
-              "relinearisation, which removes the bias an EKF freezes in.",
+              "relinearisation, which re-evaluates the Jacobians at the current estimate where an "
+              "EKF keeps the stale point it first linearised at; and said it does not remove the "
+              "second-order bias E[f(x)] − f(E[x]), which belongs to the nonlinearity.",
               "Said the marginalisation prior is the prior term of the MAP cost, and must never "
               "carry a robust kernel.",
               "Named the new failure modes: elimination ordering, gauge freedom (four "

@@ -212,7 +212,8 @@ def test_the_decision_tree_table_is_the_models(ch5):
 def test_the_claims_carry_the_numbers_that_decide_them(ch5):
     claims = {k: e for k, e in ch5.items() if e.get("claim") or e["status"] == "holds"}
     for key in ("a_one_in_seven", "d_gain_exact", "we6_worth_is_four", "we8_sampling_dominated",
-                "we5_flip", "A_margin_useless", "D_gate_admits", "dbg1_sign_separates"):
+                "we5_flip", "A_margin_useless", "D_gate_admits", "dbg1_sign_separates",
+                "tree_refit_beats_huber", "tree_refit_beats_start"):
         assert key in claims and claims[key]["status"] == "holds", key
 
 
