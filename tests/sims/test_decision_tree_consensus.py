@@ -38,6 +38,9 @@ def trials():
             "mad_ls": il.irls(H, z, "huber", 1.345).theta,
             "mad_lmeds": il.irls(H, z, "huber", 1.345, theta0=start).theta,
             "robust": dt.fit_line("robust", x, z, dt.BENCH_SIGMA).theta,
+            # the other leaf the docstring names: a redescending kernel, scale fixed, from LMedS
+            "cauchy": il.irls(H / dt.BENCH_SIGMA, z / dt.BENCH_SIGMA, "cauchy", 2.3849,
+                              theta0=start, scale=1.0).theta,
             "consensus": dt.fit_line("consensus", x, z, dt.BENCH_SIGMA),
         })
     return out
@@ -87,6 +90,38 @@ def test_the_consensus_leaf_beats_huber_and_its_own_start():
         d = [err(t[other]) - err(t["consensus"].theta) for t in trials()]
         m, se = mean_se(d)
         assert m > 3 * se, (other, m, se)
+
+
+def test_a_redescending_kernel_from_the_consensus_start_sits_between():
+    """Cauchy (c = 2.3849, scale fixed, from LMedS; measured 0.34 +- 0.02) keeps much of what the
+    consensus found -- better than Huber -- and the refit is better still (3 paired SE each)."""
+    for worse, better in (("robust", "cauchy"), ("cauchy", "consensus")):
+        d = [err(t[worse]) - err(getattr(t[better], "theta", t[better])) for t in trials()]
+        m, se = mean_se(d)
+        assert m > 3 * se, (worse, better, m, se)
+
+
+def test_the_docstrings_numbers_are_the_benchmarks():
+    """The model's docstring table, to the digits it prints (half a unit in the last one)."""
+    b = dt.benchmark(TRIALS, FRACTION)
+    for got, printed in ((b.start_err, "0.275"), (b.start_se, "0.015"), (b.huber_err, "1.39"),
+                         (b.huber_se, "0.10"), (b.refit_err, "0.171"), (b.refit_se, "0.010")):
+        half = 0.5 * 10.0 ** -len(printed.split(".")[1])
+        assert abs(got - float(printed)) <= half, (got, printed)
+    cauchy = mean_se([err(t["cauchy"]) for t in trials()])
+    assert abs(cauchy[0] - 0.34) <= 0.005 and abs(cauchy[1] - 0.02) <= 0.005
+
+
+def test_hubers_error_grows_through_the_threshold_and_the_refits_does_not():
+    """The docstring's 0.19, 0.33, 0.58, 1.39 at 10-40 % against the refit's 0.14-0.17: Huber's
+    one minimum drifts with the contaminated fraction (each step up by more than 3 SE), while
+    the consensus refit stays below 0.2."""
+    runs = [dt.benchmark(TRIALS, f) for f in (0.1, 0.2, 0.3, 0.4)]
+    for printed, b in zip(("0.19", "0.33", "0.58", "1.39"), runs, strict=True):
+        assert abs(b.huber_err - float(printed)) <= 0.005, (b.fraction, b.huber_err)
+        assert 0.135 <= b.refit_err < 0.175
+    for lo, hi in zip(runs[:-1], runs[1:], strict=True):
+        assert hi.huber_err - lo.huber_err > 3 * np.hypot(hi.huber_se, lo.huber_se)
 
 
 def test_the_consensus_leaf_keeps_the_right_points():
