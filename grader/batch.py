@@ -341,8 +341,10 @@ def run_batch(opts: BatchOptions) -> int:
         from .gradebook import write_gradebook
         results = {sid: json.loads((opts.out / sid / "results.json").read_text())
                    for sid in rows if (opts.out / sid / "results.json").exists()}
-        n = write_gradebook(opts.gradebook, opts.lab, results, course_id=opts.course_id)
-        print(f"gradebook: {n} submissions written to {opts.gradebook}")
+        book = write_gradebook(opts.gradebook, opts.lab, results, course_id=opts.course_id)
+        print(f"gradebook: {book.written} submissions written to {opts.gradebook}")
+        for line in book.lines():
+            print(line)
     return 0
 
 

@@ -181,8 +181,9 @@ def run_course(opts: BatchOptions, course: Path, assignment: str | None = None) 
     graded = {sid: _step(cd, cd.autograded_directory, sid, aid) for sid in subs}
     results = {sid: json.loads((g / "results.json").read_text())
                for sid, g in graded.items() if (g / "results.json").is_file()}
-    n = write_gradebook(cd.db_url, opts.lab, results, course_id=cd.course_id, assignment=aid,
-                        timestamps={sid: subs[sid].timestamp for sid in results})
+    book = write_gradebook(cd.db_url, opts.lab, results, course_id=cd.course_id,
+                           assignment=aid,
+                           timestamps={sid: subs[sid].timestamp for sid in results})
     for sid in results:
         html_page = _step(cd, cd.feedback_directory, sid, aid) / f"{notebook_name(opts.lab)}.html"
         if sid in todo or not html_page.is_file():
@@ -191,6 +192,8 @@ def run_course(opts: BatchOptions, course: Path, assignment: str | None = None) 
              for s in ("graded", "skipped", "grader-error")}
     print(f"{aid}: {count['graded']} graded, {count['skipped']} skipped, "
           f"{count['grader-error']} grader errors in {time.monotonic() - t0:.1f} s; "
-          f"{n} submissions in {cd.db_url}; feedback in "
+          f"{book.written} submissions in {cd.db_url}; feedback in "
           f"{_step(cd, cd.feedback_directory, '*', aid)}")
+    for line in book.lines():                      # the gradebook's migration, if any
+        print(line)
     return 0

@@ -325,9 +325,10 @@ def write_reports(job: Job, result: GradeResult, session: Session, run: SuiteRun
                                                                       result.results))
     tally = (f"calls: {session.calls}, restarts: {session.restarts}, budget used: "
              f"{session.used:.2f} s, inverse-spy count: {session.inv_calls}")
+    line = next((t for t in result.tests if report.line_id(t) == report.RULES_ID), None)
     (job.out_dir / "grader.log").write_text(report.grader_log(
         session.events, run.outcomes, rules.review, run.errors, tally,
-        session.output.text(("hidden",), job.limits.log_output_bytes)))
+        session.output.text(("hidden",), job.limits.log_output_bytes), rules=line))
 
 
 def _summary(job: Job, session: Session, got: Received, errors: tuple[str, ...]) -> str:

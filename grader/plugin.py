@@ -13,6 +13,7 @@ collected against what reported, so a run that lost tests fails closed.
 
 from __future__ import annotations
 
+import re
 import time
 from collections.abc import Callable, Generator
 from dataclasses import dataclass, field
@@ -25,12 +26,21 @@ import pytest
 
 from course.labs import VISIBILITIES
 
-from .failures import StudentFailure
+from .failures import BudgetExhausted, StudentFailure, StudentImportFailed, StudentTimeout
 from .harness import Credit, FnRef, Mismatch, rng_for
 from .session import Session
 from .student import Student
 
-__all__ = ["GradeSpec", "GradeSpecError", "Outcome", "GraderPlugin"]
+__all__ = ["GradeSpec", "GradeSpecError", "Outcome", "GraderPlugin", "HIDDEN", "PUBLIC",
+           "stable_id"]
+
+#: how the session logs a call that ran out of time, and an import that did
+TIMED_OUT_EVENT, SLOW_IMPORT = "(): timed out after ", "took too long"
+#: the namespaces of a results line's stable id (see :func:`stable_id`)
+HIDDEN, PUBLIC = "hidden/", "public/"
+#: an explicit ``id=`` of a hidden test: short, readable, no spaces, no ``::`` (which a
+#: node id has), so it can never equal a test's derived id
+EXPLICIT_ID = re.compile(r"[A-Za-z0-9][A-Za-z0-9_.\-]{0,79}")
 
 
 class GradeSpecError(ValueError):
@@ -39,18 +49,23 @@ class GradeSpecError(ValueError):
 
 @dataclass(frozen=True)
 class GradeSpec:
-    """A hidden test's ``@pytest.mark.grade(points=..., fail=..., timeout=..., visibility=...)``.
+    """A hidden test's ``@pytest.mark.grade(points=..., fail=..., timeout=..., visibility=...,
+    id=...)``.
 
     ``points`` it is worth (> 0); ``fail`` the one sentence a student sees
     when it fails; ``timeout`` its deadline in seconds (``None``: the
     default, :attr:`grader.limits.Limits.test_seconds`); ``visibility`` a
-    Gradescope visibility overriding the lab's for this test.
+    Gradescope visibility overriding the lab's for this test; ``id`` a name
+    that stays the test's own in results.json, grader.log and the gradebook
+    when its function or file is renamed (``None``: the id is derived from
+    the node id, see :func:`stable_id`).
     """
 
     points: float
     fail: str
     timeout: float | None = None
     visibility: str | None = None
+    id: str | None = None
 
     @classmethod
     def of(cls, item: pytest.Item) -> GradeSpec:
@@ -77,7 +92,29 @@ class GradeSpec:
             raise GradeSpecError(f"{item.nodeid}: timeout must be positive seconds")
         if spec.visibility is not None and spec.visibility not in VISIBILITIES:
             raise GradeSpecError(f"{item.nodeid}: visibility must be one of {VISIBILITIES}")
+        if spec.id is not None and not (isinstance(spec.id, str)
+                                        and EXPLICIT_ID.fullmatch(spec.id)):
+            raise GradeSpecError(f"{item.nodeid}: id must be 1-80 letters, digits, '_', '.' "
+                                 "or '-', starting with a letter or digit")
         return spec
+
+
+def stable_id(item: pytest.Item, hidden: bool, base: Path, explicit: str | None = None) -> str:
+    """The id of a results line, the same wherever the suite is installed and whatever
+    place the test has in the run: ``hidden/<file>::<test>`` (the file relative to the
+    hidden suite's folder ``base``), ``hidden/<explicit id>`` when the marker names one,
+    ``public/<file>::<test>`` (relative to the public checks' folder).  A test's position
+    never enters it, so adding or removing a test renames no other."""
+    prefix = HIDDEN if hidden else PUBLIC
+    if hidden and explicit is not None:
+        return prefix + explicit
+    path = Path(str(item.path))
+    try:
+        rel = path.relative_to(base).as_posix()
+    except ValueError:
+        rel = path.name
+    _, _, rest = item.nodeid.partition("::")
+    return f"{prefix}{rel}::{rest or item.name}"
 
 
 @dataclass
@@ -90,6 +127,8 @@ class Outcome:
     points: float
     timeout: float
     fail: str = ""
+    id: str = ""                  # the stable id (stable_id); results.json, log, gradebook
+    timed_out: bool = False       # a call of this test ran out of time (or the budget did)
     score: float = 0.0
     status: str = "failed"
     output: str = ""
@@ -198,15 +237,23 @@ class GraderPlugin:
 
     def pytest_collection_modifyitems(self, session: pytest.Session, config: pytest.Config,
                                       items: list[pytest.Item]) -> None:
+        seen: dict[str, str] = {}
         for i, item in enumerate(items):
             if self.is_hidden(item.path):
                 spec = GradeSpec.of(item)
                 out = Outcome(item.nodeid, _title(item), True, float(spec.points),
                               float(spec.timeout or self.test_seconds), fail=spec.fail,
-                              visibility=spec.visibility or self.hidden_visibility, order=i)
+                              visibility=spec.visibility or self.hidden_visibility, order=i,
+                              id=stable_id(item, True, self.suite_dir.resolve(), spec.id))
             else:
                 out = Outcome(item.nodeid, _title(item), False, self.public_points,
-                              self.test_seconds, order=i)
+                              self.test_seconds, order=i,
+                              id=stable_id(item, False, Path(str(item.path)).parent))
+            if out.id in seen:
+                # two lines with one id would share a gradebook cell: fail closed
+                self.errors.append(f"collection failed: {item.nodeid}: the id {out.id!r} is "
+                                   f"also {seen[out.id]}'s")
+            seen[out.id] = item.nodeid
             self.outcomes[item.nodeid] = out
 
     def pytest_collection_finish(self, session: pytest.Session) -> None:
@@ -228,11 +275,16 @@ class GraderPlugin:
         # a hidden test would print where hidden inputs are known: its output is withheld
         self.session.phase = "hidden" if out.hidden or self.session.hidden else "public"
         self.session.deadline = time.monotonic() + out.timeout
+        seen = len(self.session.events)
         try:
             return (yield)
         finally:
             self.session.deadline = None
             self.session.phase = "between"
+            # a timeout caught inside a Credit part raises nothing here: the session's own
+            # log of the call is what tells (its wording, grader.session.Session.call)
+            if any(TIMED_OUT_EVENT in e for e in self.session.events[seen:]):
+                out.timed_out = True
 
     @pytest.hookimpl(wrapper=True)
     def pytest_runtest_makereport(self, item: pytest.Item,
@@ -251,6 +303,9 @@ class GraderPlugin:
         credit = getattr(item, "funcargs", {}).get("credit")
         credit = credit if isinstance(credit, Credit) else None
         exc = call.excinfo.value if call.excinfo is not None else None
+        if isinstance(exc, (StudentTimeout, BudgetExhausted)) or (
+                isinstance(exc, StudentImportFailed) and SLOW_IMPORT in str(exc)):
+            out.timed_out = True
         frac = credit.fraction() if credit is not None else None
         if rep.skipped:
             fraction = 0.0                                   # nothing ever defaults to a pass

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import json
 from collections.abc import Iterable
+from datetime import UTC, datetime
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -21,6 +22,10 @@ if TYPE_CHECKING:
 OUTPUT_LIMIT = 8_000           # characters of any one text field shown to a student
 SUMMARY_LIMIT = 20_000         # characters of the results' overall output
 LISTED = 20                    # findings listed per kind
+#: the stable id of the no-inverse rule's line (tests' ids: grader.plugin.stable_id)
+RULES_ID = "rule/no-inverse"
+#: the tag of a line one of whose calls ran out of time (scores.csv's note counts them)
+TIMED_OUT = "timed-out"
 
 
 def _clip(text: str, limit: int = OUTPUT_LIMIT) -> str:
@@ -90,13 +95,19 @@ def rules_line(rep: NoInvReport, spy_calls: int, penalty: float, charge: bool) -
         "output_format": "text",
         "visibility": "visible",
         "tags": ["rule", "no-inv"] + (["review"] if review else []),
-        "extra_data": {"penalty": found, "review": review, "charged": failed},
+        "extra_data": {"id": RULES_ID, "penalty": found, "review": review, "charged": failed},
     }
 
 
 def build_results(lab: str, outcomes: Iterable[Outcome], rules: dict[str, Any] | None,
                   summary: str, execution_time: float) -> dict[str, Any]:
-    """The results.json dict: public checks (1.x), hidden tests (2.x), the rules line (3.1)."""
+    """The results.json dict: public checks (1.x), hidden tests (2.x), the rules line (3.1).
+
+    ``number`` is only the line's place, for Gradescope's display; what names a line
+    everywhere else (the gradebook's cell, grader.log) is ``extra_data["id"]``, the
+    test's stable id (:func:`grader.plugin.stable_id`), which no other test's being added
+    or removed can change.  ``extra_data["graded_at"]`` (UTC, ISO 8601) tells a gradebook
+    which results are the newest, so it knows the suite's current lines."""
     outcomes = list(outcomes)
     tests = []
     public = sorted((o for o in outcomes if not o.hidden), key=lambda o: o.order)
@@ -112,7 +123,9 @@ def build_results(lab: str, outcomes: Iterable[Outcome], rules: dict[str, Any] |
                 "output": _clip(o.output),
                 "output_format": "text",
                 "visibility": o.visibility,
-                "tags": ["public" if group == 1 else "hidden"],
+                "tags": ["public" if group == 1 else "hidden"]
+                        + ([TIMED_OUT] if o.timed_out else []),
+                "extra_data": {"id": o.id or o.nodeid},
             })
     if rules is not None:
         tests.append(dict(rules, number="3.1"))
@@ -128,7 +141,7 @@ def build_results(lab: str, outcomes: Iterable[Outcome], rules: dict[str, Any] |
         "visibility": "visible",
         "stdout_visibility": "hidden",
         "tests": tests,
-        "extra_data": {"lab": lab},
+        "extra_data": {"lab": lab, "graded_at": datetime.now(UTC).isoformat()},
     }
 
 
@@ -164,14 +177,42 @@ def feedback_markdown(lab: str, results: dict[str, Any]) -> str:
     return "\n".join(lines).rstrip() + "\n"
 
 
+def line_id(test: dict[str, Any]) -> str:
+    """A results.json line's stable id (results written before ids existed: ``test-<number>``,
+    the name their gradebook cells had)."""
+    extra = test.get("extra_data")
+    if isinstance(extra, dict) and isinstance(extra.get("id"), str) and extra["id"]:
+        return extra["id"]
+    return f"test-{test.get('number')}"
+
+
+def _one_line(text: str) -> str:
+    """``text`` on one log line: a newline in it can never start a line of its own."""
+    return text.replace("\\", "\\\\").replace("\r", "\\r").replace("\n", "\\n")
+
+
 def grader_log(events: Iterable[str], outcomes: Iterable[Outcome], review: Iterable[object],
-               grader_errors: Iterable[str], tally: str, hidden_output: str) -> str:
-    """Instructor-only detail: events, per-test times, review flags, errors, hidden output."""
+               grader_errors: Iterable[str], tally: str, hidden_output: str,
+               rules: dict[str, Any] | None = None) -> str:
+    """Instructor-only detail: events, per-test times and stable ids (the ids of results.json
+    and of the gradebook's cells), the reason of each failed test, the inverse penalty's
+    findings and the review flags (from the rules line ``rules``), errors, hidden output."""
     lines = ["# grader log (instructor only)"]
     lines += [f"event: {e}" for e in events]
     for o in sorted(outcomes, key=lambda o: o.order):
-        lines.append(f"{o.seconds:6.3f} s  {o.status:6s} {o.score:g}/{o.points:g}  {o.nodeid}"
-                     + (f"  [{o.instructor}]" if o.instructor else ""))
+        text = (f"{o.seconds:6.3f} s  {o.status:6s} {o.score:g}/{o.points:g}  "
+                f"{o.id or o.nodeid}")
+        if o.status != "passed" and o.output:
+            text += f"  reason: {_one_line(o.output)}"
+        if o.timed_out:
+            text += "  (timed out)"
+        lines.append(text + (f"  [{_one_line(o.instructor)}]" if o.instructor else ""))
+    extra = (rules or {}).get("extra_data", {})
+    if extra.get("penalty"):
+        charged = (f"charged {-float(rules['score']):g} points" if extra.get("charged")
+                   else "not charged (nothing to take it from)")
+        lines.append(f"inverse penalty: {charged}")
+        lines += [f"penalty: {_one_line(str(f))}" for f in extra["penalty"]]
     lines += [f"review: {f}" for f in review]
     lines += [f"grader error: {e}" for e in grader_errors]
     lines.append(tally)

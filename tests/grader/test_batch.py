@@ -73,7 +73,10 @@ def test_gradebook_reads_back_with_nbgrader(batch_run):
         assert scores["alice"][0] == pytest.approx(alice["score"])
         assert scores["bob"][0] == 0.0
         t = alice["tests"][5]
-        g = gb.find_grade(f"test-{t['number']}", "nis_lab_autograder", "nis_lab", "alice")
+        # the cell is the line's stable id, never its place
+        assert t["extra_data"]["id"] == "public/test_nis_lab_checks.py::" \
+            "test_wilson_hilferty_band"
+        g = gb.find_grade(t["extra_data"]["id"], "nis_lab_autograder", "nis_lab", "alice")
         assert g.auto_score == pytest.approx(t["score"]) and g.needs_manual_grade is False
         assert g.max_score == pytest.approx(t["max_score"])
         assert assignment.name == "nis_lab"

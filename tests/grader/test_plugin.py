@@ -92,3 +92,39 @@ def test_spec_of_a_valid_marker():
     with pytest.raises(GradeSpecError):
         GradeSpec.of(type("Item", (), {"nodeid": "x", "get_closest_marker":
                                        staticmethod(lambda name: None)})())
+
+
+def test_ids_come_from_the_test_not_its_place(tmp_path):
+    """A line's id is its file and function (or the marker's id=), so a test added before
+    it leaves it as it was."""
+    (tmp_path / "a").mkdir()
+    (tmp_path / "b").mkdir()
+    first = {o.nodeid.rpartition("::")[2]: o.id for o in _run(tmp_path / "a", GOOD).outcomes}
+    added = GOOD.replace("@pytest.mark.grade(points=2", '''@pytest.mark.grade(points=1, fail="new",
+                   id="the-new-one")
+def test_zero():
+    """a test added in front"""
+
+
+@pytest.mark.grade(points=2''', 1)
+    second = {o.nodeid.rpartition("::")[2]: o for o in _run(tmp_path / "b", added).outcomes}
+    assert first == {"test_first": "hidden/test_toy.py::test_first",
+                     "test_second": "hidden/test_toy.py::test_second"}
+    assert {k: o.id for k, o in second.items()} == dict(first, test_zero="hidden/the-new-one")
+    assert second["test_zero"].order < second["test_first"].order
+
+
+@pytest.mark.parametrize("bad", ["", "has space", "a::b", "x" * 81, "-lead", 3])
+def test_a_malformed_id_is_a_collection_error(tmp_path, bad):
+    source = GOOD.replace('fail="the first check failed"',
+                          f'fail="the first check failed", id={bad!r}')
+    run = _run(tmp_path, source)
+    assert any("collection failed" in e and "id must be" in e for e in run.errors), run.errors
+
+
+def test_two_tests_with_one_id_fail_closed(tmp_path):
+    source = GOOD.replace('fail="the first check failed"', 'fail="f", id="same"').replace(
+        'fail="the second check failed"', 'fail="s", id="same"')
+    run = _run(tmp_path, source)
+    assert any("'hidden/same' is also" in e for e in run.errors), run.errors
+    assert all(o.score == 0.0 for o in fail_closed(run).outcomes)
