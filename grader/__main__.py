@@ -100,6 +100,11 @@ def main(argv: list[str] | None = None) -> int:
     except GraderError as exc:
         print(f"grader: {exc}", file=sys.stderr)
         return 2
+    except KeyboardInterrupt:
+        # outside a batch's grading loop (which finishes with what is done by itself):
+        # while reading the submissions or writing the gradebook; no traceback
+        print("grader: interrupted", file=sys.stderr)
+        return 130
     return 2
 
 

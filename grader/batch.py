@@ -17,7 +17,10 @@ import csv
 import importlib
 import json
 import multiprocessing as mp
+import shutil
+import signal
 import sys
+import threading
 import time
 import traceback
 from collections.abc import Mapping
@@ -70,7 +73,7 @@ class Row:
     student_id: str
     score: float
     max_score: float
-    status: str                         # graded | skipped | grader-error
+    status: str                         # graded | skipped | grader-error | interrupted
     seconds: float
     note: str = ""
 
@@ -92,6 +95,8 @@ def list_submissions(folder: Path) -> dict[str, Path]:
 
 _JOB: dict[str, Zygote] = {}            # this job process's zygote, if it has one
 READY = "ready"                          # a job process's word that it has warmed up
+#: a batch stopped by Ctrl-C exits as a shell reports a command SIGINT ended (128 + 2)
+EXIT_INTERRUPTED = 130
 MAX_FAILED_STARTS = 3                    # job processes that may die warming up, per batch
 
 
@@ -179,8 +184,16 @@ def _fail_closed_results(out: Path, seconds: float, why: str) -> None:
         log.write(f"batch: {why}\n")
 
 
+def _not_here(signum: int, frame: Any) -> None:
+    """A job's SIGINT handler: a Ctrl-C is the batch's to act on (grade_all), never a
+    job's, which would turn the submission it is grading into a fail-closed zero."""
+
+
 def _job_main(conn: Connection, opts: BatchOptions) -> None:
     """One job process: warm up once, say so, then grade what arrives until told to stop."""
+    # a handler, not SIG_IGN: an ignored signal stays ignored across exec, and the
+    # sandboxes this job starts should get SIGINT at its default
+    signal.signal(signal.SIGINT, _not_here)
     _warm(opts.lab, opts.limits, opts.zygote)
     conn.send(READY)
     while True:
@@ -235,11 +248,45 @@ def grade_all(todo: Mapping[str, Path], opts: BatchOptions,
     from when it got it, after its warm-up) is killed with the sandboxes it
     started and replaced, and so is a job that dies; the submission gets a zero
     with the reason, and the batch goes on.
+
+    A Ctrl-C (SIGINT, to this process or to its whole process group, as a
+    terminal sends it) stops the batch at once: the jobs are stopped with their
+    sandboxes, a report a job had already sent is kept, and every submission not
+    graded gets an ``interrupted`` row (no score: a zero would be skipped as graded
+    next time).  A results folder this batch had created for an unfinished
+    submission is removed, so a half-written report is never taken for a grade;
+    one that was there before (a ``--force`` regrade) is left as it was.
     """
     rows: dict[str, Row] = {}
     pending = list(todo.items())
     ctx = mp.get_context("fork")
+    stop = threading.Event()
+    previous = _catch_sigint(stop)
+    try:
+        return _grade_all(pending, opts, progress, ctx, stop, rows)
+    finally:
+        if previous is not None:
+            signal.signal(signal.SIGINT, previous)
+
+
+def _catch_sigint(stop: threading.Event) -> Any:
+    """Make SIGINT set ``stop`` (the loop below looks at it each second) instead of
+    raising wherever it lands, e.g. between a job's report and its row; the previous
+    handler, or ``None`` when there is nothing to change (not the main thread, or
+    SIGINT ignored, as in a background job, which stays so)."""
+    if threading.current_thread() is not threading.main_thread():
+        return None
+    previous = signal.getsignal(signal.SIGINT)
+    if previous is signal.SIG_IGN:
+        return None
+    signal.signal(signal.SIGINT, lambda signum, frame: stop.set())
+    return previous
+
+
+def _grade_all(pending: list[tuple[str, Path]], opts: BatchOptions, progress: Progress | None,
+               ctx: Any, stop: threading.Event, rows: dict[str, Row]) -> dict[str, Row]:
     jobs = [_Job(ctx, opts) for _ in range(min(max(1, int(opts.jobs)), len(pending)))]
+    created: dict[str, bool] = {}           # student id -> its results folder is this batch's
 
     def record(row: Row) -> None:
         rows[row.student_id] = row
@@ -259,10 +306,11 @@ def grade_all(todo: Mapping[str, Path], opts: BatchOptions,
 
     failed_starts = 0
     try:
-        while pending or any(j.task for j in jobs):
+        while (pending or any(j.task for j in jobs)) and not stop.is_set():
             for job in jobs:
                 if job.ready and job.task is None and pending:
                     sid, path = pending.pop(0)
+                    created[sid] = not (opts.out / sid).exists()
                     job.give(sid, path, opts.out / sid)
             listening = {j.conn: i for i, j in enumerate(jobs) if j.task is not None or
                          not j.ready}
@@ -300,10 +348,41 @@ def grade_all(todo: Mapping[str, Path], opts: BatchOptions,
                 pending.clear()
                 if not any(j.task for j in jobs):
                     break
+        if stop.is_set():
+            _interrupted(jobs, pending, opts, created, record)
     finally:
         for job in jobs:
             job.stop(kill=job.task is not None)
     return rows
+
+
+INTERRUPTED = "the batch was interrupted (Ctrl-C) before this submission was graded"
+
+
+def _interrupted(jobs: list[_Job], pending: list[tuple[str, Path]], opts: BatchOptions,
+                 created: Mapping[str, bool], record: Any) -> None:
+    """After a Ctrl-C: keep the reports jobs already sent, stop the others with their
+    sandboxes, and give every submission not graded its ``interrupted`` row."""
+    for job in jobs:
+        if job.task is None:
+            continue
+        sid, since = job.task
+        try:
+            row = job.conn.recv() if job.conn.poll(0) else None
+        except (EOFError, OSError):
+            row = None
+        if isinstance(row, Row):
+            job.task = None
+            record(row)
+            continue
+        job.stop(kill=True)
+        job.task = None
+        if created.get(sid):                # half-written by this batch: never a grade
+            shutil.rmtree(opts.out / sid, ignore_errors=True)
+        record(Row(sid, 0.0, 0.0, "interrupted", time.monotonic() - since, INTERRUPTED))
+    for sid, _ in pending:
+        record(Row(sid, 0.0, 0.0, "interrupted", 0.0, INTERRUPTED))
+    pending.clear()
 
 
 def run_batch(opts: BatchOptions) -> int:
@@ -331,10 +410,13 @@ def run_batch(opts: BatchOptions) -> int:
     progress.close()
     _write_csv(opts.out / "scores.csv", rows)
     count = {s: sum(r.status == s for r in rows.values())
-             for s in ("graded", "skipped", "grader-error")}
+             for s in ("graded", "skipped", "grader-error", "interrupted")}
     print(f"{opts.lab}: {count['graded']} graded, {count['skipped']} skipped, "
           f"{count['grader-error']} grader errors in {time.monotonic() - t0:.1f} s "
           f"-> {opts.out / 'scores.csv'}")
+    if count["interrupted"]:
+        print(f"interrupted: {count['interrupted']} submission(s) not graded (status "
+              "'interrupted' in scores.csv); the same command grades them")
     for line in roster.summary():                  # every renamed and every skipped entry
         print(line)
     if opts.gradebook:
@@ -345,7 +427,7 @@ def run_batch(opts: BatchOptions) -> int:
         print(f"gradebook: {book.written} submissions written to {opts.gradebook}")
         for line in book.lines():
             print(line)
-    return 0
+    return EXIT_INTERRUPTED if count["interrupted"] else 0
 
 
 def _write_csv(path: Path, rows: Mapping[str, Row]) -> None:

@@ -105,3 +105,62 @@ def test_selftest_passes(sandbox):
     assert "grader healthy" in r.stdout
     for lab in ("nis_lab", "wls_lab", "irls_lab"):
         assert f"{lab}: solution" in r.stdout
+
+
+SLOW_IMPORT = "import time\ntime.sleep(6)\n"        # within the start limit, but slow
+
+
+def test_ctrl_c_finishes_with_what_is_done(tmp_path):
+    """A real SIGINT to the batch's whole process group, as a terminal's Ctrl-C sends it,
+    once the first student is graded: no traceback, scores.csv and the gradebook hold what
+    was graded, the rest are listed as interrupted (no zero that a rerun would skip), no
+    sandbox is left, and the same command then grades the rest."""
+    import os
+    import signal
+    import time
+
+    from helpers import need_sandbox, wait_no_sandbox_processes
+    need_sandbox()
+    subs = tmp_path / "submissions"
+    make_submission(subs / "alice", base="ref")
+    make_submission(subs / "slow1", base="ref", appended="\n" + SLOW_IMPORT)
+    make_submission(subs / "slow2", base="ref", appended="\n" + SLOW_IMPORT)
+    out, db = tmp_path / "out", f"sqlite:///{tmp_path / 'gradebook.db'}"
+    cmd = [sys.executable, "-m", "grader", "batch", "--lab", "nis_lab", str(subs), "--out",
+           str(out), "--jobs", "1", "--gradebook", db]
+    # SIGINT at its default in the child whatever this process inherited (a background
+    # job's SIGINT is ignored, and Python then installs no handler of its own)
+    p = subprocess.Popen(cmd, cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                         text=True, start_new_session=True,
+                         preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
+    try:
+        end = time.monotonic() + 300
+        while not (out / "alice" / "results.json").exists():
+            assert p.poll() is None and time.monotonic() < end, p.communicate()
+            time.sleep(0.1)
+        time.sleep(1.0)                                   # slow1 is in its sandbox by now
+        os.killpg(p.pid, signal.SIGINT)
+        stdout, stderr = p.communicate(timeout=60)
+    finally:
+        if p.poll() is None:
+            os.killpg(p.pid, signal.SIGKILL)
+    assert p.returncode == 130, stdout + stderr
+    assert "Traceback" not in stderr and "KeyboardInterrupt" not in stderr, stderr
+    assert "2 submission(s) not graded" in stdout
+    rows = {row["student_id"]: row for row in csv.DictReader(open(out / "scores.csv"))}
+    assert rows["alice"]["status"] == "graded"
+    assert float(rows["alice"]["score"]) == float(rows["alice"]["max_score"]) > 0
+    for sid in ("slow1", "slow2"):
+        assert rows[sid]["status"] == "interrupted" and "Ctrl-C" in rows[sid]["note"]
+        assert not (out / sid / "results.json").exists()
+    assert wait_no_sandbox_processes() == []
+    from nbgrader.api import Gradebook
+    with Gradebook(db) as gb:
+        assert {s.student.id for s in gb.assignment_submissions("nis_lab")} == {"alice"}
+    r = _cli(*cmd[3:], "--no-progress")                  # the same command, again
+    assert r.returncode == 0, r.stdout + r.stderr
+    assert "2 graded, 1 skipped" in r.stdout
+    rows = {row["student_id"]: row for row in csv.DictReader(open(out / "scores.csv"))}
+    assert {sid: row["status"] for sid, row in rows.items()} == \
+        {"alice": "skipped", "slow1": "graded", "slow2": "graded"}
+    assert float(rows["slow1"]["score"]) == float(rows["alice"]["max_score"])
