@@ -54,6 +54,9 @@ def parser() -> argparse.ArgumentParser:
     b.add_argument("--jobs", type=int, default=2)
     b.add_argument("--gradebook", default=None, help="nbgrader database, e.g. sqlite:///gradebook.db")
     b.add_argument("--course-id", default="default_course")
+    b.add_argument("--timestamps", type=Path, default=None, metavar="CSV",
+                   help="hand-in times for the gradebook: a CSV with columns student_id, "
+                        "timestamp (default: each zip's or folder's modification time)")
     b.add_argument("--force", action="store_true", help="re-grade students already graded")
     b.add_argument("--no-progress", action="store_true")
     b.add_argument("--no-zygote", action="store_true",
@@ -82,6 +85,9 @@ def main(argv: list[str] | None = None) -> int:
         if args.cmd == "batch":
             from .batch import BatchOptions, run_batch
             if args.nbgrader_course is not None:
+                if args.timestamps is not None:
+                    parser().error("--timestamps is for --gradebook; a course's hand-in "
+                                   "times are its timestamp.txt files")
                 if args.submissions is not None or args.out is not None:
                     parser().error("--nbgrader-course reads and writes the course's own "
                                    "folders: give no submissions folder and no --out")

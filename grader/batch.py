@@ -17,6 +17,7 @@ import csv
 import importlib
 import json
 import multiprocessing as mp
+import os
 import shutil
 import signal
 import sys
@@ -25,6 +26,7 @@ import time
 import traceback
 from collections.abc import Mapping
 from dataclasses import dataclass, field, fields
+from datetime import UTC, datetime
 from multiprocessing.connection import Connection, wait
 from pathlib import Path
 from typing import Any, TextIO
@@ -56,6 +58,7 @@ class BatchOptions:
     unsafe_no_sandbox: bool = False
     hidden_visibility: str | None = None
     limits: Limits = field(default_factory=Limits)
+    timestamps: Path | None = None      # a CSV of hand-in times (read_timestamps)
 
     @classmethod
     def from_args(cls, args: argparse.Namespace) -> BatchOptions:
@@ -63,7 +66,8 @@ class BatchOptions:
                    gradebook=args.gradebook, course_id=args.course_id, force=args.force,
                    progress=not args.no_progress, zygote=not args.no_zygote,
                    unsafe_no_sandbox=args.unsafe_no_sandbox,
-                   hidden_visibility=args.hidden_visibility)
+                   hidden_visibility=args.hidden_visibility,
+                   timestamps=getattr(args, "timestamps", None))
 
 
 @dataclass(frozen=True)
@@ -127,7 +131,8 @@ def _grade_one(sid: str, path: str, out: str, opts: BatchOptions) -> Row:
                          zygote=None if opts.unsafe_no_sandbox else _job_zygote())
     try:
         res = grade(opts.lab, path, out, grade_opts)
-        return Row(sid, res.score, res.max_score, "graded", time.monotonic() - t0)
+        return Row(sid, res.score, res.max_score, "graded", time.monotonic() - t0,
+                   review_note(res.results))
     except GraderError as exc:
         note = str(exc)
     except Exception as exc:                       # never let one student stop the batch
@@ -142,6 +147,97 @@ def _grade_one(sid: str, path: str, out: str, opts: BatchOptions) -> Row:
             "tests": []}, indent=2))
     max_score = json.loads(res_path.read_text()).get("max_score", 0.0)
     return Row(sid, 0.0, max_score, "grader-error", time.monotonic() - t0, note[:300])
+
+
+def review_note(results: Mapping[str, Any]) -> str:
+    """scores.csv's note for a graded submission: what an instructor should look at --
+    the inverse penalty (charged, or found with nothing to take it from), review flags,
+    tests that ran out of time -- or ``""``."""
+    from .report import RULES_ID, TIMED_OUT, line_id
+
+    notes = []
+    tests = results.get("tests", [])
+    for t in tests:
+        if line_id(t) != RULES_ID:
+            continue
+        extra = t.get("extra_data") or {}
+        if extra.get("charged"):
+            notes.append(f"inverse penalty {float(t['score']):g} points")
+        elif extra.get("penalty"):
+            notes.append("an inverse was found (not charged: nothing to take it from)")
+        if extra.get("review"):
+            notes.append(f"flagged for review ({len(extra['review'])})")
+    timed_out = sum(TIMED_OUT in t.get("tags", []) for t in tests)
+    if timed_out:
+        notes.append(f"timed out in {timed_out} test(s)")
+    return "; ".join(notes)
+
+
+def submission_time(path: Path) -> datetime:
+    """When a submission was handed in, as far as its files tell (naive UTC, as nbgrader's
+    ``parse_utc`` gives it): a zip's modification time; for a folder the newest of its own
+    and everything's in it (``lstat``: a link is never followed).  A copy that did not keep
+    the times (``cp`` without ``-p``) gives the copy's time: a ``--timestamps`` file
+    says better."""
+    newest = path.lstat().st_mtime
+    if path.is_dir() and not path.is_symlink():
+        for dirpath, dirnames, filenames in os.walk(path):
+            for name in dirnames + filenames:
+                try:
+                    newest = max(newest, os.lstat(os.path.join(dirpath, name)).st_mtime)
+                except OSError:
+                    continue
+    return datetime.fromtimestamp(newest, UTC).replace(tzinfo=None)
+
+
+def read_timestamps(path: Path) -> dict[str, datetime]:
+    """A ``--timestamps`` file: CSV with the columns ``student_id`` (as in scores.csv) and
+    ``timestamp``: ISO 8601 (``2026-10-02 10:00:00+02:00``, ``...Z``) or the form of
+    nbgrader's ``timestamp.txt`` (``2026-10-02 08:00:00.000000 UTC``, a zone name last);
+    a time without a zone is UTC, as nbgrader takes it.  Read whole before anything is
+    graded; a bad line stops the batch with its number (fail closed: never a wrong
+    lateness)."""
+    from nbgrader.utils import parse_utc
+
+    try:
+        with open(path, newline="", encoding="utf-8") as f:
+            reader = csv.DictReader(f)
+            if not {"student_id", "timestamp"} <= set(reader.fieldnames or ()):
+                raise GraderError(f"{path}: needs the columns student_id and timestamp")
+            out: dict[str, datetime] = {}
+            for row in reader:
+                where = f"{path}, line {reader.line_num}"
+                sid, text = (row["student_id"] or "").strip(), (row["timestamp"] or "").strip()
+                if not sid or sid in out:
+                    raise GraderError(f"{where}: an empty or repeated student_id {sid!r}")
+                when = _parse_time(text, parse_utc)
+                if when is None:
+                    raise GraderError(f"{where}: {text!r} is not an ISO 8601 time nor a "
+                                      "timestamp.txt time")
+                out[sid] = when
+            return out
+    except OSError as exc:
+        raise GraderError(f"{path}: {exc.strerror}") from None
+
+
+def _parse_time(text: str, parse_utc: Any) -> datetime | None:
+    """``text`` as naive UTC, or ``None``.  A numeric offset goes through ISO 8601 only:
+    nbgrader's ``parse_utc`` would read ``+0200`` as 200 seconds."""
+    try:
+        when = datetime.fromisoformat(text)
+    except ValueError:
+        head, _, zone = text.rpartition(" ")
+        import dateutil.tz
+        # a zone name dateutil does not know would be dropped and the time taken as UTC
+        if not (head and zone.isalpha()) or dateutil.tz.gettz(zone) is None:
+            return None
+        try:
+            return parse_utc(text)
+        except (ValueError, OverflowError, TypeError):
+            return None
+    if when.tzinfo is not None:
+        when = when.astimezone(UTC).replace(tzinfo=None)
+    return when
 
 
 class Progress:
@@ -356,6 +452,7 @@ def _grade_all(pending: list[tuple[str, Path]], opts: BatchOptions, progress: Pr
     return rows
 
 
+SKIP_NOTE = "already graded (use --force to re-grade)"
 INTERRUPTED = "the batch was interrupted (Ctrl-C) before this submission was graded"
 
 
@@ -390,6 +487,7 @@ def run_batch(opts: BatchOptions) -> int:
     if not opts.unsafe_no_sandbox and (why := sandbox_available()) is not None:
         raise SandboxRefused(f"no sandbox can be made here ({why}); "
                              "refusing to run student code (see --unsafe-no-sandbox)")
+    given = read_timestamps(opts.timestamps) if opts.timestamps is not None else {}
     roster = ids.read_roster(opts.submissions)
     subs = roster.entries
     opts.out.mkdir(parents=True, exist_ok=True)
@@ -401,7 +499,9 @@ def run_batch(opts: BatchOptions) -> int:
         if res_path.exists() and not opts.force:
             res = json.loads(res_path.read_text())
             rows[sid] = Row(sid, res.get("score", 0.0), res.get("max_score", 0.0), "skipped",
-                            0.0, "already graded (use --force to re-grade)")
+                            0.0, "; ".join(filter(None, (
+                                SKIP_NOTE,
+                                review_note(res)))))
         else:
             todo[sid] = path
     progress = Progress(len(todo), enabled=opts.progress)
@@ -423,11 +523,29 @@ def run_batch(opts: BatchOptions) -> int:
         from .gradebook import write_gradebook
         results = {sid: json.loads((opts.out / sid / "results.json").read_text())
                    for sid in rows if (opts.out / sid / "results.json").exists()}
-        book = write_gradebook(opts.gradebook, opts.lab, results, course_id=opts.course_id)
-        print(f"gradebook: {book.written} submissions written to {opts.gradebook}")
+        when = {sid: given[sid] if sid in given else submission_time(subs[sid])
+                for sid in results}
+        book = write_gradebook(opts.gradebook, opts.lab, results, course_id=opts.course_id,
+                               timestamps=when)
+        print(f"gradebook: {book.written} submissions written to {opts.gradebook}, stamped "
+              f"with their hand-in time ({sum(s in given for s in results)} from "
+              f"--timestamps, {sum(s not in given for s in results)} from the files' times)")
         for line in book.lines():
             print(line)
+    for sid in sorted(set(given) - set(subs)):
+        print(f"timestamps: {sid!r} is in {opts.timestamps} but not among the submissions")
+    review = {sid: r for sid, r in rows.items()
+              if r.status in ("grader-error", "interrupted") or review_note_of(r)}
+    if review:                                     # last, where the eye lands
+        print(f"to review ({len(review)}):")
+        for sid, r in sorted(review.items()):
+            print(f"  {sid}: {r.status}: {r.note}")
     return EXIT_INTERRUPTED if count["interrupted"] else 0
+
+
+def review_note_of(row: Row) -> bool:
+    """Does a row's note hold something to review (not only 'already graded')?"""
+    return bool(row.note) and row.note != SKIP_NOTE
 
 
 def _write_csv(path: Path, rows: Mapping[str, Row]) -> None:
