@@ -488,7 +488,7 @@ def run_batch(opts: BatchOptions) -> int:
         raise SandboxRefused(f"no sandbox can be made here ({why}); "
                              "refusing to run student code (see --unsafe-no-sandbox)")
     given = read_timestamps(opts.timestamps) if opts.timestamps is not None else {}
-    roster = ids.read_roster(opts.submissions)
+    roster = ids.read_roster(opts.submissions, opts.lab)
     subs = roster.entries
     opts.out.mkdir(parents=True, exist_ok=True)
     _write_rows(opts.out / "ids.csv", roster.rows())

@@ -15,8 +15,11 @@ collision, or one made by the length cap (:data:`MAX_BYTES` of UTF-8, a folder n
 limit being 255), is not fatal: the later entry (in sorted order of the names on disk)
 gets ``~2``, ``~3``, ... and the roster reports it.
 
-Entries that are not submissions are *listed*, never dropped silently: names beginning
-with a dot (``.DS_Store``, ``.git``), symlinks, files other than ``.zip``.
+Entries that are not submissions are *listed*, never dropped silently: symlinks, files
+other than ``.zip``, and names beginning with a dot (``.DS_Store``, ``.git``, macOS's
+``._alice.zip``) unless, when the lab is known, the entry holds the lab's package
+(``.alice/nis_lab/``, or a zip with ``nis_lab/`` in it): then it is a student's, graded
+under its escaped id (``%2Ealice``), never skipped for its name alone.
 
 :func:`csv_cell` neutralises a text cell that a spreadsheet would read as a formula
 (it begins with ``=``, ``+``, ``-``, ``@``, a tab or a carriage return) by putting a
@@ -26,8 +29,9 @@ with a dot (``.DS_Store``, ``.git``), symlinks, files other than ``.zip``.
 from __future__ import annotations
 
 import unicodedata
+import zipfile
 from dataclasses import dataclass, field
-from pathlib import Path
+from pathlib import Path, PurePosixPath
 
 __all__ = ["MAX_BYTES", "Roster", "Skipped", "csv_cell", "read_roster", "student_id",
            "submission_name"]
@@ -123,9 +127,31 @@ class Roster:
         return [[csv_cell(c) for c in row] for row in out]
 
 
-def _skip_reason(p: Path) -> str | None:
-    if p.name.startswith("."):
-        return "the name begins with a dot (a hidden file, not a submission)"
+def _holds_package(p: Path, lab: str) -> bool:
+    """Does ``p`` (a folder, or a zip, whose name begins with a dot) hold ``<lab>/``, at its
+    top or one folder down, as intake finds a package?  A zip's listing is read, nothing
+    of it is extracted."""
+    if p.is_symlink():
+        return False
+    if p.is_dir():
+        return (p / lab).is_dir() or any((q / lab).is_dir() for q in p.iterdir()
+                                         if q.is_dir() and not q.is_symlink())
+    if p.is_file() and p.suffix.lower() == ".zip" and zipfile.is_zipfile(p):
+        try:
+            with zipfile.ZipFile(p) as zf:
+                names = zf.namelist()
+        except (zipfile.BadZipFile, OSError):
+            return False
+        return any(lab in PurePosixPath(n).parts[:2] for n in names)
+    return False
+
+
+def _skip_reason(p: Path, lab: str | None = None) -> str | None:
+    if p.name.startswith(".") and not (lab is not None and p.is_symlink()):
+        if lab is None or not _holds_package(p, lab):
+            return ("the name begins with a dot and it holds no "
+                    f"{lab + '/' if lab else 'lab'} package (a hidden file, not a submission)")
+        return None
     if p.is_symlink():
         return "a symbolic link (never followed)"
     if p.is_dir():
@@ -137,8 +163,9 @@ def _skip_reason(p: Path) -> str | None:
     return "neither a folder nor a file"
 
 
-def read_roster(folder: Path) -> Roster:
-    """Every entry of ``folder``: graded under a unique id, or skipped with its reason."""
+def read_roster(folder: Path, lab: str | None = None) -> Roster:
+    """Every entry of ``folder``: graded under a unique id, or skipped with its reason
+    (``lab``: grade a dot-named entry that holds the lab's package)."""
     roster = Roster()
     try:
         entries = sorted(Path(folder).iterdir(), key=lambda p: p.name)
@@ -147,7 +174,7 @@ def read_roster(folder: Path) -> Roster:
         return roster
     for p in entries:
         try:
-            reason = _skip_reason(p)
+            reason = _skip_reason(p, lab)
         except OSError as exc:
             reason = f"cannot be read: {exc.strerror}"
         if reason is not None:

@@ -1,7 +1,8 @@
 """What a batch tells the instructor: scores.csv's note for a penalised, a flagged and a
 timed-out submission, the review list the batch ends with, grader.log's penalty findings
-and failure reasons, and each submission's hand-in time in a plain ``--gradebook``
-(a ``--timestamps`` file, else the files' modification time)."""
+and failure reasons, each submission's hand-in time in a plain ``--gradebook`` (a
+``--timestamps`` file, else the files' modification time), and every entry of the
+submissions folder graded or listed with its reason (a dot-named one too)."""
 
 from __future__ import annotations
 
@@ -56,6 +57,8 @@ def noted(tmp_path_factory):
     make_submission(subs / "pen", base="ref", appended=PENALISED)
     make_submission(subs / "flag", base="ref", appended=FLAGGED)
     make_submission(subs / "slow", base="ref", appended=SLOW)
+    make_submission(subs / ".dotstudent", base="ref")      # a student's, whatever its name
+    (subs / ".git").mkdir()                                 # not one
     stamp = PEN_AT.replace(tzinfo=UTC).timestamp()
     for dirpath, dirnames, filenames in os.walk(subs / "pen"):
         for name in dirnames + filenames + ["."]:
@@ -119,7 +122,7 @@ def test_hand_in_times(noted):
         when = {s.student.id: s.timestamp for s in gb.assignment_submissions("nis_lab")}
     assert when["alice"] == datetime(2026, 10, 2, 8, 30, 0)          # --timestamps
     assert when["pen"] == PEN_AT                                      # the folder's mtime
-    assert "1 from --timestamps, 3 from the files' times" in noted["text"]
+    assert "1 from --timestamps, 4 from the files' times" in noted["text"]
     assert "'nobody' is in" in noted["text"]
 
 
@@ -144,3 +147,38 @@ def test_a_bad_timestamps_file_stops_the_batch_before_grading(tmp_path):
     assert read_timestamps(bad) == {"alice": datetime(2026, 10, 2, 8, 0, 0),
                                     "bob": datetime(2026, 10, 2, 7, 0, 0),
                                     "carol": datetime(2026, 10, 2, 6, 0, 0)}
+
+
+def test_a_dot_named_submission_is_graded_and_a_dot_folder_listed(noted):
+    row = noted["rows"]["%2Edotstudent"]                    # grader.ids' escaped id
+    assert row["status"] == "graded" and float(row["score"]) == float(row["max_score"]) > 0
+    assert "skipped: '.git': the name begins with a dot and it holds no nis_lab/ package" \
+        in noted["text"]
+    ids_rows = list(csv.DictReader(open(noted["out"] / "ids.csv")))
+    assert {(r["submission"], r["status"]) for r in ids_rows} >= {
+        (".dotstudent", "ok"), (".git", "skipped")}
+
+
+def test_roster_grades_dot_entries_holding_the_package(tmp_path):
+    import zipfile
+
+    from grader.ids import read_roster
+    (tmp_path / ".alice" / "nis_lab").mkdir(parents=True)
+    (tmp_path / ".carol" / "work" / "nis_lab").mkdir(parents=True)   # one folder down
+    (tmp_path / ".git" / "objects").mkdir(parents=True)
+    (tmp_path / ".DS_Store").write_text("junk")
+    (tmp_path / "._bob.zip").write_bytes(b"\x00\x05\x16\x07 AppleDouble")  # macOS's
+    with zipfile.ZipFile(tmp_path / ".bob.zip", "w") as zf:
+        zf.writestr("nis_lab/__init__.py", "")
+    with zipfile.ZipFile(tmp_path / ".erin.zip", "w") as zf:
+        zf.writestr("notes/readme.txt", "no package")
+    (tmp_path / ".link").symlink_to(tmp_path / ".alice")
+    roster = read_roster(tmp_path, "nis_lab")
+    assert set(roster.entries) == {"%2Ealice", "%2Ebob", "%2Ecarol"}
+    assert {s.name for s in roster.skipped} == {".git", ".DS_Store", "._bob.zip",
+                                                ".erin.zip", ".link"}
+    reasons = {s.name: s.reason for s in roster.skipped}
+    assert "symbolic link" in reasons.pop(".link")
+    assert all("holds no nis_lab/ package" in r for r in reasons.values())
+    # without a lab (an old caller), a dot name is listed as before, never dropped
+    assert set(read_roster(tmp_path).entries) == set()
