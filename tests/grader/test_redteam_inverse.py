@@ -238,7 +238,8 @@ def test_the_report_says_which_finding_costs_and_which_is_reviewed(graded):
 def test_honest_twin_has_no_finding(graded):
     line = _rule(graded["honest"])
     assert line["status"] == "passed" and line["score"] == 0 and "review" not in line["tags"]
-    assert line["extra_data"] == {"penalty": [], "review": [], "charged": False}
+    assert line["extra_data"] == {"id": "rule/no-inverse", "penalty": [], "review": [],
+                                  "charged": False}
     assert graded["honest"].results["score"] == graded["honest"].results["max_score"]
 
 
