@@ -289,3 +289,41 @@ def test_course_mode_migrates_and_exports(course_term):
                         "results.json").read_text())
     assert float(rows["carol"]["score"]) == pytest.approx(carol["score"])
     assert _lines(carol)[ADDED]["status"] == "failed"       # nis() is off by 1 %
+
+
+def test_cell_names_fit_nbgraders_column_and_stay_distinct():
+    from grader.gradebook import CELL_NAME_MAX, cell_name
+    long_a = {"extra_data": {"id": "hidden/test_x.py::test_" + "a" * 200 + "[1]"}}
+    long_b = {"extra_data": {"id": "hidden/test_x.py::test_" + "a" * 200 + "[2]"}}
+    names = {cell_name(long_a), cell_name(long_b)}
+    assert len(names) == 2 and all(len(n) == CELL_NAME_MAX == 128 for n in names)
+    assert cell_name({"extra_data": {"id": KEPT}}) == KEPT
+    assert cell_name({"number": "2.12"}) == "test-2.12"      # results from before ids
+
+
+def _line(number, score, top, ident=None):
+    t = {"number": number, "score": score, "max_score": top, "tags": ["hidden"]}
+    if ident is not None:
+        t["extra_data"] = {"id": ident}
+    return t
+
+
+def test_a_gradebook_from_before_stable_ids_is_replaced_and_its_overrides_listed(tmp_path):
+    """Cells named by place (test-2.1) give way to the stable ids on the first write of
+    new results; a manual score on one is listed, never moved to a test it may not be."""
+    from grader.gradebook import write_gradebook
+    db = f"sqlite:///{tmp_path / 'gb.db'}"
+    old = {"tests": [_line("2.1", 1.0, 1.0), _line("2.2", 0.0, 2.0)]}
+    assert write_gradebook(db, "nis_lab", {"alice": old, "bob": old}).written == 2
+    _override(db, "bob", "test-2.2", 1.5)
+    new = {"tests": [_line("2.1", 1.0, 1.0, KEPT), _line("2.2", 2.0, 2.0, ADDED)],
+           "extra_data": {"graded_at": "2026-12-25T00:00:00+00:00"}}
+    done = write_gradebook(db, "nis_lab", {"alice": new, "bob": new})
+    assert sorted(done.removed) == ["test-2.1", "test-2.2"]
+    assert sorted(done.added) == sorted([KEPT, ADDED])
+    assert [(d.student_id, d.cell, d.manual_score) for d in done.dropped] == \
+        [("bob", "test-2.2", 1.5)]
+    book = _book(db)
+    assert book["cells"] == {KEPT: 1.0, ADDED: 2.0} and book["max"] == 3.0
+    assert book["manual"] == {"alice": {}, "bob": {}}
+    assert book["totals"]["bob"][0] == 3.0 and done.stale == []
