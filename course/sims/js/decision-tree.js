@@ -4,7 +4,7 @@
 // prior enters), the same order of questions (heavy is asked only once a wrong
 // measurement is possible) and the same strings, so every readout equals
 // `python -m course.sims decision-tree` at the same answers, character for character.
-import { control, frame, h, readout, s, wire } from "./common.js";
+import { control, frame, h, ink, readout, s, wire } from "./common.js";
 
 export const name = "decision-tree";
 export const defaults = { outliers: "no", heavy: "no", unequal: "no", prior: "no" };
@@ -191,7 +191,7 @@ function drawTree(box, p, res) {
       svg.append(s("line", { x1, y1, x2, y2, stroke: lit ? "#e8710a" : "#c8c8c8",
         "stroke-width": lit ? 3 : 1.2 }),
       s("text", { x: (x1 + x2) / 2 + (ans === "yes" ? -8 : 8), y: (y1 + y2) / 2,
-        "text-anchor": ans === "yes" ? "end" : "start", fill: lit ? "#b45309" : "#999",
+        "text-anchor": ans === "yes" ? "end" : "start", fill: lit ? "#b45309" : ink("#999"),
         style: "font-size:10px", text: ans }));
     }
   }
