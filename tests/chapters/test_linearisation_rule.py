@@ -24,15 +24,6 @@ RETIRED = [
     r"at\s+any\s+range",
 ]
 
-# Text not yet fixed, in paragraphs another change owns: (file, pattern) -> why.  Each entry
-# must still match (so it is removed here when its paragraph is fixed).
-PENDING = {
-    ("book/ch5_field_guide.md", r"independent\s+of\s+(the\s+)?range"):
-        "Chapter 5, Worked example 8 follow-up: not in this change's paragraphs",
-    ("book/ch5_field_guide.md", r"not\s+long\s+range"):
-        "Chapter 5, Worked example 8 follow-up: not in this change's paragraphs",
-}
-
 
 def _texts():
     for path in sorted((ROOT / "book").rglob("*.md")) + sorted((ROOT / "drills").rglob("*.py")) \
@@ -50,13 +41,5 @@ def test_the_scanner_finds_the_old_phrasing():
 
 @pytest.mark.parametrize("pattern", RETIRED)
 def test_the_range_free_rule_is_not_taught(pattern):
-    found = [where for where, text in _texts() if re.search(pattern, text, re.I)
-             and (where, pattern) not in PENDING]
+    found = [where for where, text in _texts() if re.search(pattern, text, re.I)]
     assert not found, f"the range-free linearisation rule ({pattern!r}) is back in: {found}"
-
-
-@pytest.mark.parametrize("entry", sorted(PENDING), ids=lambda e: f"{e[0]}:{e[1]}")
-def test_pending_entries_are_still_needed(entry):
-    where, pattern = entry
-    assert re.search(pattern, " ".join((ROOT / where).read_text().split()), re.I), \
-        f"{where} no longer has {pattern!r}: remove it from PENDING"
