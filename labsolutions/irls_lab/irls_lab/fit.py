@@ -177,10 +177,15 @@ def irls(H: ArrayLike, z: ArrayLike, kernel: KernelArg, tune: float,
     (:func:`weighted_lstsq`).  The loop stops when no parameter moves by
     ``tol`` or more, or after ``iters`` sweeps.
 
-    A robust cost polishes a start; it does not search.  From a least-squares
-    start on a masked problem (the outlier already owns the fit) Huber
-    converges to a wrong line and Cauchy can settle in a wrong basin: give a
-    consensus start (:func:`lmeds_line`) when contamination is heavy.
+    A robust cost polishes a start; it does not search.  With a fixed scale
+    Huber's cost is convex: every minimum is the global one (a single line, or
+    a flat set of equally cheap lines, as on the four points), so a start can
+    choose only among equally cheap lines; on a masked problem (the outlier
+    already owns the fit) those lines are wrong, and no start repairs them.  Cauchy's cost has several
+    minima and the start chooses among them: give it a consensus start
+    (:func:`lmeds_line`) when contamination is heavy, or refit on the
+    consensus inliers.  With ``scale="mad"`` the scale moves with the fit, and
+    even Huber's answer can depend on the start.
 
     Parameters
     ----------
