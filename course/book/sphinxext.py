@@ -93,11 +93,20 @@ def _stage_mathjax(app) -> None:
 
 
 def _add_course_static(app) -> None:
-    """The book's own stylesheet (book/_static/course.css)."""
+    """The book's own stylesheet and script (book/_static/course.css, course.js)."""
     static = Path(app.srcdir) / "book" / "_static"
     if (static / "course.css").exists():
         app.config.html_static_path = list(app.config.html_static_path) + [str(static)]
         app.add_css_file("course.css")
+        if (static / "course.js").exists():
+            app.add_js_file("course.js", defer="defer")
+        # Sphinx copies static files only when some page is written: an edit to these
+        # alone ("no targets are out of date") left the old copies in the site.
+        served = Path(app.outdir) / "_static"
+        if served.is_dir():
+            for name in ("course.css", "course.js"):
+                if (static / name).exists():
+                    shutil.copyfile(static / name, served / name)
 
 
 def _drop_thebe(app, env, docnames):

@@ -547,12 +547,18 @@ def record_example_2(book: LessonLedger, ex: PolarExample) -> None:
         rf"$\sigma_r = {num(sigma_r, '.2f')}$ m; across it, $r\sigma_\theta = 10 \times "
         rf"{num(sigma_b, '.6f')} = {num(cross, '.4f')}$ m.",
         "",
-        r"Rotation cross-check of the $[0][0]$ entry: "
-        rf"$\sigma_r^2\cos^2 30^\circ + (r\sigma_\theta)^2\sin^2 30^\circ = "
-        rf"{num(sigma_r**2, '.2f')}\times{num(math.cos(bearing)**2, '.2f')}"
-        rf" + {num(cross**2, '.6f')}\times{num(math.sin(bearing)**2, '.2f')} = "
-        rf"{num(book['ex2_rot_a'], '.4f')} + {num(book['ex2_rot_b'], '.6f')}"
-        rf" = {num(Srot[0,0], '.6f')}$.",
+        # a display: inline, the four-step chain is 818 px against a 688 px column
+        r"Rotation cross-check of the $[0][0]$ entry:",
+        "",
+        "$$",
+        r"\begin{aligned}",
+        r"\sigma_r^2\cos^2 30^\circ + (r\sigma_\theta)^2\sin^2 30^\circ"
+        rf" &= {num(sigma_r**2, '.2f')}\times{num(math.cos(bearing)**2, '.2f')}"
+        rf" + {num(cross**2, '.6f')}\times{num(math.sin(bearing)**2, '.2f')} \\",
+        rf" &= {num(book['ex2_rot_a'], '.4f')} + {num(book['ex2_rot_b'], '.6f')}"
+        rf" = {num(Srot[0,0], '.6f')}.",
+        r"\end{aligned}",
+        "$$",
     ]))
 
 
