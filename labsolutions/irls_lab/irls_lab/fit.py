@@ -181,11 +181,11 @@ def irls(H: ArrayLike, z: ArrayLike, kernel: KernelArg, tune: float,
     Huber's cost is convex: every minimum is the global one (a single line, or
     a flat set of equally cheap lines, as on the four points), so a start can
     choose only among equally cheap lines; on a masked problem (the outlier
-    already owns the fit) those lines are wrong, and no start repairs them.  Cauchy's cost has several
-    minima and the start chooses among them: give it a consensus start
-    (:func:`lmeds_line`) when contamination is heavy, or refit on the
-    consensus inliers.  With ``scale="mad"`` the scale moves with the fit, and
-    even Huber's answer can depend on the start.
+    already owns the fit) those lines are wrong, and no start repairs them.
+    Cauchy's cost has several minima and the start chooses among them: give it
+    a consensus start (:func:`lmeds_line`) when contamination is heavy, or
+    refit on the consensus inliers.  With ``scale="mad"`` the scale moves with
+    the fit, and even Huber's answer can depend on the start.
 
     Parameters
     ----------
