@@ -19,6 +19,15 @@ nbgrader's own layout and bookkeeping, with our grader doing the grading:
   pseudo-notebook is ``<lab>_autograder``, so ``<lab>_autograder.html``), the
   ``timestamp.txt`` and ``submission_secret.txt``, and our ``feedback.md``.
 
+The grader runs as root and the submission folder is the student's (a git checkout
+or an unzipped archive can hold symlinks), so every file it reads or copies from
+there is opened without following links (``O_NOFOLLOW``, a regular file, a size
+cap): a ``submission_secret.txt`` that links to a hidden test, ``/etc/shadow`` or
+``/proc/self/environ`` is refused and the refusal noted in that student's
+``grader.log``, never copied.  A ``timestamp.txt`` that cannot be read or parsed
+fails that student alone (listed with the reason, not graded, nothing in the
+gradebook); the others are graded.
+
 The course's ``nbgrader_config.py`` is read with nbgrader's own
 ``CourseDirectory``, so a course that changes ``directory_structure``,
 ``db_url`` or ``course_id`` is followed.  The grading itself is
@@ -27,11 +36,14 @@ The course's ``nbgrader_config.py`` is read with nbgrader's own
 
 from __future__ import annotations
 
+import errno
 import glob
 import html
 import json
+import os
 import re
 import shutil
+import stat
 import tempfile
 import time
 from dataclasses import dataclass, replace
@@ -44,12 +56,20 @@ from .gradebook import notebook_name, write_gradebook
 from .launch import sandbox_available
 from .pipeline import GraderError, SandboxRefused
 
-__all__ = ["Submitted", "course_directory", "submitted", "feedback_html", "run_course"]
+__all__ = ["Submitted", "Refused", "course_directory", "submitted", "read_student_file",
+           "read_timestamp", "feedback_html", "run_course"]
 
 TIMESTAMP = "timestamp.txt"
 #: nbgrader's bookkeeping files in a submission, carried into autograded/ and feedback/ as
 #: nbgrader carries them (``submission_secret.txt`` is written by ``nbgrader submit``).
 CARRIED = (TIMESTAMP, "submission_secret.txt")
+#: the most a bookkeeping file may hold (nbgrader writes a few dozen bytes): more is refused
+#: rather than copied, so a student cannot make the grader copy a large file around.
+MAX_CARRIED_BYTES = 4096
+
+
+class Refused(Exception):
+    """A student file the grader will not read: a link, not a regular file, too large."""
 
 
 @dataclass(frozen=True)
@@ -59,6 +79,85 @@ class Submitted:
     student_id: str
     path: Path                          # submitted/<student>/<assignment>/
     timestamp: datetime | None          # naive UTC, as nbgrader's parse_utc returns it
+    problem: str = ""                   # why it cannot be graded (a bad timestamp.txt), or ""
+
+
+def read_student_file(folder: Path, name: str) -> bytes | None:
+    """The bytes of ``folder/name``, or None when there is no such file.
+
+    Opened with ``O_NOFOLLOW`` and checked with ``fstat`` on the open descriptor (no
+    window between the check and the read): a symlink, a folder, a FIFO or device, or
+    more than :data:`MAX_CARRIED_BYTES` raise :class:`Refused` with the reason.  ``folder``
+    itself is the caller's to check (the submission folder is refused as a link earlier).
+    """
+    path = os.path.join(folder, name)
+    try:
+        fd = os.open(path, os.O_RDONLY | os.O_NOFOLLOW | os.O_NONBLOCK | os.O_CLOEXEC)
+    except FileNotFoundError:
+        if os.path.islink(path):                      # a dangling link is still a link
+            raise Refused(f"{name} is a symlink: refused") from None
+        return None
+    except OSError as exc:
+        if exc.errno == errno.ELOOP:                  # O_NOFOLLOW on a link
+            raise Refused(f"{name} is a symlink: refused") from None
+        raise Refused(f"{name} could not be opened ({exc.strerror}): refused") from None
+    try:
+        st = os.fstat(fd)
+        if not stat.S_ISREG(st.st_mode):
+            raise Refused(f"{name} is not a regular file: refused")
+        if st.st_size > MAX_CARRIED_BYTES:
+            raise Refused(f"{name} holds {st.st_size} bytes (at most {MAX_CARRIED_BYTES}): "
+                          "refused")
+        data = os.read(fd, MAX_CARRIED_BYTES + 1)
+        if len(data) > MAX_CARRIED_BYTES:             # grew after the fstat
+            raise Refused(f"{name} holds more than {MAX_CARRIED_BYTES} bytes: refused")
+        return data
+    finally:
+        os.close(fd)
+
+
+def read_timestamp(folder: Path) -> tuple[datetime | None, str]:
+    """``(timestamp, problem)`` of ``folder/timestamp.txt`` read as nbgrader reads it.
+
+    No file, or an empty one, is ``(None, "")`` as in nbgrader.  nbgrader's own
+    ``CourseDirectory.get_existing_timestamp`` ends an unparsable file in an
+    ``AttributeError`` (it calls a ``self.fail`` that does not exist), which stopped the
+    whole course; here a file that is refused, is not text or does not parse is
+    ``(None, why)`` and only that student fails.  The file's content never enters the
+    reason (it may be anything the student linked or wrote).
+    """
+    from nbgrader.utils import parse_utc
+
+    try:
+        data = read_student_file(folder, TIMESTAMP)
+    except Refused as exc:
+        return None, str(exc)
+    if data is None:
+        return None, ""
+    try:
+        text = data.decode("utf-8").strip()
+    except UnicodeDecodeError:
+        return None, f"{TIMESTAMP} is not UTF-8 text: refused"
+    if not text:
+        return None, ""
+    try:
+        when = parse_utc(text)
+    except (ValueError, OverflowError, TypeError, LookupError, AttributeError):
+        # dateutil raises ParserError (a ValueError), OverflowError for huge numbers;
+        # an unknown zone name gives tz None, which parse_utc turns into TypeError
+        return None, f"{TIMESTAMP} does not hold a timestamp nbgrader can read"
+    if not isinstance(when, datetime):
+        return None, f"{TIMESTAMP} does not hold a timestamp nbgrader can read"
+    return when, ""
+
+
+def _inside(path: Path, top: Path) -> bool:
+    """Whether ``path`` reaches its folder with no symlink on the way below ``top``."""
+    try:
+        return os.path.realpath(path) == os.path.join(os.path.realpath(top),
+                                                       os.path.relpath(path, top))
+    except ValueError:
+        return False
 
 
 def course_directory(root: Path):
@@ -87,15 +186,17 @@ def submitted(cd, assignment: str) -> dict[str, Submitted]:
     pattern = cd.format_path(cd.submitted_directory, "*", assignment)
     regexp = re.compile(cd.format_path(cd.submitted_directory, "(?P<student_id>[^/]+)",
                                        re.escape(assignment), escape=True) + "$")
+    top = Path(cd.root)
     found: dict[str, Submitted] = {}
     for name in sorted(glob.glob(pattern)):
         path = Path(name)
         m = regexp.match(name)
         if m is None or m["student_id"].startswith(".") or path.is_symlink() \
-                or not path.is_dir():
+                or not path.is_dir() or not _inside(path, top):
             continue
         sid = m["student_id"]
-        found[sid] = Submitted(sid, path, cd.get_existing_timestamp(name))
+        when, problem = read_timestamp(path)
+        found[sid] = Submitted(sid, path, when, problem)
     return found
 
 
@@ -103,7 +204,9 @@ def _is_current(cd, sub: Submitted, dest: Path) -> bool:
     """nbgrader's skip rule: graded already, and the submission is not newer."""
     if not (dest / "results.json").is_file():
         return False
-    old = cd.get_existing_timestamp(str(dest))
+    old, problem = read_timestamp(dest)
+    if problem:
+        return False                      # re-grade; the fresh copy replaces it
     return not (sub.timestamp is not None and old is not None and sub.timestamp > old)
 
 
@@ -133,9 +236,28 @@ def _write_feedback(cd, lab: str, assignment: str, sid: str, graded: Path) -> Pa
     (dest / "feedback.md").write_text(md)
     (dest / f"{notebook_name(lab)}.html").write_text(feedback_html(results, md, sid, assignment))
     for name in CARRIED:
-        if (graded / name).is_file():
-            shutil.copy2(graded / name, dest / name)
+        _carry(graded, dest, name)
     return dest
+
+
+def _carry(src: Path, dest: Path, name: str) -> str:
+    """Copy the bookkeeping file ``src/name`` to ``dest/name`` without following a link
+    (see :func:`read_student_file`); ``""`` or why it was refused.  A refused or missing
+    file leaves no stale copy at ``dest``."""
+    target = dest / name
+    try:
+        data = read_student_file(src, name)
+    except Refused as exc:
+        data, why = None, str(exc)
+    else:
+        why = ""
+    if target.is_symlink() or target.exists():
+        target.unlink()
+    if data is not None:
+        fd = os.open(target, os.O_WRONLY | os.O_CREAT | os.O_EXCL | os.O_NOFOLLOW, 0o644)
+        with os.fdopen(fd, "wb") as f:
+            f.write(data)
+    return why
 
 
 def run_course(opts: BatchOptions, course: Path, assignment: str | None = None) -> int:
@@ -153,6 +275,10 @@ def run_course(opts: BatchOptions, course: Path, assignment: str | None = None) 
     todo: dict[str, Path] = {}
     for sid, sub in subs.items():
         dest = _step(cd, cd.autograded_directory, sid, aid)
+        if sub.problem:                   # this student fails alone, with the reason
+            rows[sid] = Row(sid, 0.0, 0.0, "failed", 0.0,
+                            f"not graded: {sub.problem}; fix it and run again")
+            continue
         if not opts.force and _is_current(cd, sub, dest):
             res = json.loads((dest / "results.json").read_text())
             rows[sid] = Row(sid, res.get("score", 0.0), res.get("max_score", 0.0), "skipped",
@@ -175,10 +301,12 @@ def run_course(opts: BatchOptions, course: Path, assignment: str | None = None) 
                 shutil.rmtree(dest)
             dest.parent.mkdir(parents=True, exist_ok=True)
             shutil.move(str(Path(staging) / sid), dest)
-            for name in CARRIED:
-                if (subs[sid].path / name).is_file():
-                    shutil.copy2(subs[sid].path / name, dest / name)
-    graded = {sid: _step(cd, cd.autograded_directory, sid, aid) for sid in subs}
+            notes = [why for name in CARRIED if (why := _carry(subs[sid].path, dest, name))]
+            if notes:
+                with open(dest / "grader.log", "a") as log:
+                    log.writelines(f"nbgrader course: {why}\n" for why in notes)
+    graded = {sid: _step(cd, cd.autograded_directory, sid, aid) for sid in subs
+              if not subs[sid].problem}
     results = {sid: json.loads((g / "results.json").read_text())
                for sid, g in graded.items() if (g / "results.json").is_file()}
     n = write_gradebook(cd.db_url, opts.lab, results, course_id=cd.course_id, assignment=aid,
@@ -188,9 +316,13 @@ def run_course(opts: BatchOptions, course: Path, assignment: str | None = None) 
         if sid in todo or not html_page.is_file():
             _write_feedback(cd, opts.lab, aid, sid, graded[sid])
     count = {s: sum(r.status == s for r in rows.values())
-             for s in ("graded", "skipped", "grader-error")}
+             for s in ("graded", "skipped", "grader-error", "failed")}
     print(f"{aid}: {count['graded']} graded, {count['skipped']} skipped, "
-          f"{count['grader-error']} grader errors in {time.monotonic() - t0:.1f} s; "
+          f"{count['grader-error']} grader errors, {count['failed']} failed in "
+          f"{time.monotonic() - t0:.1f} s; "
           f"{n} submissions in {cd.db_url}; feedback in "
           f"{_step(cd, cd.feedback_directory, '*', aid)}")
+    for sid in sorted(rows):
+        if rows[sid].status == "failed":
+            print(f"{sid}: {rows[sid].note}")
     return 0
