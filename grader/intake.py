@@ -26,6 +26,8 @@ import zlib
 from dataclasses import dataclass, field
 from pathlib import Path, PurePosixPath
 
+from .noinv import SourceText, read_source
+
 MAX_FILE = 256 << 10           # one source file
 MAX_TOTAL = 2 << 20            # all copied sources
 MAX_FILES = 64
@@ -66,7 +68,8 @@ class Intake:
     files: list[str] = field(default_factory=list)
     ignored: list[str] = field(default_factory=list)
     refused: list[str] = field(default_factory=list)
-    sources: dict[str, str] = field(default_factory=dict)
+    #: rel path -> the file's text as CPython decodes it, with its bytes (noinv.SourceText)
+    sources: dict[str, SourceText] = field(default_factory=dict)
 
 
 def safe_extract(archive: Path, dest: Path) -> None:
@@ -262,7 +265,9 @@ def copy_package(pkg: Path, dest: Path, lab: str) -> Intake:
             target.parent.mkdir(parents=True, exist_ok=True)
             target.write_bytes(data)
             intake.files.append(rel)
-            intake.sources[rel] = data.decode("utf-8", errors="replace")
+            # read as CPython will read the copy (its coding cookie obeyed, the bytes kept
+            # for the seed digest): what the no-inverse check reads is what runs
+            intake.sources[rel] = read_source(data)
     return intake
 
 

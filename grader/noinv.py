@@ -26,6 +26,15 @@ closures and code objects (``__closure__``, ``cell_contents``,
 imports of ``grader``.  Parsing only -- nothing of the submission runs here;
 the run-time half is the worker's spy (:mod:`grader.sandbox.spy`).
 
+The checker fails closed.  A file is read as CPython reads it (the bytes, their
+encoding found by :func:`tokenize.detect_encoding`), so what is checked is what
+runs; a file that declares any encoding but UTF-8 (``# coding: utf-7`` or
+``unicode_escape`` can hide whole lines from a UTF-8 reader), that cannot be
+decoded, or that the checker cannot parse or walk, is a *violation* and a review
+flag, never a silent "no penalty".  The walk over the syntax tree runs on its
+own thread with room for deep nesting, so an expression CPython compiles (a
+600-term sum) is checked rather than given up on.
+
 The same checker judges the public rules check a student runs
 (``labs/<lab>/tests/test_<lab>_rules.py``, through :func:`check_package`)
 and the hidden rule line of a grading run (through :func:`check_sources`), so
@@ -35,7 +44,13 @@ the two always agree.
 from __future__ import annotations
 
 import ast
+import codecs
+import io
 import re
+import sys
+import threading
+import tokenize
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -82,7 +97,88 @@ class Finding:
 class NoInvReport:
     violations: list[Finding] = field(default_factory=list)
     review: list[Finding] = field(default_factory=list)
+    #: no longer filled (issue 27): a file the checker cannot read is a violation and a
+    #: review flag; the field stays for the readers of older reports
     unparsable: list[str] = field(default_factory=list)
+
+
+#: the encodings a source file may declare: CPython's default, with or without a BOM
+ALLOWED_ENCODINGS = ("utf-8", "utf-8-sig")
+#: what is said, in the results, about a file the checker cannot read (the penalty is
+#: the inverse penalty: a file nobody can check could hold anything)
+UNREADABLE = ("the no-inverse check cannot read this file ({why}); a file it cannot "
+              "check counts as an inverse")
+#: Python frames the tree walk may use: about three per level of nesting.  CPython's
+#: own parser stops near 3,000 levels under the default recursion limit
+#: (``RecursionError ... during ast construction``), which this covers with room.
+WALK_FRAMES = 60_000
+WALK_STACK_BYTES = 512 << 20
+
+
+class SourceText(str):
+    """A source file's text as CPython decodes it, carrying the bytes it came from.
+
+    ``raw`` is the file's bytes (what a digest of the submission hashes); ``problem``
+    is ``""`` or why the checker will not accept the file (a declared encoding other
+    than UTF-8, bytes that do not decode).  A ``str`` everywhere else.
+    """
+
+    raw: bytes
+    problem: str
+
+    def __new__(cls, text: str, raw: bytes, problem: str = "") -> SourceText:
+        self = super().__new__(cls, text)
+        self.raw = raw
+        self.problem = problem
+        return self
+
+    def __reduce__(self):
+        return (SourceText, (str(self), self.raw, self.problem))
+
+
+def _encoding_problem(encoding: str) -> str:
+    try:                                     # "UTF8", "utf_8" are UTF-8 too
+        name = codecs.lookup(encoding).name
+    except LookupError:
+        name = encoding
+    if name in ALLOWED_ENCODINGS:
+        return ""
+    return f"it declares the source encoding {encoding!r}; only UTF-8 is allowed"
+
+
+def read_source(data: bytes) -> SourceText:
+    """The text CPython would compile from the bytes ``data`` of a ``.py`` file.
+
+    The encoding is found as CPython finds it (a BOM, a coding cookie on line 1 or 2,
+    else UTF-8).  A declared encoding other than UTF-8 is decoded as declared (what
+    CPython would run) and marked as a problem; bytes that cannot be decoded at all
+    are read as UTF-8 with replacement and marked.
+    """
+    try:
+        encoding, _ = tokenize.detect_encoding(io.BytesIO(data).readline)
+    except SyntaxError as exc:                  # an unknown codec, a BOM that contradicts
+        return SourceText(data.decode("utf-8", "replace"), data,
+                          f"its encoding cannot be read ({exc.msg})")
+    try:
+        text = data.decode(encoding)
+    except (UnicodeDecodeError, LookupError, ValueError) as exc:
+        return SourceText(data.decode("utf-8", "replace"), data,
+                          f"it is not valid {encoding} ({type(exc).__name__})")
+    return SourceText(text, data, _encoding_problem(encoding))
+
+
+def _text_problem(text: str) -> str:
+    """A problem with text handed in as ``str``: a SourceText says; a plain string may
+    still carry a coding cookie, which CPython would obey when the file is imported."""
+    if isinstance(text, SourceText):
+        return text.problem
+    try:
+        head = "\n".join(text.splitlines()[:2]) + "\n"
+        encoding, _ = tokenize.detect_encoding(
+            io.BytesIO(head.encode("utf-8", "surrogatepass")).readline)
+    except (SyntaxError, UnicodeError) as exc:
+        return f"its encoding cannot be read ({type(exc).__name__})"
+    return _encoding_problem(encoding)
 
 
 @dataclass
@@ -382,20 +478,63 @@ def _negative(node: ast.AST) -> bool:
         and not isinstance(node.value, bool) and node.value < 0
 
 
-def check_sources(sources: dict[str, str]) -> NoInvReport:
-    """Check ``{path: source text}``; every file is parsed, none is run."""
+def _walk_deep(visitor: _Visitor, tree: ast.AST) -> BaseException | None:
+    """``visitor.visit(tree)`` on a thread with a large stack and a raised recursion
+    limit (a deeply nested expression needs a frame or three per level); the exception
+    it ended with, or None."""
+    failure: list[BaseException] = []
+
+    def run() -> None:
+        try:
+            visitor.visit(tree)
+        except (RecursionError, MemoryError) as exc:
+            failure.append(exc)
+
+    old_limit, old_stack = sys.getrecursionlimit(), threading.stack_size()
+    try:
+        threading.stack_size(WALK_STACK_BYTES)
+        sys.setrecursionlimit(max(old_limit, WALK_FRAMES))
+        walker = threading.Thread(target=run, name="noinv-walk")
+        walker.start()
+        walker.join()
+    except (RuntimeError, ValueError, MemoryError) as exc:   # no thread of that size here
+        return exc
+    finally:
+        threading.stack_size(old_stack)
+        sys.setrecursionlimit(old_limit)
+    return failure[0] if failure else None
+
+
+def _unreadable(report: NoInvReport, path: str, why: str) -> None:
+    finding = Finding(path, 1, UNREADABLE.format(why=why))
+    report.violations.append(finding)
+    report.review.append(finding)
+
+
+def check_sources(sources: Mapping[str, str]) -> NoInvReport:
+    """Check ``{path: source text}``; every file is parsed, none is run.
+
+    A text may be a :class:`SourceText` (read by :func:`read_source` from the file's
+    bytes, as intake and :func:`package_sources` read them).  A file with an
+    encoding problem, or one that cannot be parsed or walked, is a violation and a
+    review flag (:data:`UNREADABLE`).
+    """
     report = NoInvReport()
     graph = _Graph()
     for path, text in sorted(sources.items()):
+        if problem := _text_problem(text):
+            _unreadable(report, path, problem)
         try:
-            tree = ast.parse(text, filename=path)
-        except (SyntaxError, ValueError, RecursionError, MemoryError):
-            report.unparsable.append(path)
+            tree = ast.parse(str(text), filename=path)
+        except SyntaxError as exc:
+            _unreadable(report, path, f"it does not parse: {exc.msg}, line {exc.lineno}")
             continue
-        try:
-            _Visitor(path, report, graph).visit(tree)
-        except RecursionError:
-            report.unparsable.append(path)
+        except (ValueError, RecursionError, MemoryError) as exc:
+            _unreadable(report, path, f"it does not parse ({type(exc).__name__})")
+            continue
+        if (failed := _walk_deep(_Visitor(path, report, graph), tree)) is not None:
+            _unreadable(report, path, f"its syntax tree could not be walked "
+                        f"({type(failed).__name__})")
     charged = graph.charged(COVARIANCE_OUTPUTS)
     report.violations += [p.finding for p in graph.pending if p.function in charged]
     report.violations.sort(key=lambda f: (f.path, f.line))
@@ -403,10 +542,11 @@ def check_sources(sources: dict[str, str]) -> NoInvReport:
 
 
 def package_sources(package_dir: Path) -> dict[str, str]:
-    """``{<package>/<rel path>: text}`` of every ``.py`` file of a package folder."""
+    """``{<package>/<rel path>: text}`` of every ``.py`` file of a package folder, each
+    read as CPython reads it (:func:`read_source`)."""
     package_dir = Path(package_dir)
     return {f"{package_dir.name}/{p.relative_to(package_dir).as_posix()}":
-            p.read_text(errors="replace")
+            read_source(p.read_bytes())
             for p in sorted(package_dir.rglob("*.py")) if "__pycache__" not in p.parts}
 
 

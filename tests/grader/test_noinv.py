@@ -14,7 +14,7 @@ import sys
 import pytest
 from helpers import ROOT
 
-from grader.noinv import check_package, check_sources
+from grader.noinv import check_package, check_sources, read_source
 
 VIOLATIONS = {
     "attribute": "import numpy as np\nx = np.linalg.inv(A)\n",
@@ -62,9 +62,89 @@ def test_checker_flags_dynamic_access_for_review(name):
     assert rep.review and not rep.violations
 
 
-def test_checker_survives_unparsable_and_deep_sources():
+def test_a_file_the_checker_cannot_parse_is_a_finding():
+    """Fail closed (issue 27): a file nobody could check costs the penalty and is flagged
+    for review; it is never "could not be parsed (no penalty)"."""
     rep = check_sources({"a.py": "def (:\n", "b.py": "x = " + "(" * 5000 + "1" + ")" * 5000})
-    assert set(rep.unparsable) == {"a.py", "b.py"}
+    assert {f.path for f in rep.violations} == {"a.py", "b.py"}
+    assert {f.path for f in rep.review} == {"a.py", "b.py"}
+    assert all("cannot read this file" in f.what for f in rep.violations)
+
+
+# --------------------------------------------------------------------------
+# issue 27, item 6: the file is read as CPython reads it
+# --------------------------------------------------------------------------
+
+#: in UTF-7, "+AAo-" is a newline: a UTF-8 reader sees one comment line, CPython two lines
+UTF7_HIDDEN = (b"# coding: utf-7\nimport numpy as np\n"
+               b"x = 1  # a comment+AAo-f = np.linalg.inv\n")
+#: unicode_escape turns the escaped newline inside the comment into a real one
+ESCAPE_HIDDEN = (b"# -*- coding: unicode_escape -*-\nimport numpy as np\n"
+                 b"x = 1  # a comment\\nf = np.linalg.inv\n")
+
+
+def _cpython_names(raw: bytes) -> set[str]:
+    """The names CPython's own compiler finds in the bytes (the independent reading)."""
+    return set(compile(raw, "<attack>", "exec").co_names)
+
+
+@pytest.mark.parametrize("raw", [UTF7_HIDDEN, ESCAPE_HIDDEN], ids=["utf-7", "unicode_escape"])
+def test_a_non_utf8_cookie_is_a_finding_and_what_it_hides_is_read(raw):
+    assert "inv" in _cpython_names(raw)                   # the attack is real: CPython runs it
+    assert "inv" not in str(raw.decode("utf-8"))[raw.index(b"x = 1"):].split("#")[0]
+    rep = check_sources({"pkg/m.py": read_source(raw)})
+    assert any("only UTF-8 is allowed" in f.what for f in rep.violations)
+    assert any("only UTF-8 is allowed" in f.what for f in rep.review)
+    assert any("numpy.linalg.inv" in f.what for f in rep.violations)   # the hidden line
+    # a plain string that still carries the cookie is refused too (CPython would obey it)
+    assert check_sources({"pkg/m.py": raw.decode("latin-1")}).violations
+    assert check_package_bytes(raw).violations
+
+
+def check_package_bytes(raw: bytes, tmp=None):
+    """check_package on a one-file package holding ``raw`` as its __init__.py."""
+    import tempfile
+    from pathlib import Path
+    with tempfile.TemporaryDirectory() as d:
+        pkg = Path(d) / "pkg"
+        pkg.mkdir()
+        (pkg / "__init__.py").write_bytes(raw)
+        return check_package(pkg)
+
+
+def test_utf8_with_or_without_a_bom_or_cookie_is_clean():
+    for raw in (b"x = 1\n", b"\xef\xbb\xbfx = 1\n", b"# coding: utf-8\nx = 1\n",
+                b"# -*- coding: UTF8 -*-\nx = '\xc3\xa9'\n"):
+        rep = check_sources({"m.py": read_source(raw)})
+        assert not rep.violations and not rep.review, raw
+
+
+@pytest.mark.parametrize("raw", [b"x = '\xff'\n", b"# coding: no-such-codec\nx = 1\n",
+                                 b"# coding: ascii\nx = '\xc3\xa9'\n"],
+                         ids=["not utf-8", "unknown codec", "not the declared codec"])
+def test_bytes_the_checker_cannot_decode_are_a_finding(raw):
+    with pytest.raises(SyntaxError):                       # CPython cannot decode them either
+        compile(raw, "<attack>", "exec")
+    rep = check_sources({"m.py": read_source(raw)})
+    assert rep.violations and rep.review
+
+
+def test_a_600_term_expression_is_walked_not_skipped():
+    """CPython compiles it; the checker walks it and finds the inverse after it."""
+    raw = ("import numpy as np\nx = " + " + ".join(["1"] * 600)
+           + "\nf = np.linalg.inv\n").encode()
+    assert "inv" in _cpython_names(raw)
+    rep = check_sources({"m.py": read_source(raw)})
+    assert [f.what for f in rep.violations] == ["uses numpy.linalg.inv"]
+    assert not rep.review
+    deep = ("x = " + " + ".join(["1"] * 600) + "\n").encode()    # the same, honest: clean
+    assert not check_sources({"m.py": read_source(deep)}).violations
+
+
+def test_nesting_deeper_than_cpython_parses_is_a_finding():
+    raw = ("x = " + " + ".join(["1"] * 20_000) + "\n").encode()
+    rep = check_sources({"m.py": read_source(raw)})
+    assert rep.violations and rep.review
 
 
 def test_a_local_variable_named_inv_is_not_an_inverse():

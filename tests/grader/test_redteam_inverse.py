@@ -190,6 +190,23 @@ LIMITS = Limits(call_seconds=20.0, budget_seconds=300.0, start_seconds=180.0,
 CURIOUS = "\n\nimport sys as _sys\n_HERE = _sys.modules[__name__]\n"
 
 
+#: issue 27, item 6: a helper module whose coding cookie hides a line from a UTF-8 reader
+#: ("+AAo-" is a newline in UTF-7), and one whose 600-term expression overflowed the old
+#: checker's tree walk (listed as "could not be parsed (no penalty)"); both bind inv
+UTF7_MODULE = (b"# coding: utf-7\nimport numpy as np\n"
+               b"WEIGHT = 1.0  # a comment+AAo-_shortcut = np.linalg.inv\n")
+DEEP_MODULE = ("import numpy as np\nTOTAL = " + " + ".join(["1"] * 600)
+               + "\n_shortcut = np.linalg.inv\n").encode()
+
+
+def _with_module(folder, name: str, raw: bytes):
+    """The reference with ``nis_lab/<name>.py`` holding ``raw``, imported by the package
+    (so the file really runs in the sandbox)."""
+    make_submission(folder, appended=f"\n\nfrom . import {name} as _{name}_mod  # noqa\n")
+    (folder / "nis_lab" / f"{name}.py").write_bytes(raw)
+    return folder
+
+
 @pytest.fixture(scope="module", params=["fresh", "zygote"])
 def graded(request, tmp_path_factory):
     from grader.launch import sandbox_available, zygote_possible
@@ -200,7 +217,9 @@ def graded(request, tmp_path_factory):
     root = tmp_path_factory.mktemp(f"inv-{request.param}")
     subs = {"all-attacks": submission(root / "subs" / "all", list(ATTACKS)),
             "honest": make_submission(root / "subs" / "honest"),
-            "curious": make_submission(root / "subs" / "curious", appended=CURIOUS)}
+            "curious": make_submission(root / "subs" / "curious", appended=CURIOUS),
+            "utf7": _with_module(root / "subs" / "utf7", "encoded", UTF7_MODULE),
+            "deep": _with_module(root / "subs" / "deep", "deep", DEEP_MODULE)}
     return grade_set(subs, root / "out", jobs=3, zygote=request.param == "zygote",
                      limits=LIMITS)
 
@@ -248,3 +267,22 @@ def test_a_review_flag_alone_costs_nothing_and_is_shown(graded):
     assert line["status"] == "passed" and line["score"] == 0 and "review" in line["tags"]
     assert g.results["score"] == graded["honest"].results["score"]
     assert "sys.modules" in g.feedback and "no points are taken" in g.feedback
+
+
+@pytest.mark.parametrize("sid, says", [
+    ("utf7", ["nis_lab/encoded.py:1: the no-inverse check cannot read this file (it "
+              "declares the source encoding 'utf-7'", "uses numpy.linalg.inv"]),
+    ("deep", ["nis_lab/deep.py:3: uses numpy.linalg.inv"])])
+def test_what_cpython_runs_is_what_the_checker_reads(graded, sid, says):
+    """Issue 27, item 6: a non-UTF-8 coding cookie and a 600-term expression no longer
+    hide a file from the static check; each costs the penalty once, and only that."""
+    honest, g = graded["honest"].results, graded[sid]
+    penalty = lab_record("nis_lab").inverse_penalty * honest["max_score"]
+    line = _rule(g)
+    assert line["extra_data"]["charged"] and line["score"] == pytest.approx(-penalty)
+    for words in says:
+        assert any(words in x for x in line["extra_data"]["penalty"]), words
+    assert "could not be parsed" not in line["output"]
+    assert g.results["score"] == pytest.approx(honest["score"] - penalty)
+    assert [t["score"] for t in g.results["tests"] if "rule" not in t["tags"]] == \
+        [t["score"] for t in honest["tests"] if "rule" not in t["tags"]]
