@@ -26,7 +26,7 @@ from __future__ import annotations
 
 import hashlib
 import zlib
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from typing import Any
 
 import numpy as np
@@ -92,16 +92,21 @@ class Credit:
         return [m for _, ok, m in self.parts if not ok]
 
 
-def content_digest(sources: dict[str, str]) -> str:
-    """A digest of a submission's files (path and text of each, in path order).
+def content_digest(sources: Mapping[str, str]) -> str:
+    """A digest of a submission's files (path and bytes of each, in path order).
 
     The same files give the same digest wherever and whenever they are graded;
-    any change to any file (a renamed one too) gives another.
+    any change to any file (a renamed one too, one byte that is not UTF-8 too) gives
+    another.  The bytes are the file's own (``SourceText.raw``, as intake reads
+    them); a plain string stands for its UTF-8 encoding (lone surrogates kept as
+    they are, so no two strings share an encoding).
     """
     h = hashlib.sha256()
     for rel in sorted(sources):
-        data = sources[rel].encode("utf-8", errors="replace")
-        h.update(f"{len(rel)}:{rel}:{len(data)}:".encode() + data)
+        text = sources[rel]
+        raw = getattr(text, "raw", None)
+        data = raw if isinstance(raw, bytes) else text.encode("utf-8", "surrogatepass")
+        h.update(f"{len(rel)}:{rel}:{len(data)}:".encode("utf-8", "surrogatepass") + data)
     return h.hexdigest()
 
 

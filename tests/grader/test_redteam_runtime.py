@@ -352,6 +352,29 @@ def test_seeds_depend_on_the_student_and_the_files():
     assert student_seed("nis_lab", "ann", d) == student_seed("nis_lab", "ann", d)
 
 
+def test_one_non_utf8_byte_changes_the_seed(tmp_path):
+    """Issue 27, item 9: two submissions that differ in one byte that is not UTF-8 (each
+    decodes to the same text with replacement) are different submissions, so they meet
+    different inputs; the same bytes graded twice meet the same ones."""
+    from grader.intake import take_in
+    from grader.pipeline import Received, resolve, seed_of
+
+    seeds = []
+    for i, byte in enumerate((b"\xff", b"\xfe", b"\xff")):
+        sub = make_submission(tmp_path / f"sub{i}", base="stub")
+        init = sub / "nis_lab" / "__init__.py"
+        init.write_bytes(init.read_bytes() + b"\n# " + byte + b"\n")
+        work = tmp_path / f"work{i}"
+        work.mkdir()
+        got = Received(take_in(sub, "nis_lab", work))
+        assert got.sources["nis_lab/__init__.py"].endswith("# \ufffd\n")   # same text
+        job = resolve("nis_lab", sub, tmp_path / f"out{i}",
+                      Options(student_id="ann", unsafe_no_sandbox=True))
+        seeds.append(seed_of(job, got))
+    assert seeds[0] != seeds[1]
+    assert seeds[0] == seeds[2]
+
+
 def test_an_explicit_seed_is_used_as_given(tmp_path):
     from grader.pipeline import Received, resolve, seed_of
     sub = make_submission(tmp_path / "sub", base="stub")
