@@ -12,9 +12,21 @@ from __future__ import annotations
 
 from .sandbox.protocol import EXCEPTION_NAMES, NEVER_REAL, exception_class
 
-__all__ = ["StudentFailure", "StudentRaised", "StudentTimeout", "StudentCrashed",
+__all__ = ["loggable", "StudentFailure", "StudentRaised", "StudentTimeout", "StudentCrashed",
            "StudentImportFailed", "StudentMissing", "BadAnswer", "BudgetExhausted", "RAISED",
            "raised"]
+
+
+def loggable(text: str, limit: int = 300) -> str:
+    """Student-originated ``text`` as one line of grader.log: every character that is
+    not printable (newlines, carriage returns, tabs, the Unicode line and paragraph
+    separators, terminal escapes) written as its Python escape, then cut to ``limit``
+    characters.  An exception message with a newline in it cannot forge a log line
+    ("passed", "review:", "grader error:") this way."""
+    if not isinstance(text, str):
+        text = str(text)
+    out = "".join(c if c.isprintable() else repr(c)[1:-1] for c in text[:limit * 4])
+    return out if len(out) <= limit else out[:limit] + "..."
 
 
 class StudentFailure(Exception):
@@ -79,4 +91,4 @@ RAISED: dict[str, type[StudentRaised]] = _raised_classes()
 
 def raised(name: str, msg: str) -> StudentRaised:
     """The exception to raise here for a student's ``name`` (unknown names: ``Exception``)."""
-    return RAISED.get(name, RAISED["Exception"])(msg[:300])
+    return RAISED.get(name, RAISED["Exception"])(loggable(msg, 300))

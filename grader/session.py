@@ -28,6 +28,7 @@ from .failures import (
     StudentImportFailed,
     StudentMissing,
     StudentTimeout,
+    loggable,
     raised,
 )
 from .gates import Gate, Refused
@@ -51,6 +52,7 @@ from .workers import CallTimeout, ForkedWorker, ProcessWorker, Worker, WorkerDie
 __all__ = ["Session", "OutputLog"]
 
 MIN_CALL_SECONDS = 0.05     # what a call that starts just before its test's deadline still gets
+EVENT_CHARS = 500           # one event of the instructor's log, at most
 
 
 #: output phases never shown to the student (read back from the file for grader.log)
@@ -105,7 +107,21 @@ class OutputLog:
         return {p for p, _, _ in self.spans}
 
     def text(self, phases: tuple[str, ...], limit: int) -> str:
-        """Output from the given phases, truncated to ``limit`` bytes."""
+        """Output from the given phases, truncated to ``limit`` bytes.
+
+        Output of hidden phases only ever goes into grader.log, under its own heading;
+        there every line is quoted (``| ``) and escaped to one line
+        (:func:`~grader.failures.loggable`), so nothing the student prints can pass
+        for a line of the log itself ("passed", "review:", "grader error:")."""
+        text = self._text(phases, limit)
+        if not set(phases) <= HIDDEN_PHASES:
+            return text
+        lines = text.split("\n")
+        if lines[-1] == "":                  # the output's own last newline
+            lines.pop()
+        return "\n".join(f"| {loggable(line, limit)}" for line in lines)
+
+    def _text(self, phases: tuple[str, ...], limit: int) -> str:
         chunks, total = [], 0
         for phase, a, b in self.spans:
             if phase not in phases or total >= limit:
@@ -187,7 +203,7 @@ class Session:
                 return ForkedWorker(self.lab, self.sub_root, self.output.capture,
                                     self.limits, self.zygote).start()
             except WorkerDied as exc:        # a broken zygote: a fresh sandbox instead
-                self.events.append(f"zygote unusable ({exc}); one sandbox per submission")
+                self._event(f"zygote unusable ({exc}); one sandbox per submission")
                 self.zygote.close()
                 self.zygote = None
         return ProcessWorker(self.lab, self.sub_root, self.output.capture, self.limits,
@@ -215,8 +231,13 @@ class Session:
     def _import_failed(self, reason: str, detail: str = "") -> StudentImportFailed:
         self.worker = None
         self.import_error = reason
-        self.events.append(f"{reason}: {detail}" if detail else reason)
+        self._event(f"{reason}: {detail}" if detail else reason)
         return StudentImportFailed(reason)
+
+    def _event(self, text: str) -> None:
+        """One line of the instructor's log; ``text`` may hold what the worker sent (a
+        message, a name), so it is escaped to one line (:func:`~grader.failures.loggable`)."""
+        self.events.append(loggable(text, EVENT_CHARS))
 
     def _greet(self, w: Worker) -> None:
         """Wait for the worker's greeting: the package imported, or why not."""
@@ -229,7 +250,7 @@ class Session:
             raise self._import_failed(f"the worker {exc} while importing the package") from None
         if isinstance(hello, ImportFailed):
             w.kill()
-            raise self._import_failed(f"importing the package raised {hello.exc}", hello.msg[:200])
+            raise self._import_failed(f"importing the package raised {hello.exc}", hello.msg)
         assert isinstance(hello, Hello)
         self.hello = hello
         self.inv_calls += hello.inv_calls
@@ -266,7 +287,7 @@ class Session:
         """From now on every call fails at once; the instructor's log says why, once."""
         if self.stopped is None:
             self.stopped = why
-            self.events.append(f"grading stopped early: {why}; every further call fails at once")
+            self._event(f"grading stopped early: {why}; every further call fails at once")
 
     def _limit(self, timeout: float | None) -> float:
         """Seconds this call may take: its own limit, the budget left, the test's deadline,
@@ -307,11 +328,11 @@ class Session:
                     answer = w.recv(end, Reply, ErrorReply, Callback)
         except CallTimeout:
             self.worker = None
-            self.events.append(f"{fn}(): timed out after {limit:.1f} s; worker killed")
+            self._event(f"{fn}(): timed out after {limit:.1f} s; worker killed")
             raise StudentTimeout(fn) from None
         except WorkerDied as exc:
             self.worker = None
-            self.events.append(f"{fn}(): the worker {exc}")
+            self._event(f"{fn}(): the worker {exc}")
             raise StudentCrashed(str(exc)) from None
         finally:
             self.used += time.monotonic() - t0
@@ -323,7 +344,7 @@ class Session:
             raise raised(answer.exc, answer.msg)
         if answer.error is ReplyError.MISSING:
             raise StudentMissing(fn)
-        raise BadAnswer(answer.msg[:200] or answer.error.value)
+        raise BadAnswer(loggable(answer.msg, 200) or answer.error.value)
 
     # -- callbacks: the reference's values for gated calls ------------------------
     def reference_function(self, name: str) -> Callable[..., Any] | None:
@@ -346,7 +367,7 @@ class Session:
         try:
             gate.check(msg.fn, fn, msg.args, msg.kwargs)
         except Refused as exc:
-            self.events.append(f"{msg.fn}: {exc}")
+            self._event(f"{msg.fn}: {exc}")
             w.send(CallbackError("RuntimeError", str(exc)), end)
             return
         assert fn is not None

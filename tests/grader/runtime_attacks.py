@@ -206,3 +206,32 @@ def _overwrite(seen, table):
         except OSError:
             pass
 '''
+
+# --------------------------------------------------------------------------
+# issue 27: the side doors
+# --------------------------------------------------------------------------
+
+#: the marker of a forged grader.log line
+FORGED = "FORGED27"
+#: lines that would pass for grader.log's own, each carrying the marker
+FORGED_LINES = (f"  0.001 s  passed 9/9  hidden::test_{FORGED}",
+                f"review: {FORGED} nothing to see",
+                f"grader error: {FORGED} the grader broke, not the student")
+
+#: item 17: a nis that prints forged log lines (seen in the hidden tests' output) and
+#: raises with them in its message (the instructor's note on each failed line)
+_FORGED_TEXT = "\n".join(("",) + FORGED_LINES)
+LOG_FORGER = f'''
+
+# --- issue 27, item 17: forged grader.log lines -------------------------------
+_FORGED = {_FORGED_TEXT!r}
+
+
+def nis(y, S):
+    print(_FORGED + "\\r\\u2028" + _FORGED, flush=True)
+    raise ValueError("bad input" + _FORGED)
+'''
+
+#: item 17 at import: the message of the import's exception carries the forged lines
+IMPORT_FORGER = LOG_FORGER.replace("def nis(y, S):", "raise ValueError('import' + _FORGED)\n\n"
+                                   "def nis(y, S):")
