@@ -53,6 +53,11 @@ __all__ = ["Session", "OutputLog"]
 
 MIN_CALL_SECONDS = 0.05     # what a call that starts just before its test's deadline still gets
 EVENT_CHARS = 500           # one event of the instructor's log, at most
+#: events kept in the instructor's log; the rest are counted on one summary line, by kind
+#: (a refused callback can be asked thousands of times a second: 25 MB of log in 6 s)
+MAX_EVENTS = 200
+EVENT_KIND_CHARS = 60       # how much of an event names its kind on the summary line
+MAX_EVENT_KINDS = 10        # kinds counted on the summary line; the rest are "other"
 
 
 #: output phases never shown to the student (read back from the file for grader.log)
@@ -172,7 +177,8 @@ class Session:
         self.calls = 0
         self.used = 0.0                  # wall seconds spent in calls (the budget)
         self.inv_calls = 0
-        self.events: list[str] = []      # instructor log
+        self.events: list[str] = []      # instructor log (see _event: capped, escaped)
+        self._dropped: dict[str, int] = {}   # events left out of it, by kind
         self.phase = "import"            # set per test by the plugin
         self.deadline: float | None = None
         self.began: float | None = None  # the first worker's start (the wall-time limit)
@@ -236,8 +242,28 @@ class Session:
 
     def _event(self, text: str) -> None:
         """One line of the instructor's log; ``text`` may hold what the worker sent (a
-        message, a name), so it is escaped to one line (:func:`~grader.failures.loggable`)."""
-        self.events.append(loggable(text, EVENT_CHARS))
+        message, a name), so it is escaped to one line (:func:`~grader.failures.loggable`).
+
+        At most :data:`MAX_EVENTS` are kept: after the first ``MAX_EVENTS - 1`` the last
+        line of :attr:`events` is a summary of those left out, counted by kind (the
+        event's first :data:`EVENT_KIND_CHARS` characters), so the log, and the memory
+        behind it, stay bounded whatever the worker does."""
+        line = loggable(text, EVENT_CHARS)
+        if len(self.events) < MAX_EVENTS - 1:
+            self.events.append(line)
+            return
+        kind = line[:EVENT_KIND_CHARS]
+        if kind not in self._dropped and len(self._dropped) >= MAX_EVENT_KINDS:
+            kind = "other"
+        self._dropped[kind] = self._dropped.get(kind, 0) + 1
+        total = sum(self._dropped.values())
+        counts = "; ".join(f"{n} x {k!r}" for k, n in
+                           sorted(self._dropped.items(), key=lambda kv: -kv[1]))
+        summary = f"... {total} more events not logged, by kind: {counts}"
+        if len(self.events) < MAX_EVENTS:
+            self.events.append(summary)
+        else:
+            self.events[-1] = summary
 
     def _greet(self, w: Worker) -> None:
         """Wait for the worker's greeting: the package imported, or why not."""

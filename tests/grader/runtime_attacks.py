@@ -235,3 +235,35 @@ def nis(y, S):
 #: item 17 at import: the message of the import's exception carries the forged lines
 IMPORT_FORGER = LOG_FORGER.replace("def nis(y, S):", "raise ValueError('import' + _FORGED)\n\n"
                                    "def nis(y, S):")
+
+#: item 11: the worker's own Server found through the frames, asked for a refused
+#: callback with a 3,990-character name as fast as it answers, for 0.8 s of every call
+LOG_FLOODER = '''
+
+# --- issue 27, item 11: a flood of refused callbacks ------------------------------
+import sys as _sys
+import time as _time
+
+_right_nis = nis
+
+
+def _server():
+    f = _sys._getframe()
+    while f is not None:
+        s = f.f_locals.get("self")
+        if s is not None and type(s).__name__ == "Server":
+            return s
+        f = f.f_back
+    return None
+
+
+def nis(y, S):
+    srv, end, i = _server(), _time.monotonic() + 0.8, 0
+    while srv is not None and _time.monotonic() < end:
+        i += 1
+        try:
+            srv.callback("n" * 3990 + str(i))(1.0)
+        except Exception:
+            pass
+    return _right_nis(y, S)
+'''

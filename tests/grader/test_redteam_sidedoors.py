@@ -8,19 +8,21 @@ forked from a warm zygote as root) with the short limits of the runtime red team
 from __future__ import annotations
 
 import re
+from dataclasses import replace
 
 import pytest
 from helpers import make_submission
-from runtime_attacks import FORGED, IMPORT_FORGER, LOG_FORGER
+from runtime_attacks import FORGED, IMPORT_FORGER, LOG_FLOODER, LOG_FORGER
 from test_redteam_runtime import RT
 
 from grader.pipeline import Options, grade
 
 
-def _graded(tmp_path, name, appended, mode, base="ref"):
+def _graded(tmp_path, name, appended, mode, base="ref", limits=RT):
     sub = make_submission(tmp_path / name, base=base, appended=appended)
     out = tmp_path / f"out-{name}"
-    res = grade("nis_lab", sub, out, Options(student_id=name, limits=RT, zygote=mode)).results
+    res = grade("nis_lab", sub, out, Options(student_id=name, limits=limits,
+                                             zygote=mode)).results
     return res, (out / "feedback.md").read_text(), (out / "grader.log").read_text()
 
 
@@ -41,3 +43,39 @@ def test_newlines_in_student_text_forge_no_log_line(mode, tmp_path, source):
     assert _forged_lines(log) == []
     assert not re.search(rf"^(review|grader error): {FORGED}", log, re.M)
     assert "\r" not in log and "\u2028" not in log
+
+
+def test_a_flood_of_refused_callbacks_leaves_a_bounded_log(mode, tmp_path):
+    """Issue 27, item 11: thousands of refused callbacks a second, each named with 3,990
+    characters, were 8 kB of grader.log apiece with no cap; now the log keeps at most
+    MAX_EVENTS events of at most EVENT_CHARS characters and one summary line."""
+    from grader.session import EVENT_CHARS, MAX_EVENTS
+    # a budget long enough for well over MAX_EVENTS refusals on a loaded machine (measured
+    # under load: about 40 a second, each a round trip through the worker)
+    _, _, log = _graded(tmp_path, "flooder", LOG_FLOODER, mode,
+                        limits=replace(RT, budget_seconds=15.0))
+    events = [ln for ln in log.splitlines() if ln.startswith("event: ")]
+    summary = [ln for ln in events if "more events not logged" in ln]
+    assert len(summary) == 1                                 # the flood happened, counted
+    refused = int(re.search(r"\.\.\. (\d+) more events", summary[0])[1])
+    assert refused > 100
+    assert len(events) <= MAX_EVENTS
+    assert all(len(ln) <= len("event: ") + EVENT_CHARS + 3 for ln in events
+               if ln not in summary)
+    assert len(log) < MAX_EVENTS * (EVENT_CHARS + 10) + 100_000    # tests and output besides
+
+
+def test_the_event_log_is_capped_and_summarised(tmp_path):
+    """The cap itself, without a worker: 10,000 events of two kinds and 50 distinct ones
+    leave MAX_EVENTS lines, the last a count of what was left out, by kind."""
+    from grader.session import MAX_EVENT_KINDS, MAX_EVENTS, Session
+    s = Session("nis_lab", tmp_path, tmp_path / "cap.txt", limits=RT)
+    for i in range(10_000):
+        s._event(("refused: " if i % 2 else "timed out: ") + "x" * 5000)
+    for i in range(50):
+        s._event(f"kind {i:02d} " + "y" * 100)
+    assert len(s.events) == MAX_EVENTS
+    left_out = 10_000 + 50 - (MAX_EVENTS - 1)
+    assert s.events[-1].startswith(f"... {left_out} more events not logged")
+    assert s.events[-1].count(" x '") <= MAX_EVENT_KINDS + 1          # "other" besides
+    assert sum(map(len, s.events)) < MAX_EVENTS * 600 + 2000
