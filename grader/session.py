@@ -237,19 +237,24 @@ class Session:
     def _import_failed(self, reason: str, detail: str = "") -> StudentImportFailed:
         self.worker = None
         self.import_error = reason
-        self._event(f"{reason}: {detail}" if detail else reason)
+        self._event(f"{reason}: {detail}" if detail else reason, keep=True)
         return StudentImportFailed(reason)
 
-    def _event(self, text: str) -> None:
+    def _event(self, text: str, keep: bool = False) -> None:
         """One line of the instructor's log; ``text`` may hold what the worker sent (a
         message, a name), so it is escaped to one line (:func:`~grader.failures.loggable`).
 
         At most :data:`MAX_EVENTS` are kept: after the first ``MAX_EVENTS - 1`` the last
         line of :attr:`events` is a summary of those left out, counted by kind (the
         event's first :data:`EVENT_KIND_CHARS` characters), so the log, and the memory
-        behind it, stay bounded whatever the worker does."""
+        behind it, stay bounded whatever the worker does.  ``keep``: an event that
+        happens a bounded number of times per submission (a worker killed or lost, which
+        costs a restart; grading stopped, once) is always kept, before the summary."""
         line = loggable(text, EVENT_CHARS)
-        if len(self.events) < MAX_EVENTS - 1:
+        if keep and self._dropped:
+            self.events.insert(len(self.events) - 1, line)
+            return
+        if keep or len(self.events) < MAX_EVENTS - 1:
             self.events.append(line)
             return
         kind = line[:EVENT_KIND_CHARS]
@@ -260,7 +265,7 @@ class Session:
         counts = "; ".join(f"{n} x {k!r}" for k, n in
                            sorted(self._dropped.items(), key=lambda kv: -kv[1]))
         summary = f"... {total} more events not logged, by kind: {counts}"
-        if len(self.events) < MAX_EVENTS:
+        if total == 1:
             self.events.append(summary)
         else:
             self.events[-1] = summary
@@ -313,7 +318,8 @@ class Session:
         """From now on every call fails at once; the instructor's log says why, once."""
         if self.stopped is None:
             self.stopped = why
-            self._event(f"grading stopped early: {why}; every further call fails at once")
+            self._event(f"grading stopped early: {why}; every further call fails at once",
+                        keep=True)
 
     def _limit(self, timeout: float | None) -> float:
         """Seconds this call may take: its own limit, the budget left, the test's deadline,
@@ -354,11 +360,11 @@ class Session:
                     answer = w.recv(end, Reply, ErrorReply, Callback)
         except CallTimeout:
             self.worker = None
-            self._event(f"{fn}(): timed out after {limit:.1f} s; worker killed")
+            self._event(f"{fn}(): timed out after {limit:.1f} s; worker killed", keep=True)
             raise StudentTimeout(fn) from None
         except WorkerDied as exc:
             self.worker = None
-            self._event(f"{fn}(): the worker {exc}")
+            self._event(f"{fn}(): the worker {exc}", keep=True)
             raise StudentCrashed(str(exc)) from None
         finally:
             self.used += time.monotonic() - t0

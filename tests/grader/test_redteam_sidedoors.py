@@ -59,7 +59,9 @@ def test_a_flood_of_refused_callbacks_leaves_a_bounded_log(mode, tmp_path):
     assert len(summary) == 1                                 # the flood happened, counted
     refused = int(re.search(r"\.\.\. (\d+) more events", summary[0])[1])
     assert refused > 100
-    assert len(events) <= MAX_EVENTS
+    # besides: the kept events (each costs a restart, or stops grading: bounded)
+    assert len(events) <= MAX_EVENTS + RT.max_restarts + 2
+    assert any("grading stopped early" in ln for ln in events)     # kept, not summarised
     assert all(len(ln) <= len("event: ") + EVENT_CHARS + 3 for ln in events
                if ln not in summary)
     assert len(log) < MAX_EVENTS * (EVENT_CHARS + 10) + 100_000    # tests and output besides
@@ -74,7 +76,9 @@ def test_the_event_log_is_capped_and_summarised(tmp_path):
         s._event(("refused: " if i % 2 else "timed out: ") + "x" * 5000)
     for i in range(50):
         s._event(f"kind {i:02d} " + "y" * 100)
-    assert len(s.events) == MAX_EVENTS
+    s._event("grading stopped early: a kept event", keep=True)
+    assert len(s.events) == MAX_EVENTS + 1
+    assert s.events[-2] == "grading stopped early: a kept event"
     left_out = 10_000 + 50 - (MAX_EVENTS - 1)
     assert s.events[-1].startswith(f"... {left_out} more events not logged")
     assert s.events[-1].count(" x '") <= MAX_EVENT_KINDS + 1          # "other" besides
