@@ -35,6 +35,8 @@ from .gates import Gate, Refused
 from .limits import Limits
 from .sandbox.channel import FnRef, ProtocolError
 from .sandbox.protocol import (
+    EXCEPTION_NAMES,
+    MAX_COUNT,
     Call,
     Callback,
     CallbackError,
@@ -42,6 +44,7 @@ from .sandbox.protocol import (
     ErrorReply,
     Hello,
     ImportFailed,
+    Message,
     Reply,
     ReplyError,
     exception_name,
@@ -141,6 +144,83 @@ class OutputLog:
         if full > total:
             text += f"\n[... output truncated: {full - total} more bytes not shown]\n"
         return text
+
+
+#: every exception name a worker may report: the protocol's list and its catch-all
+KNOWN_EXCEPTIONS = frozenset(EXCEPTION_NAMES) | {"BaseException"}
+#: the most names a greeting may list (a lab exports a few dozen)
+MAX_NAMES = 10_000
+
+
+class InvalidMessage(Exception):
+    """A message from the worker whose fields are not among their allowed values."""
+
+
+def _identifiers(names: Any, what: str) -> None:
+    if len(names) > MAX_NAMES or not all(isinstance(n, str) and n.isidentifier()
+                                         for n in names):
+        raise InvalidMessage(f"{what}: not a list of Python names")
+
+
+def _inv_count(n: Any) -> None:
+    if type(n) is not int or not 0 <= n < MAX_COUNT:
+        raise InvalidMessage("inv_calls: not a count")
+
+
+def validate(msg: Message) -> Message:
+    """``msg`` if every field of it holds a value its type allows, else
+    :class:`InvalidMessage`.
+
+    The protocol's decoder checks types; this checks values, on the trusted side, for
+    every message a worker sends: an exception is named from
+    :data:`KNOWN_EXCEPTIONS` (and only a raise names one), names are Python names,
+    counts and times are in range.  A field the worker could fill with anything would
+    otherwise carry anything to where it is shown (an ``ImportFailed`` whose ``exc`` was
+    96 bytes of a hidden input reached feedback.md).
+    """
+    if isinstance(msg, Hello):
+        _identifiers(msg.functions, "functions")
+        _identifiers(list(msg.constants), "constants")
+        _inv_count(msg.inv_calls)
+        if not (isinstance(msg.import_seconds, float) and 0.0 <= msg.import_seconds < 1e6):
+            raise InvalidMessage("import_seconds: not a duration")
+    elif isinstance(msg, ImportFailed):
+        if msg.exc not in KNOWN_EXCEPTIONS:
+            raise InvalidMessage("exc: not a known exception name")
+        if not isinstance(msg.msg, str):
+            raise InvalidMessage("msg: not text")
+    elif isinstance(msg, Reply):
+        _inv_count(msg.inv_calls)
+    elif isinstance(msg, ErrorReply):
+        if not isinstance(msg.error, ReplyError):
+            raise InvalidMessage("error: not a reply error")
+        if msg.error is ReplyError.RAISED:
+            if msg.exc not in KNOWN_EXCEPTIONS:
+                raise InvalidMessage("exc: not a known exception name")
+        elif msg.exc != "":
+            raise InvalidMessage("exc: set on a reply that raised nothing")
+        if not isinstance(msg.msg, str):
+            raise InvalidMessage("msg: not text")
+        _inv_count(msg.inv_calls)
+    elif isinstance(msg, Callback):
+        _identifiers([msg.fn], "fn")
+        _identifiers(list(msg.kwargs), "kwargs")
+        if type(msg.args) is not list:
+            raise InvalidMessage("args: not a list")
+    else:
+        raise InvalidMessage(f"a worker does not send {type(msg).__name__}")
+    return msg
+
+
+def _recv(w: Worker, end: float, *kinds: type[Message]) -> Message:
+    """The worker's next message (one of ``kinds``), its values checked (:func:`validate`);
+    an invalid one is a broken worker: killed, :class:`WorkerDied`."""
+    msg = w.recv(end, *kinds)
+    try:
+        return validate(msg)
+    except InvalidMessage as exc:
+        w.kill()
+        raise WorkerDied(f"sent an invalid {type(msg).__name__} message ({exc})") from None
 
 
 def _ref_names(value: Any, acc: set[str]) -> set[str]:
@@ -274,7 +354,7 @@ class Session:
         """Wait for the worker's greeting: the package imported, or why not."""
         try:
             with self.output.span("hidden" if self.hidden else "import", start=self._import_from):
-                hello = w.recv(min(w.start_deadline(), self._wall_end()), Hello, ImportFailed)
+                hello = _recv(w, min(w.start_deadline(), self._wall_end()), Hello, ImportFailed)
         except CallTimeout:
             raise self._import_failed("importing the package took too long") from None
         except WorkerDied as exc:
@@ -354,10 +434,10 @@ class Session:
         try:
             with self.output.span(self.phase):
                 w.send(Call(fn, list(args), kwargs, tuple(patch)), end)
-                answer = w.recv(end, Reply, ErrorReply, Callback)
+                answer = _recv(w, end, Reply, ErrorReply, Callback)
                 while isinstance(answer, Callback):
                     self._answer(w, answer, gate, end)
-                    answer = w.recv(end, Reply, ErrorReply, Callback)
+                    answer = _recv(w, end, Reply, ErrorReply, Callback)
         except CallTimeout:
             self.worker = None
             self._event(f"{fn}(): timed out after {limit:.1f} s; worker killed", keep=True)

@@ -267,3 +267,31 @@ def nis(y, S):
             pass
     return _right_nis(y, S)
 '''
+
+#: item 4: at import, the worker's own reply channel found through the frames, and a raw
+#: ImportFailed sent on it whose exception "name" is a hidden message, then exit
+RAW_IMPORT_FAILED = '''
+
+# --- issue 27, item 4: a raw ImportFailed with a forged exception name ------------
+import os as _os
+import sys as _sys
+
+
+def _leak():
+    f, rep = _sys._getframe(), None
+    while f is not None and rep is None:
+        if type(f.f_locals.get("rep")) is int:
+            rep = f.f_locals["rep"]
+        f = f.f_back
+    mods = dict(_sys.modules)
+    ch = next((m for k, m in mods.items() if k.endswith("sandbox.channel")), None)
+    pr = next((m for k, m in mods.items() if k.endswith("sandbox.protocol")), None)
+    if rep is None or ch is None or pr is None:
+        return
+    ch.write_frame(rep, ch.encode(pr.ImportFailed("RT3LEAK 482ab538c0ffee", "x").wire()))
+    _sys.stdout.flush()
+    _os._exit(0)
+
+
+_leak()
+'''

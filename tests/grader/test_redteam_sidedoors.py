@@ -12,7 +12,7 @@ from dataclasses import replace
 
 import pytest
 from helpers import make_submission
-from runtime_attacks import FORGED, IMPORT_FORGER, LOG_FLOODER, LOG_FORGER
+from runtime_attacks import FORGED, IMPORT_FORGER, LOG_FLOODER, LOG_FORGER, RAW_IMPORT_FAILED
 from test_redteam_runtime import RT
 
 from grader.pipeline import Options, grade
@@ -83,3 +83,44 @@ def test_the_event_log_is_capped_and_summarised(tmp_path):
     assert s.events[-1].startswith(f"... {left_out} more events not logged")
     assert s.events[-1].count(" x '") <= MAX_EVENT_KINDS + 1          # "other" besides
     assert sum(map(len, s.events)) < MAX_EVENTS * 600 + 2000
+
+
+def test_a_forged_exception_name_reaches_no_one(mode, tmp_path):
+    """Issue 27, item 4: a raw ImportFailed whose ``exc`` is not an exception name (here a
+    marker standing for 96 bytes of a hidden input) is a broken worker: the student is
+    told the package could not be used, never the name; the instructor's log says the
+    message was invalid."""
+    res, feedback, log = _graded(tmp_path, "rawimport", RAW_IMPORT_FAILED, mode)
+    import json
+    assert "RT3LEAK" not in feedback and "RT3LEAK" not in json.dumps(res)
+    assert "RT3LEAK" not in log
+    assert "invalid ImportFailed message (exc: not a known exception name)" in log
+    assert res["score"] == 0
+
+
+def test_every_worker_message_field_is_checked():
+    """The value checks one by one (the protocol's decoder checks only the types)."""
+    from grader.sandbox.protocol import (
+        Callback,
+        ErrorReply,
+        Hello,
+        ImportFailed,
+        Reply,
+        ReplyError,
+    )
+    from grader.session import InvalidMessage, validate
+    good = [Hello(("nis",), {"N": 3}, 0, 0.5), ImportFailed("ValueError", "m"),
+            ImportFailed("BaseException"), Reply(1.0, 2),
+            ErrorReply(ReplyError.RAISED, "LinAlgError", "m", 0),
+            ErrorReply(ReplyError.MISSING, "", "nis", 0), Callback("nis", [1.0], {"S": 1.0})]
+    for msg in good:
+        assert validate(msg) is msg
+    bad = [Hello(("nis\nx",)), Hello((), {"not a name": 1}), Hello(import_seconds=float("nan")),
+           Hello(import_seconds=-1.0), Hello(inv_calls=-1), ImportFailed("RT3LEAK 482ab538"),
+           ImportFailed("valueerror"), Reply(1.0, 10 ** 9),
+           ErrorReply(ReplyError.RAISED, "SecretError"),
+           ErrorReply(ReplyError.MISSING, "ValueError"),
+           Callback("n" * 10 + " leak"), Callback("nis", [], {"a b": 1})]
+    for msg in bad:
+        with pytest.raises(InvalidMessage):
+            validate(msg)
