@@ -68,20 +68,47 @@ HIDDEN_PHASES = frozenset({"hidden"})
 
 
 class OutputLog:
-    """The student's captured output, and which phase (import, public, hidden) wrote what."""
+    """The student's captured output, and which phase (import, public, hidden) wrote what.
+
+    Each worker writes to a capture file of its own (:meth:`for_worker`): the first is
+    the path given, each restarted worker gets a fresh one beside it.  A worker's stdout
+    and stderr are a write-only descriptor of its file, but ``fcntl`` can clear
+    ``O_APPEND`` and ``pwrite``, ``ftruncate`` and ``lseek(SEEK_DATA)`` work on it: a
+    shared file let one worker leave data (blocks and holes) that the next, restarted
+    worker read back.  With a file per worker nothing written crosses a restart.
+    """
 
     #: how much of one shown span is kept (feedback.md shows far less)
     KEPT_BYTES = 1 << 20
 
     def __init__(self, capture: Path) -> None:
-        self.capture = Path(capture)
-        self.capture.touch()
-        self.spans: list[tuple[str, int, int]] = []
-        # The worker's output descriptor is this file itself: a later worker (or the same
-        # one, later) may clear O_APPEND and write over earlier bytes.  What the student is
-        # shown is therefore read when its span closes -- before any hidden test has run
-        # -- and never again from the file.
-        self._kept: dict[tuple[int, int], bytes] = {}
+        self.files: list[Path] = [Path(capture)]
+        self.files[0].touch()
+        self._handed_out = 0                 # files given to workers so far
+        self.spans: list[tuple[str, int, int]] = []     # (phase, start, end) in ...
+        self._span_files: list[int] = []                # ... this file of self.files
+        # The worker's output descriptor is its file itself: the same worker may clear
+        # O_APPEND and write over its earlier bytes.  What the student is shown is
+        # therefore read when its span closes -- before any hidden test has run -- and
+        # never again from the file.
+        self._kept: dict[tuple[int, int, int], bytes] = {}
+
+    @property
+    def capture(self) -> Path:
+        """The current worker's capture file."""
+        return self.files[-1]
+
+    def for_worker(self) -> Path:
+        """The capture file for a worker about to start: the first one's is the path
+        given, every later one's a fresh, empty file beside it."""
+        if self._handed_out:
+            first = self.files[0]
+            fresh = first.with_name(f"{first.name}.{len(self.files)}")
+            fresh.unlink(missing_ok=True)
+            fresh.touch()
+            self.files.append(fresh)
+        self._handed_out += 1
+        return self.capture
 
     def size(self) -> int:
         try:
@@ -92,20 +119,28 @@ class OutputLog:
     @contextmanager
     def span(self, phase: str, start: int | None = None) -> Iterator[None]:
         """Whatever the worker prints meanwhile (or since ``start``) belongs to ``phase``."""
+        index = len(self.files) - 1
         start = self.size() if start is None else start
         try:
             yield
         finally:
-            end = self.size()
+            end = self._size(index)
             if end > start:
                 self.spans.append((phase, start, end))
+                self._span_files.append(index)
                 if phase not in HIDDEN_PHASES:
-                    self._kept[(start, end)] = self._read(start, min(end - start,
-                                                                     self.KEPT_BYTES))
+                    self._kept[(index, start, end)] = self._read(
+                        index, start, min(end - start, self.KEPT_BYTES))
 
-    def _read(self, start: int, size: int) -> bytes:
+    def _size(self, index: int) -> int:
         try:
-            with open(self.capture, "rb") as f:
+            return self.files[index].stat().st_size
+        except OSError:
+            return 0
+
+    def _read(self, index: int, start: int, size: int) -> bytes:
+        try:
+            with open(self.files[index], "rb") as f:
                 f.seek(start)
                 return f.read(size)
         except OSError:
@@ -131,12 +166,12 @@ class OutputLog:
 
     def _text(self, phases: tuple[str, ...], limit: int) -> str:
         chunks, total = [], 0
-        for phase, a, b in self.spans:
+        for (phase, a, b), index in zip(self.spans, self._span_files, strict=True):
             if phase not in phases or total >= limit:
                 continue
-            kept = self._kept.get((a, b))
+            kept = self._kept.get((index, a, b))
             data = kept[:limit - total] if kept is not None else \
-                self._read(a, min(b - a, limit - total))
+                self._read(index, a, min(b - a, limit - total))
             total += len(data)
             chunks.append(data)
         text = b"".join(chunks).decode("utf-8", errors="replace")
@@ -276,23 +311,25 @@ class Session:
         """Start the worker now, so the student's imports overlap the grader's."""
         if self.worker is not None or self.import_error is not None:
             return self
+        capture = self.output.for_worker()      # its own file: nothing crosses a restart
         self._import_from = self.output.size()   # all it prints before its greeting: import
         if self.began is None:
             self.began = time.monotonic()
-        self.worker = self._new_worker()
+        self.worker = self._new_worker(capture)
         return self
 
-    def _new_worker(self) -> Worker:
-        """A started (not yet greeted) worker: forked from the zygote, else a sandbox."""
+    def _new_worker(self, capture: Path) -> Worker:
+        """A started (not yet greeted) worker writing to ``capture``: forked from the
+        zygote, else a sandbox."""
         if self.zygote is not None and self.zygote.alive():
             try:
-                return ForkedWorker(self.lab, self.sub_root, self.output.capture,
+                return ForkedWorker(self.lab, self.sub_root, capture,
                                     self.limits, self.zygote).start()
             except WorkerDied as exc:        # a broken zygote: a fresh sandbox instead
                 self._event(f"zygote unusable ({exc}); one sandbox per submission")
                 self.zygote.close()
                 self.zygote = None
-        return ProcessWorker(self.lab, self.sub_root, self.output.capture, self.limits,
+        return ProcessWorker(self.lab, self.sub_root, capture, self.limits,
                              sandboxed=self.sandboxed, preimport=self.preimport).start()
 
     def begin_hidden(self) -> None:

@@ -295,3 +295,22 @@ def _leak():
 
 _leak()
 '''
+
+#: item 4, the capture: a worker leaves a mark in the size of its output file (fd 2 is
+#: write-only, but ftruncate works on it) and dies; a restarted worker reads the size
+#: at import and reports it in its exception (the instructor's log shows it)
+CAPTURE_MARK = 77_777
+CAPTURE_CROSSER = f'''
+
+# --- issue 27, item 4: state across a restart through the capture file -----------
+import os as _os
+
+_SEEN = _os.fstat(2).st_size                 # what the previous worker left, if anything
+
+
+def nis(y, S):
+    if _SEEN >= {CAPTURE_MARK}:
+        raise ValueError("SEEN %d" % _SEEN)
+    _os.ftruncate(2, {CAPTURE_MARK})
+    _os._exit(1)
+'''

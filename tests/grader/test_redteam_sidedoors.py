@@ -12,7 +12,15 @@ from dataclasses import replace
 
 import pytest
 from helpers import make_submission
-from runtime_attacks import FORGED, IMPORT_FORGER, LOG_FLOODER, LOG_FORGER, RAW_IMPORT_FAILED
+from runtime_attacks import (
+    CAPTURE_CROSSER,
+    CAPTURE_MARK,
+    FORGED,
+    IMPORT_FORGER,
+    LOG_FLOODER,
+    LOG_FORGER,
+    RAW_IMPORT_FAILED,
+)
 from test_redteam_runtime import RT
 
 from grader.pipeline import Options, grade
@@ -124,3 +132,12 @@ def test_every_worker_message_field_is_checked():
     for msg in bad:
         with pytest.raises(InvalidMessage):
             validate(msg)
+
+
+def test_nothing_crosses_a_restart_in_the_capture_file(mode, tmp_path):
+    """Issue 27, item 4: each worker writes to a capture file of its own, so the size (or
+    the blocks and holes) one worker leaves in it is not there for the next."""
+    _, _, log = _graded(tmp_path, "crosser", CAPTURE_CROSSER, mode)
+    assert f"SEEN {CAPTURE_MARK}" not in log
+    assert "SEEN" not in log                                 # no later worker saw a mark
+    assert int(re.search(r"restarts: (\d+)", log)[1]) >= 1    # a later worker there was
