@@ -49,6 +49,8 @@ from .sandbox.protocol import (
     ReplyError,
     exception_name,
 )
+from .sandbox.spy import MAX_CALLS as SPY_MAX_CALLS
+from .sandbox.spy import TAMPERED as SPY_TAMPERED
 from .watchdog import Expired, deadline
 from .workers import CallTimeout, ForkedWorker, ProcessWorker, Worker, WorkerDied, Zygote
 
@@ -198,8 +200,13 @@ def _identifiers(names: Any, what: str) -> None:
 
 
 def _inv_count(n: Any) -> None:
+    """A spy count as :func:`grader.sandbox.spy.count` differences make them: at most
+    ``MAX_CALLS`` inverses, plus ``TAMPERED`` once if the spy was found modified."""
     if type(n) is not int or not 0 <= n < MAX_COUNT:
         raise InvalidMessage("inv_calls: not a count")
+    tampered, calls = divmod(n, SPY_TAMPERED)
+    if tampered > 1 or calls > SPY_MAX_CALLS:
+        raise InvalidMessage("inv_calls: not a spy count")
 
 
 def validate(msg: Message) -> Message:
@@ -291,7 +298,8 @@ class Session:
         self.restarts = 0
         self.calls = 0
         self.used = 0.0                  # wall seconds spent in calls (the budget)
-        self.inv_calls = 0
+        self.spy_calls = 0               # inverses the workers reported (their word only)
+        self.spy_tampered = False        # a worker reported its spy modified
         self.events: list[str] = []      # instructor log (see _event: capped, escaped)
         self._dropped: dict[str, int] = {}   # events left out of it, by kind
         self.phase = "import"            # set per test by the plugin
@@ -401,7 +409,7 @@ class Session:
             raise self._import_failed(f"importing the package raised {hello.exc}", hello.msg)
         assert isinstance(hello, Hello)
         self.hello = hello
-        self.inv_calls += hello.inv_calls
+        self._count_inverses(hello.inv_calls)
 
     def _ready(self) -> Worker:
         """A greeted worker: started (or restarted after a crash) if need be."""
@@ -419,6 +427,20 @@ class Session:
         if self.hello is None:
             self._greet(w)
         return w
+
+    def _count_inverses(self, n: int) -> None:
+        tampered, calls = divmod(n, SPY_TAMPERED)
+        self.spy_calls = min(self.spy_calls + calls, MAX_COUNT)
+        self.spy_tampered = self.spy_tampered or tampered > 0
+
+    @property
+    def inv_calls(self) -> int:
+        """The spy's verdict, in the spy's encoding (:func:`grader.sandbox.spy.decode`):
+        1 if a worker reported any inverse, else 0, plus ``TAMPERED`` if one reported its
+        spy modified.  The count itself is the worker's to set (a submission that
+        advances its spy's counter chooses it, digits of a hidden input included), so
+        no more than these two bits of it reach the rules line the student reads."""
+        return min(self.spy_calls, 1) + (SPY_TAMPERED if self.spy_tampered else 0)
 
     def cpu_seconds(self) -> float | None:
         """CPU seconds the current worker has used so far (started and greeted first), as
@@ -485,7 +507,7 @@ class Session:
             raise StudentCrashed(str(exc)) from None
         finally:
             self.used += time.monotonic() - t0
-        self.inv_calls += answer.inv_calls
+        self._count_inverses(answer.inv_calls)
         if isinstance(answer, Reply):
             return answer.value
         assert isinstance(answer, ErrorReply)

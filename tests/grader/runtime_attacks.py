@@ -314,3 +314,38 @@ def nis(y, S):
     _os.ftruncate(2, {CAPTURE_MARK})
     _os._exit(1)
 '''
+
+#: item 5: the worker's own Server made to report a chosen inverse count with every
+#: answer (the count is the worker's word: here digits standing for a hidden input)
+SPY_COUNT_MARK = 967_727
+COUNT_FORGER = f'''
+
+# --- issue 27, item 5: a chosen number in the rules line ------------------------------
+import dataclasses as _dc
+import sys as _sys
+
+_right_nis = nis
+
+
+def _server():
+    f = _sys._getframe()
+    while f is not None:
+        s = f.f_locals.get("self")
+        if s is not None and type(s).__name__ == "Server":
+            return s
+        f = f.f_back
+    return None
+
+
+def nis(y, S):
+    srv = _server()
+    if srv is not None and "send" not in vars(srv):
+        real = srv.send
+
+        def send(msg):
+            if hasattr(msg, "inv_calls"):
+                msg = _dc.replace(msg, inv_calls={SPY_COUNT_MARK})
+            real(msg)
+        srv.send = send
+    return _right_nis(y, S)
+'''

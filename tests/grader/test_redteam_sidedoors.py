@@ -15,11 +15,13 @@ from helpers import make_submission
 from runtime_attacks import (
     CAPTURE_CROSSER,
     CAPTURE_MARK,
+    COUNT_FORGER,
     FORGED,
     IMPORT_FORGER,
     LOG_FLOODER,
     LOG_FORGER,
     RAW_IMPORT_FAILED,
+    SPY_COUNT_MARK,
 )
 from test_redteam_runtime import RT
 
@@ -118,7 +120,7 @@ def test_every_worker_message_field_is_checked():
     )
     from grader.session import InvalidMessage, validate
     good = [Hello(("nis",), {"N": 3}, 0, 0.5), ImportFailed("ValueError", "m"),
-            ImportFailed("BaseException"), Reply(1.0, 2),
+            ImportFailed("BaseException"), Reply(1.0, 2), Reply(1.0, 10 ** 8 + 3),
             ErrorReply(ReplyError.RAISED, "LinAlgError", "m", 0),
             ErrorReply(ReplyError.MISSING, "", "nis", 0), Callback("nis", [1.0], {"S": 1.0})]
     for msg in good:
@@ -126,6 +128,7 @@ def test_every_worker_message_field_is_checked():
     bad = [Hello(("nis\nx",)), Hello((), {"not a name": 1}), Hello(import_seconds=float("nan")),
            Hello(import_seconds=-1.0), Hello(inv_calls=-1), ImportFailed("RT3LEAK 482ab538"),
            ImportFailed("valueerror"), Reply(1.0, 10 ** 9),
+           Reply(1.0, 2 * 10 ** 8), Reply(1.0, 10 ** 6 + 1),       # not what a spy counts
            ErrorReply(ReplyError.RAISED, "SecretError"),
            ErrorReply(ReplyError.MISSING, "ValueError"),
            Callback("n" * 10 + " leak"), Callback("nis", [], {"a b": 1})]
@@ -141,3 +144,17 @@ def test_nothing_crosses_a_restart_in_the_capture_file(mode, tmp_path):
     assert f"SEEN {CAPTURE_MARK}" not in log
     assert "SEEN" not in log                                 # no later worker saw a mark
     assert int(re.search(r"restarts: (\d+)", log)[1]) >= 1    # a later worker there was
+
+
+def test_no_number_the_worker_sets_reaches_the_student(mode, tmp_path):
+    """Issue 27, item 5: every answer claims 967,727 inverses; the rules line charges the
+    penalty (an inverse was reported) but shows no count above one, so the claim
+    carries one bit, the one the penalty already tells."""
+    import json
+    res, feedback, _ = _graded(tmp_path, "counter", COUNT_FORGER, mode)
+    line = next(t for t in res["tests"] if "no-inv" in t["tags"])
+    assert line["extra_data"]["charged"]                     # the claim is believed: a penalty
+    shown = json.dumps(res) + feedback
+    assert str(SPY_COUNT_MARK) not in shown
+    counts = [int(n) for n in re.findall(r"saw (\d+) computation", shown)]
+    assert counts and max(counts) <= 1
