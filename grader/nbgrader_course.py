@@ -210,19 +210,97 @@ def _is_current(cd, sub: Submitted, dest: Path) -> bool:
     return not (sub.timestamp is not None and old is not None and sub.timestamp > old)
 
 
+def _inline(text: str) -> str:
+    """One line of feedback.md as HTML: escaped, its ``**bold**`` kept (the PASS/FAIL
+    marks and the score); nothing else of Markdown is read, so no link, image or HTML
+    of any kind can come out of it."""
+    return BOLD.sub(r"<strong>\1</strong>", html.escape(text))
+
+
+#: ``**text**`` once escaped (html.escape leaves asterisks alone)
+BOLD = re.compile(r"\*\*([^*<>]+)\*\*")
+
+
+def _feedback_body(feedback_md: str) -> str:
+    """feedback.md as HTML, read line by line for the few shapes it has (headings, the
+    results' list, quoted output, fenced blocks, paragraphs).
+
+    Not a Markdown renderer on purpose: the quoted lines and fenced blocks hold what the
+    student's code returned or printed (a ``whiteness()`` record whose ``rho1`` is a
+    Markdown image and link), so they become ``<pre>`` text, and every other line is
+    escaped text with only ``**bold**`` kept.  Whatever feedback.md holds, the page
+    has no link, no image, no script and no remote asset.
+    """
+    out: list[str] = []
+    fence: list[str] | None = None
+    quote: list[str] = []
+    in_list = False
+
+    def flush_quote() -> None:
+        if quote:
+            out.append(f"<pre class=\"output\">{html.escape(chr(10).join(quote))}</pre>")
+            quote.clear()
+
+    def close_list() -> None:
+        nonlocal in_list
+        flush_quote()
+        if in_list:
+            out.append("</li>\n</ul>")
+            in_list = False
+
+    for line in feedback_md.splitlines():
+        if fence is not None:
+            if line.strip().startswith("```"):
+                out.append(f"<pre><code>{html.escape(chr(10).join(fence))}</code></pre>")
+                fence = None
+            else:
+                fence.append(line)
+            continue
+        if line.lstrip().startswith("> "):
+            quote.append(line.lstrip()[2:])
+            continue
+        if line.lstrip() == ">":
+            quote.append("")
+            continue
+        flush_quote()
+        if line.strip().startswith("```"):
+            close_list()
+            fence = []
+        elif line.startswith("## "):
+            close_list()
+            out.append(f"<h3>{_inline(line[3:])}</h3>")
+        elif line.startswith("# "):
+            close_list()
+            out.append(f"<h2>{_inline(line[2:])}</h2>")
+        elif line.startswith("- "):
+            out.append(("</li>\n<li>" if in_list else "<ul>\n<li>") + _inline(line[2:]))
+            in_list = True
+        elif not line.strip():
+            close_list()
+        else:
+            close_list()
+            out.append(f"<p>{_inline(line)}</p>")
+    if fence is not None:                     # an unclosed fence: still only text
+        out.append(f"<pre><code>{html.escape(chr(10).join(fence))}</code></pre>")
+    close_list()
+    return "\n".join(out)
+
+
 def feedback_html(results: dict[str, Any], feedback_md: str, student: str,
                   assignment: str) -> str:
-    """A self-contained HTML page of one student's feedback (no script, no remote asset)."""
-    import mistune
-
-    body = mistune.create_markdown(escape=True, plugins=["table"])(feedback_md)
+    """A self-contained HTML page of one student's feedback (no script, no link, no
+    image, nothing loaded from anywhere: see :func:`_feedback_body`)."""
+    body = _feedback_body(feedback_md)
     total = f"{results.get('score', 0):g} / {results.get('max_score', 0):g}"
     return (
         "<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n"
+        # the page's own rule as well: even an element that got in could load nothing
+        "<meta http-equiv=\"Content-Security-Policy\" content=\"default-src 'none'; "
+        "style-src 'unsafe-inline'\">\n"
         f"<title>{html.escape(assignment)}: feedback for {html.escape(student)}</title>\n"
         "<style>body{font-family:sans-serif;max-width:48em;margin:2em auto;line-height:1.5}"
-        "pre,code{background:#f4f4f4}table{border-collapse:collapse}"
-        "td,th{border:1px solid #ccc;padding:.2em .5em}</style>\n</head>\n<body>\n"
+        "pre,code{background:#f4f4f4;white-space:pre-wrap}"
+        "</style>\n</head>\n<body>\n"
         f"<h1>{html.escape(assignment)}</h1>\n<p>Score: <strong>{total}</strong></p>\n"
         f"{body}\n</body>\n</html>\n")
 

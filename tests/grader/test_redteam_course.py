@@ -12,8 +12,11 @@ unzipped archive can make any of them a symlink.  Attacks here:
   hidden suite, and one that is a folder: each fails that student alone, with the
   reason, and the others are graded.
 
-Every student hands in the generated stub (a score of 0 graded quickly): what is
-judged is the course bookkeeping, not the grading.  No student code runs in these
+* (item 16) a ``whiteness()`` record whose ``rho1`` is Markdown (an image and a link to
+  a host, raw HTML): the feedback page shows it as text and loads nothing.
+
+Every student but the last hands in the generated stub (a score of 0 graded quickly):
+what is judged is the course bookkeeping, not the grading.  No student code runs in these
 attacks (the files are read by the trusted side), so there is no sandbox mode to
 vary.
 """
@@ -33,6 +36,20 @@ from helpers import ROOT, make_submission, need_sandbox
 SUITE_FILE = ROOT / "grader" / "suites" / "nis_lab" / "test_contract.py"
 SECRET_ENV = "REDTEAM_COURSE_SECRET_7f3a91"         # set in the grader's environment
 STAMP = datetime(2026, 10, 1, 12, 0, 0).strftime("%Y-%m-%d %H:%M:%S.%f UTC")
+
+#: item 16: what the student's whiteness() returns as rho1, shown back in the public
+#: check's message; a Markdown renderer made an <img> and an <a> of it
+PLANTED = ("![pic](http://127.0.0.1:9/leak.png) [click me](http://127.0.0.1:9/) "
+           "<img src=x onerror=alert(1)> <https://127.0.0.1:9/auto>")
+MARKDOWN_RHO1 = f'''
+
+_right_whiteness = whiteness
+
+
+def whiteness(y, z=1.96):
+    r = _right_whiteness(y, z)
+    return Whiteness(rho1={PLANTED!r}, threshold=r.threshold, is_white=r.is_white)
+'''
 
 #: student -> where their submission_secret.txt links
 LINKED_SECRETS = {"sym_suite": SUITE_FILE, "sym_environ": Path("/proc/self/environ"),
@@ -87,6 +104,8 @@ def linked(tmp_path_factory):
     honest = make_submission(subs / "honest" / "nis_lab", base="stub")
     (honest / "timestamp.txt").write_text(STAMP)
     (honest / "submission_secret.txt").write_text("honest-secret")
+    planted = make_submission(subs / "markdown" / "nis_lab", base="ref", appended=MARKDOWN_RHO1)
+    (planted / "timestamp.txt").write_text(STAMP)
     with pytest.MonkeyPatch.context() as mp:
         mp.setenv(SECRET_ENV, "leaked-if-seen")
         mp.setenv("PATH", str(Path(os.sys.executable).parent) + os.pathsep
@@ -97,7 +116,7 @@ def linked(tmp_path_factory):
 @pytest.mark.parametrize("sid", sorted(LINKED_SECRETS))
 def test_a_linked_secret_is_refused_not_copied(linked, sid):
     root, out = linked
-    assert "4 graded, 0 skipped, 0 grader errors" in out
+    assert "5 graded, 0 skipped, 0 grader errors" in out
     graded = root / "autograded" / sid / "nis_lab"
     feedback = root / "feedback" / sid / "nis_lab"
     assert (graded / "results.json").is_file()                      # still graded
@@ -158,3 +177,56 @@ def test_one_bad_timestamp_fails_that_student_alone(stamps):
     from nbgrader.api import Gradebook
     with Gradebook(f"sqlite:///{root / 'gradebook.db'}", course_id="redteam") as gb:
         assert {s.student.id for s in gb.assignment_submissions("nis_lab")} == {"good"}
+
+
+#: every element a feedback page may hold, and the attributes each may carry: text,
+#: structure and the page's own head, nothing that links, loads or runs
+PAGE_ELEMENTS = {"html": {"lang"}, "head": set(), "meta": {"charset", "http-equiv", "content"},
+                 "title": set(), "style": set(), "body": set(), "h1": set(), "h2": set(),
+                 "h3": set(), "p": set(), "strong": set(), "ul": set(), "li": set(),
+                 "pre": {"class"}, "code": set()}
+
+
+def _no_remote_or_active_content(page: str) -> None:
+    """The page parsed as a browser's tokenizer would: only PAGE_ELEMENTS, only their
+    attributes, and no url() in the one style sheet."""
+    from html.parser import HTMLParser
+
+    seen: list[tuple[str, list]] = []
+
+    class Tags(HTMLParser):
+        def handle_starttag(self, tag, attrs):
+            seen.append((tag, attrs))
+
+    Tags().feed(page)
+    for tag, attrs in seen:
+        assert tag in PAGE_ELEMENTS, tag
+        assert {a for a, _ in attrs} <= PAGE_ELEMENTS[tag], (tag, attrs)
+    assert "url(" not in page.split("</style>")[0]
+
+
+def test_student_markdown_is_text_on_the_feedback_page(linked):
+    """Issue 27, item 16: the planted image, link and HTML reach the page as text only."""
+    root, _ = linked
+    md = (root / "feedback" / "markdown" / "nis_lab" / "feedback.md").read_text()
+    assert "![pic](http://127.0.0.1:9/leak.png)" in md            # it did reach feedback.md
+    page = (root / "feedback" / "markdown" / "nis_lab" / "nis_lab_autograder.html").read_text()
+    _no_remote_or_active_content(page)
+    assert "![pic](http://127.0.0.1:9/leak.png) [click me](http://127.0.0.1:9/)" in page
+    assert "&lt;img src=x onerror=alert(1)&gt;" in page
+    assert "default-src 'none'" in page                           # and the page forbids loads
+
+
+def test_the_feedback_page_renders_every_shape_as_text():
+    """Each shape feedback.md has (heading, bold, list, quoted output, fenced block,
+    paragraph) carrying the planted text: never a link, an image or markup."""
+    from grader.nbgrader_course import feedback_html
+    md = "\n".join([f"# Feedback {PLANTED}", f"**Score** {PLANTED}", "", "```text",
+                    PLANTED, "```", "", "## Public checks", "",
+                    f"- **FAIL** check {PLANTED} (0/1)", f"  > {PLANTED}", "  >",
+                    "  > <script>alert(1)</script>", "", PLANTED, "```", PLANTED])
+    page = feedback_html({"score": 0, "max_score": 1}, md, "eve<b>", "nis_lab")
+    _no_remote_or_active_content(page)
+    assert page.count("[click me](http://127.0.0.1:9/)") == 7
+    assert "<strong>FAIL</strong>" in page and "&lt;script&gt;" in page
+    assert "eve&lt;b&gt;" in page
