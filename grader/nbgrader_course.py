@@ -140,6 +140,11 @@ def read_timestamp(folder: Path) -> tuple[datetime | None, str]:
         return None, f"{TIMESTAMP} is not UTF-8 text: refused"
     if not text:
         return None, ""
+    zone = text.split(" ")[2] if len(text.split(" ")) == 3 else ""
+    if zone.startswith("/") or ".." in zone or len(text) > 100:
+        # parse_utc hands a third word to dateutil.tz.gettz, which opens it as a file when
+        # it looks like a path: not a file of the student's choosing, read as root
+        return None, f"{TIMESTAMP} does not hold a timestamp nbgrader can read"
     try:
         when = parse_utc(text)
     except (ValueError, OverflowError, TypeError, LookupError, AttributeError):

@@ -230,3 +230,20 @@ def test_the_feedback_page_renders_every_shape_as_text():
     assert page.count("[click me](http://127.0.0.1:9/)") == 7
     assert "<strong>FAIL</strong>" in page and "&lt;script&gt;" in page
     assert "eve&lt;b&gt;" in page
+
+
+@pytest.mark.parametrize("zone", ["/etc/shadow", "../../../../etc/shadow"])
+def test_a_timestamp_zone_that_is_a_path_is_refused(tmp_path, zone):
+    """nbgrader's parser hands the third word to dateutil's gettz, which opens a path as a
+    zone file (as root); such a word is refused before it gets there."""
+    from grader.nbgrader_course import read_timestamp
+    (tmp_path / "timestamp.txt").write_text(f"2026-10-01 12:00:00 {zone}")
+    assert read_timestamp(tmp_path) == (None, "timestamp.txt does not hold a timestamp "
+                                              "nbgrader can read")
+
+
+def test_a_named_zone_still_parses(tmp_path):
+    """12:00 in Paris on 1 October 2026 is summer time, UTC+2: 10:00 UTC."""
+    from grader.nbgrader_course import read_timestamp
+    (tmp_path / "timestamp.txt").write_text("2026-10-01 12:00:00 Europe/Paris")
+    assert read_timestamp(tmp_path) == (datetime(2026, 10, 1, 10, 0, 0), "")
