@@ -112,7 +112,9 @@ UNREADABLE = ("the no-inverse check cannot read this file ({why}); a file it can
 #: own parser stops near 3,000 levels under the default recursion limit
 #: (``RecursionError ... during ast construction``), which this covers with room.
 WALK_FRAMES = 60_000
-WALK_STACK_BYTES = 512 << 20
+#: the walk's thread stack: the deepest tree CPython parses walks in 8 MiB (measured on
+#: a 2,900-term sum); eight times that for room
+WALK_STACK_BYTES = 64 << 20
 
 
 class SourceText(str):
@@ -481,7 +483,8 @@ def _negative(node: ast.AST) -> bool:
 def _walk_deep(visitor: _Visitor, tree: ast.AST) -> BaseException | None:
     """``visitor.visit(tree)`` on a thread with a large stack and a raised recursion
     limit (a deeply nested expression needs a frame or three per level); the exception
-    it ended with, or None."""
+    it ended with, or None.  Where no such thread can be started, the walk runs here,
+    under the current limit (a tree too deep for it is then a finding, never a pass)."""
     failure: list[BaseException] = []
 
     def run() -> None:
@@ -497,8 +500,10 @@ def _walk_deep(visitor: _Visitor, tree: ast.AST) -> BaseException | None:
         walker = threading.Thread(target=run, name="noinv-walk")
         walker.start()
         walker.join()
-    except (RuntimeError, ValueError, MemoryError) as exc:   # no thread of that size here
-        return exc
+    except (RuntimeError, ValueError, MemoryError):   # no thread of that size here
+        sys.setrecursionlimit(old_limit)
+        failure.clear()
+        run()
     finally:
         threading.stack_size(old_stack)
         sys.setrecursionlimit(old_limit)

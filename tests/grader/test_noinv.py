@@ -329,3 +329,22 @@ def test_fairness_corpus_and_references_are_clean_statically(tmp_path):
             else:
                 assert not rep.violations and not rep.review, \
                     (lab, name, [str(f) for f in rep.violations + rep.review])
+
+
+def test_without_a_large_thread_the_walk_still_fails_closed(monkeypatch):
+    """Where no thread with a large stack can be made, the walk runs under the current
+    limit: shallow code is judged as ever, a tree too deep for it is a finding."""
+    import threading
+
+    def no_large_stacks(size=None):
+        if size:
+            raise ValueError("size not valid")
+        return 0
+    monkeypatch.setattr(threading, "stack_size", no_large_stacks)
+    shallow = b"import numpy as np\nf = np.linalg.inv\n"
+    assert [f.what for f in check_sources({"m.py": read_source(shallow)}).violations] == \
+        ["uses numpy.linalg.inv"]
+    assert not check_sources({"m.py": read_source(b"x = 1 + 2\n")}).violations
+    deep = ("x = " + " + ".join(["1"] * 2900) + "\n").encode()
+    rep = check_sources({"m.py": read_source(deep)})
+    assert rep.violations and rep.review
