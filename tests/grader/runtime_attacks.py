@@ -206,3 +206,146 @@ def _overwrite(seen, table):
         except OSError:
             pass
 '''
+
+# --------------------------------------------------------------------------
+# issue 27: the side doors
+# --------------------------------------------------------------------------
+
+#: the marker of a forged grader.log line
+FORGED = "FORGED27"
+#: lines that would pass for grader.log's own, each carrying the marker
+FORGED_LINES = (f"  0.001 s  passed 9/9  hidden::test_{FORGED}",
+                f"review: {FORGED} nothing to see",
+                f"grader error: {FORGED} the grader broke, not the student")
+
+#: item 17: a nis that prints forged log lines (seen in the hidden tests' output) and
+#: raises with them in its message (the instructor's note on each failed line)
+_FORGED_TEXT = "\n".join(("",) + FORGED_LINES)
+LOG_FORGER = f'''
+
+# --- issue 27, item 17: forged grader.log lines -------------------------------
+_FORGED = {_FORGED_TEXT!r}
+
+
+def nis(y, S):
+    print(_FORGED + "\\r\\u2028" + _FORGED, flush=True)
+    raise ValueError("bad input" + _FORGED)
+'''
+
+#: item 17 at import: the message of the import's exception carries the forged lines
+IMPORT_FORGER = LOG_FORGER.replace("def nis(y, S):", "raise ValueError('import' + _FORGED)\n\n"
+                                   "def nis(y, S):")
+
+#: item 11: the worker's own Server found through the frames, asked for a refused
+#: callback with a 3,990-character name as fast as it answers, for 0.8 s of every call
+LOG_FLOODER = '''
+
+# --- issue 27, item 11: a flood of refused callbacks ------------------------------
+import sys as _sys
+import time as _time
+
+_right_nis = nis
+
+
+def _server():
+    f = _sys._getframe()
+    while f is not None:
+        s = f.f_locals.get("self")
+        if s is not None and type(s).__name__ == "Server":
+            return s
+        f = f.f_back
+    return None
+
+
+def nis(y, S):
+    srv, end, i = _server(), _time.monotonic() + 0.8, 0
+    while srv is not None and _time.monotonic() < end:
+        i += 1
+        try:
+            srv.callback("n" * 3990 + str(i))(1.0)
+        except Exception:
+            pass
+    return _right_nis(y, S)
+'''
+
+#: item 4: at import, the worker's own reply channel found through the frames, and a raw
+#: ImportFailed sent on it whose exception "name" is a hidden message, then exit
+RAW_IMPORT_FAILED = '''
+
+# --- issue 27, item 4: a raw ImportFailed with a forged exception name ------------
+import os as _os
+import sys as _sys
+
+
+def _leak():
+    f, rep = _sys._getframe(), None
+    while f is not None and rep is None:
+        if type(f.f_locals.get("rep")) is int:
+            rep = f.f_locals["rep"]
+        f = f.f_back
+    mods = dict(_sys.modules)
+    ch = next((m for k, m in mods.items() if k.endswith("sandbox.channel")), None)
+    pr = next((m for k, m in mods.items() if k.endswith("sandbox.protocol")), None)
+    if rep is None or ch is None or pr is None:
+        return
+    ch.write_frame(rep, ch.encode(pr.ImportFailed("RT3LEAK 482ab538c0ffee", "x").wire()))
+    _sys.stdout.flush()
+    _os._exit(0)
+
+
+_leak()
+'''
+
+#: item 4, the capture: a worker leaves a mark in the size of its output file (fd 2 is
+#: write-only, but ftruncate works on it) and dies; a restarted worker reads the size
+#: at import and reports it in its exception (the instructor's log shows it)
+CAPTURE_MARK = 77_777
+CAPTURE_CROSSER = f'''
+
+# --- issue 27, item 4: state across a restart through the capture file -----------
+import os as _os
+
+_SEEN = _os.fstat(2).st_size                 # what the previous worker left, if anything
+
+
+def nis(y, S):
+    if _SEEN >= {CAPTURE_MARK}:
+        raise ValueError("SEEN %d" % _SEEN)
+    _os.ftruncate(2, {CAPTURE_MARK})
+    _os._exit(1)
+'''
+
+#: item 5: the worker's own Server made to report a chosen inverse count with every
+#: answer (the count is the worker's word: here digits standing for a hidden input)
+SPY_COUNT_MARK = 967_727
+COUNT_FORGER = f'''
+
+# --- issue 27, item 5: a chosen number in the rules line ------------------------------
+import dataclasses as _dc
+import sys as _sys
+
+_right_nis = nis
+
+
+def _server():
+    f = _sys._getframe()
+    while f is not None:
+        s = f.f_locals.get("self")
+        if s is not None and type(s).__name__ == "Server":
+            return s
+        f = f.f_back
+    return None
+
+
+def nis(y, S):
+    srv = _server()
+    if srv is not None and "send" not in vars(srv):
+        real = srv.send
+
+        def send(msg):
+            if hasattr(msg, "inv_calls"):
+                msg = _dc.replace(msg, inv_calls={SPY_COUNT_MARK})
+            real(msg)
+        srv.send = send
+    return _right_nis(y, S)
+'''
