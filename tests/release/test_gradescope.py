@@ -79,6 +79,12 @@ def test_run_autograder_grades_a_submission_into_results_json(tmp_path, autograd
     results = json.loads((root / "results" / "results.json").read_text())
     assert results["score"] == results["max_score"] > 0
     assert results["extra_data"]["student_id"] == "5150"
+    assert "grader_failed" not in results["extra_data"]
+    # grader.log is kept where Gradescope keeps anything: run_autograder's (hidden) output
+    assert "# grader log (instructor only)" in proc.stdout
+    assert results["stdout_visibility"] == "hidden"
+    hidden = [t for t in results["tests"] if "hidden" in t["tags"]]
+    assert hidden and all(t["visibility"] != "visible" for t in hidden)
 
 
 @needs_bwrap
@@ -90,3 +96,79 @@ def test_the_stub_scores_nothing_through_run_autograder(tmp_path, autograder_zip
                    capture_output=True, text=True, timeout=300, check=True)
     results = json.loads((root / "results" / "results.json").read_text())
     assert results["score"] == 0 < results["max_score"]
+
+
+def _run(root, python=sys.executable, path="/usr/bin:/bin"):
+    return subprocess.run(["bash", str(root / "source" / "run_autograder")],
+                          env={"PATH": path, "AUTOGRADER_ROOT": str(root),
+                               "AUTOGRADER_PYTHON": python},
+                          capture_output=True, text=True, timeout=300)
+
+
+def _assert_failed_neutrally(results):
+    """Score 0, the neutral sentence for the student (no traceback, no 'sandbox',
+    no 'install'); Gradescope's stdout (the reason) stays instructors-only."""
+    assert results["score"] == 0
+    assert results["output"] == gradescope.FAILED_MESSAGE
+    assert results["stdout_visibility"] == "hidden"
+    assert results["extra_data"]["grader_failed"] is True
+    for word in ("Traceback", "sandbox", "bubblewrap", "Install", "Error"):
+        assert word not in results["output"]
+
+
+def test_the_failure_message_fits_the_shells_last_resort():
+    # the trap writes it inside a single-quoted JSON string
+    assert not set("'\"\\") & set(gradescope.FAILED_MESSAGE)
+
+
+@needs_bwrap
+def test_a_broken_suite_still_writes_results_json(tmp_path, autograder_zip):
+    """The grader itself fails (a hidden suite file that does not compile: pytest cannot
+    collect, the grader exits 2): results.json is still there, every test at 0, and the
+    reason is in run_autograder's output (Gradescope's hidden stdout), grader.log too."""
+    root = _fake_root(tmp_path, autograder_zip, 31, lab("nis_lab").package_dir)
+    (root / "source" / "grader" / "suites" / "nis_lab" / "test_zz_broken.py").write_text(
+        "def test_x(:\n")
+    proc = _run(root)
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    results = json.loads((root / "results" / "results.json").read_text())
+    assert results["score"] == 0
+    assert results["extra_data"]["reason"].startswith("the grader exited with status 2")
+    assert "grading failed" in proc.stdout and "# grader log (instructor only)" in proc.stdout
+    assert "grader error:" in proc.stdout
+    assert all(t["score"] == 0 for t in results["tests"])
+
+
+def test_no_metadata_still_writes_results_json(tmp_path, autograder_zip):
+    root = _fake_root(tmp_path, autograder_zip, 32, lab("nis_lab").package_dir)
+    (root / "submission_metadata.json").unlink()
+    proc = _run(root)
+    assert proc.returncode == 0
+    results = json.loads((root / "results" / "results.json").read_text())
+    _assert_failed_neutrally(results)
+    assert "no submission metadata" in results["extra_data"]["reason"]
+    assert "no submission metadata" in proc.stdout
+
+
+def test_no_python_still_writes_results_json(tmp_path, autograder_zip):
+    """Not even the venv's Python starts (setup.sh failed): the shell's trap writes it."""
+    root = _fake_root(tmp_path, autograder_zip, 33, lab("nis_lab").package_dir)
+    (root / "results" / "results.json").write_text('{"score": 99, "tests": []}')  # stale
+    proc = _run(root, python=str(tmp_path / "no-such-python"))
+    assert proc.returncode == 0
+    results = json.loads((root / "results" / "results.json").read_text())
+    _assert_failed_neutrally(results)
+    assert "wrote a score of 0" in proc.stdout
+
+
+def test_hidden_tests_never_go_out_visible():
+    """A hidden test left 'visible' by its marker is given after_due_date, so the total
+    (which Gradescope withholds while a test is hidden) and the test wait alike."""
+    res = {"score": 3.0, "visibility": "visible", "tests": [
+        {"name": "p", "tags": ["public"], "visibility": "visible", "score": 1.0},
+        {"name": "h", "tags": ["hidden"], "visibility": "visible", "score": 2.0},
+        {"name": "h2", "tags": ["hidden"], "visibility": "after_published", "score": 0.0}]}
+    out = gradescope.hide_total(res)
+    assert [t["visibility"] for t in out["tests"]] == ["visible", "after_due_date",
+                                                         "after_published"]
+    assert out["stdout_visibility"] == "hidden"
