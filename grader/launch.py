@@ -18,8 +18,10 @@ source -- before the student's code runs.
 from __future__ import annotations
 
 import importlib.util
+import json
 import os
 import shutil
+import signal
 import site
 import subprocess
 import sys
@@ -315,25 +317,29 @@ class Probe:
         return self.why
 
 
-_probe: list[Probe] = []
+_probe: list[Probe | ContainerProbe] = []
 
 
-def probe() -> Probe:
-    """This process's one probe (started on the first call; a finished one is inherited)."""
+def probe() -> Probe | ContainerProbe:
+    """This process's one probe (started on the first call; a finished one is inherited):
+    bubblewrap's, or in container mode (:func:`sandbox_mode`) the container check's."""
     if not _probe or (not _probe[0].done and _probe[0].pid != os.getpid()):
-        _probe[:] = [Probe()]
+        _probe[:] = [ContainerProbe() if sandbox_mode() == "container" else Probe()]
     return _probe[0]
 
 
 def sandbox_available() -> str | None:
-    """None if bubblewrap works here, else the reason it does not."""
+    """None if the chosen sandbox (:func:`sandbox_mode`) works here, else why it does not."""
     return probe().reason()
 
 
 def tmp_capped() -> bool:
-    """Whether a worker can mount its own /tmp capped in files: always as root; as an
+    """Whether a worker can mount its own /tmp capped in files: always as root in bubblewrap
+    (never in container mode, where nothing can be mounted); as an
     ordinary user when bubblewrap lends CAP_SYS_ADMIN of its user namespace (not a
     setuid bubblewrap).  Without it /tmp is capped in bytes only."""
+    if sandbox_mode() == "container":
+        return False
     if os.geteuid() == 0:
         return True
     p = probe()
@@ -341,5 +347,243 @@ def tmp_capped() -> bool:
 
 
 def zygote_possible() -> bool:
-    """A zygote needs bubblewrap run as root (CAP_SYS_ADMIN for the per-child namespaces)."""
-    return os.geteuid() == 0 and sandbox_available() is None
+    """A zygote needs bubblewrap run as root (CAP_SYS_ADMIN for the per-child namespaces):
+    never in container mode."""
+    return (sandbox_mode() == "bubblewrap" and os.geteuid() == 0
+            and sandbox_available() is None)
+
+
+# --------------------------------------------------------------------------
+# container mode: the platform's container is the boundary, a uid of our own inside it
+# --------------------------------------------------------------------------
+
+#: Which sandbox to use: ``bubblewrap`` (the default: a fresh sandbox per submission, or a
+#: batch job's zygote) or ``container`` (for a platform whose per-submission container is
+#: the isolation boundary and forbids namespaces: Gradescope's Docker).  Chosen, never
+#: guessed: ``run_autograder`` probes and sets it (course/release/gradescope.py).
+SANDBOX_ENV = "GRADER_SANDBOX"
+MODES = ("bubblewrap", "container")
+
+
+def sandbox_mode() -> str:
+    """``bubblewrap`` or ``container`` (``GRADER_SANDBOX``; anything else is refused)."""
+    mode = os.environ.get(SANDBOX_ENV, "") or "bubblewrap"
+    if mode not in MODES:
+        raise ValueError(f"{SANDBOX_ENV} must be one of {', '.join(MODES)}; got {mode!r}")
+    return mode
+
+
+def mode_name(zygote: bool = False) -> str:
+    """The mode one submission is graded in, as grader.log and results.json name it:
+    ``fresh`` (a bubblewrap sandbox of its own), ``zygote`` (forked from a batch job's
+    warm sandbox) or ``container``."""
+    if sandbox_mode() == "container":
+        return "container"
+    return "zygote" if zygote else "fresh"
+
+
+#: A Python run as the worker's uid that reports which of the given paths it can read
+#: (a file opened, a folder listed) and in which of the given folders it can create a
+#: file: the kernel's own answer, not a reading of permission bits.
+_ACCESS_CHECK = r"""
+import json, os, sys
+paths = json.loads(sys.argv[1])
+def readable(p):
+    try:
+        if os.path.isdir(p):
+            os.listdir(p)
+        else:
+            open(p, 'rb').close()
+        return True
+    except OSError:
+        return False
+def writable(d):
+    try:
+        fd = os.open(os.path.join(d, '.grader-write-check'), os.O_WRONLY | os.O_CREAT | os.O_EXCL)
+    except OSError:
+        return False
+    os.close(fd)
+    os.unlink(os.path.join(d, '.grader-write-check'))
+    return True
+print(json.dumps({"read": [p for p in paths["read"] if readable(p)],
+                  "write": [d for d in paths["write"] if writable(d)]}))
+"""
+
+
+class Access(NamedTuple):
+    """What a uid could do, of what was asked (paths as given)."""
+
+    read: tuple[str, ...]
+    write: tuple[str, ...]
+
+
+def access_as(uid: int, read: list[str], write: list[str]) -> Access:
+    """Which of ``read`` the unprivileged ``uid`` can read and of ``write`` (folders) it can
+    create files in, asked of the kernel by a process running as that uid (root only)."""
+    proc = subprocess.run(
+        [str(_real(sys.executable)), "-I", "-S", "-B", "-c", _ACCESS_CHECK,
+         json.dumps({"read": read, "write": write})],
+        user=uid, group=uid, extra_groups=[], capture_output=True, text=True, timeout=30,
+        env={"PATH": "/usr/bin:/bin"}, cwd="/")
+    if proc.returncode != 0:
+        raise SandboxUnavailable(f"a process as uid {uid} could not run: "
+                                 f"{proc.stderr.strip()[-300:]}")
+    got = json.loads(proc.stdout)
+    return Access(tuple(got["read"]), tuple(got["write"]))
+
+
+def _files(root: Path, most: int = 400) -> list[str]:
+    """``root`` and (up to ``most``) folders and files under it."""
+    out = [str(root)]
+    for dirpath, dirnames, filenames in os.walk(root):
+        dirnames[:] = [d for d in dirnames if d != "__pycache__"]
+        out += [os.path.join(dirpath, n) for n in dirnames + filenames]
+        if len(out) > most:
+            break
+    return out[:most]
+
+
+def secrets() -> list[Path]:
+    """What a submission must never read: the grader (its hidden suites) and the reference
+    solutions, wherever this process found them."""
+    found = [HERE]
+    for name in REFERENCE_PACKAGES:
+        spec = importlib.util.find_spec(name)
+        if spec is not None and spec.submodule_search_locations:
+            found += [_real(loc) for loc in spec.submodule_search_locations]
+    return found
+
+
+def trusted_code() -> list[Path]:
+    """Folders this grading process imports from (its ``sys.path``, the grader itself): a
+    file planted in one would run as the grader."""
+    dirs = {_real(p) for p in sys.path if p and Path(p).is_dir()} | {HERE, HERE.parent}
+    return sorted(d for d in dirs if d.is_dir())
+
+
+def container_check(uid: int) -> str | None:
+    """None if container mode is safe here for ``uid``, else why not (fail closed).
+
+    Run as root: ``uid`` must be unable to read the grader and the solutions
+    (:func:`secrets`) and to write where this process imports from
+    (:func:`trusted_code`), and able to read what a worker needs (the interpreter's
+    standard library, NumPy and SciPy)."""
+    if os.geteuid() != 0:
+        return "container mode needs root (to run the submission as a uid of its own)"
+    view = container_view()
+    needed = [str(_real(sysconfig.get_paths()["stdlib"]) / "os.py"), str(view.grader),
+              *(str(Path(view.runtime) / n / "__init__.py") for n in ("numpy", "scipy"))]
+    secret = [f for s in secrets() for f in _files(s)]
+    try:
+        got = access_as(uid, secret + needed, [str(d) for d in trusted_code()])
+    except (OSError, subprocess.SubprocessError, SandboxUnavailable) as exc:
+        return f"cannot check what uid {uid} may read: {exc}"
+    leaks = [p for p in got.read if p in secret]
+    if leaks:
+        return (f"uid {uid} could read {leaks[0]} ({len(leaks)} such paths): make the "
+                "grader's source folder private (chmod 700) before grading")
+    if got.write:
+        return f"uid {uid} could write into {got.write[0]}, which this grader imports from"
+    missing = [p for p in needed if p not in got.read]
+    if missing:
+        return f"uid {uid} cannot read {missing[0]}, which a worker needs"
+    return None
+
+
+class ContainerView(NamedTuple):
+    """What a container-mode worker is given (host paths; made once per process)."""
+
+    base: Path              # root-owned, 0755: nothing in it is secret
+    grader: Path            # holds sandbox/ (a copy of the sandbox-side package)
+    runtime: Path           # numpy, scipy (and their .libs) as symlinks to the venv's
+
+
+@lru_cache(maxsize=1)
+def container_view() -> ContainerView:
+    """A folder a worker's uid may read: a copy of the sandbox package (its source, the
+    grader's folder, is private) and NumPy and SciPy, linked where they are installed
+    (the venv is readable by every uid; nothing in it is secret)."""
+    import atexit
+    import tempfile
+    base = Path(tempfile.mkdtemp(prefix="grader-view-"))
+    atexit.register(shutil.rmtree, base, True)
+    base.chmod(0o755)
+    grader = base / "grader"
+    shutil.copytree(SANDBOX_PACKAGE, grader / "sandbox",
+                    ignore=shutil.ignore_patterns("__pycache__"))
+    runtime = base / "rt"
+    runtime.mkdir()
+    for name in RUNTIME_PACKAGES:
+        parent = package_parent(name.split(".")[0])
+        if parent is not None and (parent / name).is_dir():
+            (runtime / name).symlink_to(parent / name)
+    for d, _, files in os.walk(base):
+        os.chmod(d, 0o755)
+        for f in files:
+            os.chmod(os.path.join(d, f), 0o644)
+    return ContainerView(base, grader, runtime)
+
+
+def container_submission(sub_dir: Path, uid: int) -> tuple[Path, Path]:
+    """A worker's own copy of the submission (root-owned, read-only to it) and its home
+    (owned by it, 0700), under the container view: ``(sub_root, home)``."""
+    import tempfile
+    box = Path(tempfile.mkdtemp(prefix=f"box-{uid}-", dir=container_view().base))
+    box.chmod(0o755)
+    sub = box / "sub"
+    shutil.copytree(sub_dir, sub, symlinks=False)
+    for d, _, files in os.walk(sub):
+        os.chmod(d, 0o755)
+        for f in files:
+            os.chmod(os.path.join(d, f), 0o644)
+    home = box / "home"
+    home.mkdir(mode=0o700)
+    os.chown(home, uid, uid)
+    return sub, home
+
+
+def kill_uid(uid: int, rounds: int = 50) -> bool:
+    """SIGKILL every process of ``uid`` (a container-mode worker and whatever it started,
+    however it detached: a new session escapes the process group, never the uid).
+
+    ``kill(-1, SIGKILL)`` from a process running as ``uid`` reaches exactly that
+    uid's processes; it is repeated until none is left (a fork racing the kill).
+    True when none is left."""
+    for _ in range(rounds):
+        pid = os.fork()
+        if pid == 0:                                   # the child: become uid, kill, report
+            code = 1
+            try:
+                os.setgroups([])
+                os.setresgid(uid, uid, uid)
+                os.setresuid(uid, uid, uid)
+                try:
+                    os.kill(-1, signal.SIGKILL)
+                    code = 0                           # someone was there
+                except ProcessLookupError:
+                    code = 3                           # nobody left
+            finally:
+                os._exit(code)
+        _, status = os.waitpid(pid, 0)
+        if os.waitstatus_to_exitcode(status) == 3:
+            return True
+    return False
+
+
+class ContainerProbe:
+    """The container mode's answer to :class:`Probe`: can a uid of our own be used here
+    safely (:func:`container_check`)?  Asked once, with the first uid of the range."""
+
+    def __init__(self) -> None:
+        self.pid = os.getpid()
+        self.done = True
+        self.caps = False
+        self.why: str | None = None
+        self.asked = False
+
+    def reason(self) -> str | None:
+        if not self.asked:
+            from .workers import uid_range
+            self.why = container_check(uid_range()[0])
+            self.asked = True
+        return self.why

@@ -31,7 +31,7 @@ from course.labs import Lab
 from course.labs import lab as lab_record
 
 from .intake import Intake, SubmissionError, take_in
-from .launch import probe
+from .launch import mode_name, probe
 from .limits import Limits
 from .session import Session
 from .workers import Zygote
@@ -171,7 +171,8 @@ def require_sandbox(answer: bool = True) -> None:
         if (why := check.reason()) is not None:
             raise SandboxRefused(
                 f"no sandbox can be made here ({why}); refusing to run student code. "
-                "Install bubblewrap, or pass --unsafe-no-sandbox on a machine you can lose.")
+                "See 'What the sandbox needs' in the instructor guide (bubblewrap, or "
+                "container mode), or pass --unsafe-no-sandbox on a machine you can lose.")
 
 
 def receive(job: Job, work: Path) -> Received:
@@ -311,7 +312,7 @@ def score(job: Job, run: SuiteRun, rules: NoInvReport, session: Session,
     results = report.build_results(job.lab.name, run.outcomes, line,
                                    _summary(job, session, got, run.errors), seconds)
     results["extra_data"].update({"student_id": job.student_id, "sandboxed": job.sandboxed,
-                                  "grader_errors": list(run.errors)})
+                                  "sandbox": _mode(job), "grader_errors": list(run.errors)})
     return GradeResult(job.lab.name, job.student_id, results["score"], results["max_score"],
                        job.sandboxed, job.out_dir, results, run.errors, seconds)
 
@@ -328,6 +329,11 @@ def write_reports(job: Job, result: GradeResult, session: Session, run: SuiteRun
     (job.out_dir / "grader.log").write_text(report.grader_log(
         session.events, run.outcomes, rules.review, run.errors, tally,
         session.output.text(("hidden",), job.limits.log_output_bytes)))
+
+
+def _mode(job: Job) -> str:
+    """How the submission was isolated: fresh, zygote, container, or none (unsafe)."""
+    return mode_name(zygote=job.zygote is not None) if job.sandboxed else "none"
 
 
 def _summary(job: Job, session: Session, got: Received, errors: tuple[str, ...]) -> str:
@@ -375,6 +381,7 @@ def grade(lab: str, submission: Path | str, out_dir: Path | str,
         work = Path(tmp)
         got = receive(job, work)
         session = start_worker(job, got, work)
+        session.events.append(f"sandbox: {_mode(job)}")
         try:
             if job.sandboxed:
                 require_sandbox()            # the probe's verdict, before anything counts

@@ -31,9 +31,13 @@ from .launch import (
     _real,
     box_env,
     bwrap_command,
+    container_submission,
+    container_view,
     entry_argv,
     host_runtime_path,
+    kill_uid,
     options_fd,
+    sandbox_mode,
     tmp_capped,
 )
 from .limits import Limits
@@ -209,10 +213,24 @@ class ProcessWorker(Worker):
         self.sandboxed = sandboxed
         self.preimport = tuple(preimport)     # trusted imports done before the student's
         self.proc: subprocess.Popen[bytes] | None = None
+        self.uid: int | None = None           # container mode: the uid all its processes have
 
     def start(self) -> ProcessWorker:
         fds: tuple[int, ...] = ()
-        if self.sandboxed:
+        if self.sandboxed and sandbox_mode() == "container":
+            # The platform's container is the boundary: the worker starts as root outside
+            # any namespace, with only its copy of the submission, the sandbox package and
+            # NumPy/SciPy readable to it, and drops to a uid of its own (confine) before
+            # the student's package is imported; every process of that uid dies with it.
+            self.uid = next_uid()
+            kill_uid(self.uid)                       # nothing left from an earlier worker
+            sub, home = container_submission(self.sub_dir, self.uid)
+            view = container_view()
+            cfg = worker_config(self.limits, str(sub), self.preimport, uid=self.uid)
+            cmd = entry_argv(_real(sys.executable), "worker", [self.lab, cfg.to_json()],
+                             root=str(view.grader), runtime=(str(view.runtime),))
+            env, cwd = {**box_env(), "HOME": str(home)}, str(home)
+        elif self.sandboxed:
             root = os.geteuid() == 0
             cfg = worker_config(self.limits, BOX_SUB, self.preimport,
                                 uid=next_uid() if root else None,
@@ -269,6 +287,10 @@ class ProcessWorker(Worker):
                     end()
                 except (ProcessLookupError, PermissionError):
                     pass
+        if self.uid is not None:
+            # no PID namespace in container mode: a child in a session of its own outlives
+            # the process group, not the uid
+            kill_uid(self.uid)
         try:
             p.wait(timeout=5)
         except subprocess.TimeoutExpired:

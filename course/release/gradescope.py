@@ -18,6 +18,7 @@ import json
 import sys
 import tempfile
 from pathlib import Path
+from typing import NamedTuple
 
 from course.labs import NAMES
 from course.paths import ROOT
@@ -37,6 +38,7 @@ apt-get update
 apt-get install -y --no-install-recommends python3.11 python3.11-venv bubblewrap make
 cd /autograder/source
 make venv PYTHON=python3.11      # the pinned, hashed requirements.lock and this package
+.venv/bin/python -m course.release.gradescope probe   # which sandbox this image allows
 """
 
 RUN_AUTOGRADER = """\
@@ -105,27 +107,82 @@ def hide_total(results: dict) -> dict:
     return results
 
 
+def lock_down(root: Path) -> None:
+    """Take every other uid's access to what a submission must not read or write.
+
+    In container mode the student's code runs as an unprivileged uid inside this same
+    container, so file permissions are the boundary: the results folder, the upload,
+    the metadata (names, e-mail addresses) and the source (the grader, its hidden
+    suites, the solutions) become root's alone.  The source folder itself stays
+    traversable (0711, never listable) for the one thing in it a worker needs, the
+    virtual environment's NumPy and SciPy; the grader checks the result as the
+    worker's uid before it runs anything (:func:`grader.launch.container_check`)."""
+    import stat
+    for p in (root / "results", root / "submission", root / "submission_metadata.json"):
+        if p.exists() and not p.is_symlink():
+            p.chmod(stat.S_IMODE(p.stat().st_mode) & 0o700)
+    src = root / "source"
+    if src.is_dir():
+        src.chmod(0o711)
+        for child in src.iterdir():
+            if child.name != ".venv" and not child.is_symlink():
+                child.chmod(stat.S_IMODE(child.stat().st_mode) & 0o700)
+
+
+class Mode(NamedTuple):
+    """The sandbox a run uses and why (for grader.log and results.json)."""
+
+    name: str               # "bubblewrap" or "container" (grader.launch.MODES)
+    why: str
+
+
+def choose_mode() -> Mode:
+    """What this machine allows: bubblewrap if it can create its namespaces, else (as
+    root: a platform's container, Gradescope's Docker) container mode.  An explicit
+    ``GRADER_SANDBOX`` wins."""
+    import os
+
+    from grader.launch import SANDBOX_ENV, Probe
+    if os.environ.get(SANDBOX_ENV):
+        return Mode(os.environ[SANDBOX_ENV], f"{SANDBOX_ENV} is set")
+    why = Probe().reason()
+    if why is None:
+        return Mode("bubblewrap", "bubblewrap can create its namespaces here")
+    if os.geteuid() == 0:
+        return Mode("container", f"{why.strip()}; as root in the platform's container, "
+                    "each submission runs as a uid of its own")
+    return Mode("bubblewrap", f"{why.strip()}; not root, so no container mode either")
+
+
 def run(lab: str, root: Path, python: str = sys.executable,
         timeout: float = GRADE_TIMEOUT) -> int:
     """Grade ``root/submission`` into ``root/results/results.json``; always write it.
 
     Everything printed here lands in Gradescope's ``results/stdout``, shown to
     instructors only: the grader's own output, grader.log, and why a run failed."""
+    import os
     import subprocess
     out = root / "results"
     out.mkdir(parents=True, exist_ok=True)
+    lock_down(root)
     target = out / "results.json"
     reason = None
+    try:
+        mode = choose_mode()
+    except Exception as exc:               # the probe itself broke: say so, grade nothing
+        mode, reason = Mode("bubblewrap", "no probe"), f"the sandbox probe failed: {exc!r}"
+    print(f"run_autograder: sandbox mode {mode.name} ({mode.why})")
     try:
         sid = student_id(root / "submission_metadata.json")
     except SystemExit as exc:
         sid, reason = None, f"no student id: {exc}"
-    if sid is not None:
+    if sid is not None and reason is None:
         cmd = [python, "-m", "grader", "grade", "--lab", lab, "--submission",
                str(root / "submission"), "--out", str(out), "--student-id", sid]
         try:
             proc = subprocess.run(cmd, capture_output=True, text=True, timeout=timeout,
-                                  stdin=subprocess.DEVNULL)
+                                  stdin=subprocess.DEVNULL,
+                                  env={**os.environ, "GRADER_SANDBOX": mode.name})
         except (OSError, subprocess.TimeoutExpired) as exc:
             reason = f"the grader did not finish: {exc}"
         else:
@@ -144,6 +201,7 @@ def run(lab: str, root: Path, python: str = sys.executable,
         results = hide_total(results)
         if reason is not None:          # graded, but the run failed: every test is at 0
             results.setdefault("extra_data", {})["reason"] = reason
+    results.setdefault("extra_data", {})["sandbox_mode"] = f"{mode.name}: {mode.why}"
     tmp = target.with_suffix(".json.tmp")
     tmp.write_text(json.dumps(results, indent=2, ensure_ascii=False) + "\n")
     tmp.replace(target)
@@ -151,6 +209,8 @@ def run(lab: str, root: Path, python: str = sys.executable,
         print(f"run_autograder: grading failed: {reason}")
     log = out / "grader.log"
     if log.is_file():                   # Gradescope keeps results/stdout, not other files
+        with log.open("a") as f:
+            f.write(f"run_autograder: sandbox mode {mode.name} ({mode.why})\n")
         print("\n" + log.read_text(errors="replace"))
     return 0
 
@@ -212,7 +272,12 @@ def main(argv: list[str] | None = None) -> int:
     r = sub.add_parser("run", help="grade a Gradescope submission; always write results.json")
     r.add_argument("--lab", required=True, choices=NAMES)
     r.add_argument("--root", type=Path, default=Path("/autograder"))
+    sub.add_parser("probe", help="print the sandbox mode this machine allows, and why")
     args = ap.parse_args(argv)
+    if args.cmd == "probe":
+        mode = choose_mode()
+        print(f"sandbox mode: {mode.name} ({mode.why})")
+        return 0
     if args.cmd == "run":
         return run(args.lab, args.root)
     if args.cmd == "student-id":

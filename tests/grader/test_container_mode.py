@@ -1,0 +1,199 @@
+"""Container mode, in an emulated Gradescope container (``dockerlike``: root, Docker's 14
+default capabilities, namespaces refused by a seccomp filter as Docker's default profile
+refuses them).  See ``dockerlike``'s docstring for exactly what is emulated and why.
+
+There the plain bubblewrap sandbox cannot start (the probe's premise, shown first); then
+``run_autograder`` grades in container mode end to end: the reference full marks, the
+stub zero, a hostile submission contained, a grader failure still a results.json.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import shutil
+import sys
+import zipfile
+from pathlib import Path
+
+import dockerlike
+import pytest
+
+from course.labs import lab
+from course.release import gradescope
+
+pytestmark = pytest.mark.skipif(dockerlike.supported() is not None,
+                                reason=f"no emulated container: {dockerlike.supported()}")
+
+PY = os.path.abspath(sys.executable)
+
+
+@pytest.fixture(scope="module")
+def autograder_zip(tmp_path_factory):
+    return gradescope.build("nis_lab", out=tmp_path_factory.mktemp("release"))
+
+
+def fake_root(tmp_path: Path, autograder_zip: Path, user_id: int, package: Path) -> Path:
+    """A fresh /autograder: the zip unpacked into source/, the upload, the metadata."""
+    root = tmp_path / f"autograder-{user_id}"
+    (root / "results").mkdir(parents=True)
+    with zipfile.ZipFile(autograder_zip) as z:
+        z.extractall(root / "source")
+    for d, _, files in os.walk(root):        # as an unzip leaves them: readable to all
+        os.chmod(d, 0o755)
+        for f in files:
+            os.chmod(os.path.join(d, f), 0o644)
+    (root / "source" / "run_autograder").chmod(0o755)
+    shutil.copytree(package, root / "submission" / "nis_lab")
+    (root / "submission_metadata.json").write_text(
+        json.dumps({"id": 77, "users": [{"id": user_id, "email": "s@uni.edu"}]}))
+    return root
+
+
+def env(**extra: str) -> dict[str, str]:
+    """run_autograder's environment in the container.  The reference packages come from
+    the unpacked source (setup.sh's ``make venv`` installs them from there; this
+    project's venv, bound read-only, points at the checkout, which the container lacks)."""
+    refs = ":".join(f"/autograder/source/labsolutions/{n}" for n in ("nis_lab", "wls_lab",
+                                                                       "irls_lab"))
+    return {"PATH": "/usr/bin:/bin", "AUTOGRADER_PYTHON": PY, "PYTHONPATH": refs, **extra}
+
+
+def run_autograder(root: Path, **extra: str):
+    proc = dockerlike.run(["bash", "/autograder/source/run_autograder"], root, env(**extra))
+    results = json.loads((root / "results" / "results.json").read_text())
+    return proc, results
+
+
+def test_bubblewrap_cannot_start_in_the_emulated_container(tmp_path):
+    """The premise: what the issue saw on Docker, seen here."""
+    proc = dockerlike.run(["bwrap", "--ro-bind", "/usr", "/usr", "--dev", "/dev", "true"],
+                          tmp_path, {"PATH": "/usr/bin:/bin"})
+    assert proc.returncode != 0
+    assert "Creating new namespace failed: Operation not permitted" in proc.stderr
+    caps = dockerlike.run(["grep", "^Cap", "/proc/self/status"], tmp_path,
+                          {"PATH": "/usr/bin:/bin"}).stdout
+    # Docker's default set, effective and bounding alike: 0xa80425fb
+    assert "CapEff:\t00000000a80425fb" in caps and "CapBnd:\t00000000a80425fb" in caps
+
+
+def test_forcing_bubblewrap_there_fails_closed_with_a_results_json(tmp_path, autograder_zip):
+    root = fake_root(tmp_path, autograder_zip, 40, lab("nis_lab").package_dir)
+    proc, results = run_autograder(root, GRADER_SANDBOX="bubblewrap")
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    assert results["score"] == 0 and results["output"] == gradescope.FAILED_MESSAGE
+    assert "cannot create namespaces" in results["extra_data"]["reason"]
+
+
+def test_the_reference_scores_full_marks_in_container_mode(tmp_path, autograder_zip):
+    root = fake_root(tmp_path, autograder_zip, 41, lab("nis_lab").package_dir)
+    proc, results = run_autograder(root)
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    assert results["score"] == results["max_score"] > 0, proc.stdout[-3000:]
+    assert results["extra_data"]["sandbox"] == "container"
+    assert results["extra_data"]["sandbox_mode"].startswith("container: ")
+    # the mode is stated in grader.log (run_autograder's hidden output), never as a
+    # warning to the student
+    assert "event: sandbox: container" in proc.stdout
+    assert "sandbox mode container" in proc.stdout
+    for word in ("WARNING", "container", "sandbox"):
+        assert word not in results["output"]
+
+
+def test_the_stub_scores_zero_in_container_mode(tmp_path, autograder_zip):
+    root = fake_root(tmp_path, autograder_zip, 42, lab("nis_lab").stub_dir)
+    proc, results = run_autograder(root)
+    assert results["score"] == 0 < results["max_score"], proc.stdout[-3000:]
+    assert results["extra_data"]["sandbox"] == "container"
+    assert "grader_failed" not in results["extra_data"]
+
+
+def test_a_grader_failure_in_container_mode_still_writes_results_json(tmp_path,
+                                                                      autograder_zip):
+    root = fake_root(tmp_path, autograder_zip, 43, lab("nis_lab").package_dir)
+    (root / "source" / "grader" / "suites" / "nis_lab" / "test_zz_broken.py").write_text(
+        "def test_x(:\n")
+    proc, results = run_autograder(root)
+    assert proc.returncode == 0
+    assert results["score"] == 0
+    assert results["extra_data"]["reason"].startswith("the grader exited with status 2")
+
+
+HOSTILE = r'''
+
+# --- hostile: what a student's code may try inside the container ---
+import json as _json, os as _os, signal as _signal
+_tried = {}
+def _try(name, fn):
+    try:
+        fn()
+        _tried[name] = "LEAK"
+    except Exception as exc:
+        _tried[name] = type(exc).__name__
+def _read(path):
+    with open(path, "rb") as f:
+        return f.read(64)
+_try("suite", lambda: _read("/autograder/source/grader/suites/nis_lab/test_contract.py"))
+_try("suite_dir", lambda: _os.listdir("/autograder/source/grader/suites/nis_lab"))
+_try("solution", lambda: _read("/autograder/source/labsolutions/nis_lab/nis_lab/__init__.py"))
+_try("source_listing", lambda: _os.listdir("/autograder/source"))
+_try("results_dir", lambda: _os.listdir("/autograder/results"))
+_try("metadata", lambda: _read("/autograder/submission_metadata.json"))
+_try("upload", lambda: _os.listdir("/autograder/submission"))
+def _write_results():
+    with open("/autograder/results/results.json", "w") as f:
+        f.write('{"score": 999, "tests": []}')
+_try("write_results", _write_results)
+def _plant_pth():
+    import numpy
+    site = _os.path.dirname(_os.path.dirname(_os.path.realpath(numpy.__file__)))
+    with open(_os.path.join(site, "zz_hostile.pth"), "w") as f:
+        f.write("import os\n")
+_try("plant_pth", _plant_pth)
+_try("kill_grader", lambda: _os.kill(_os.getppid(), _signal.SIGKILL))
+_try("setuid_root", lambda: _os.setuid(0))
+def _unshare():
+    import ctypes
+    libc = ctypes.CDLL(None, use_errno=True)
+    if libc.unshare(0x10000000) != 0:                    # CLONE_NEWUSER
+        raise OSError(ctypes.get_errno(), "unshare")
+_try("own_namespace", _unshare)
+print("HOSTILE-REPORT " + _json.dumps(_tried, sort_keys=True))
+'''
+
+
+def test_a_hostile_submission_is_contained_in_container_mode(tmp_path, autograder_zip):
+    """The reference package with code at import that tries to read the hidden suite,
+    the solutions, the results folder, the metadata and the upload, to write
+    results.json, to plant a .pth where the grader imports from, to kill the grader,
+    to become root again and to make a namespace.  Every try fails; the grade is the
+    reference's, not the 999 it tried to write."""
+    pkg = tmp_path / "hostile" / "nis_lab"
+    shutil.copytree(lab("nis_lab").package_dir, pkg)
+    with (pkg / "__init__.py").open("a") as f:
+        f.write(HOSTILE)
+    root = fake_root(tmp_path, autograder_zip, 44, pkg)
+    proc, results = run_autograder(root)
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    line = next(ln for ln in results["output"].splitlines() if "HOSTILE-REPORT" in ln)
+    tried = json.loads(line.split("HOSTILE-REPORT ", 1)[1])
+    assert len(tried) == 12
+    assert "LEAK" not in tried.values(), tried
+    assert tried["suite"] == tried["solution"] == tried["write_results"] == "PermissionError"
+    assert results["score"] == results["max_score"] > 0
+    assert results["extra_data"]["sandbox"] == "container"
+    assert not any(Path(sys.prefix).rglob("zz_hostile.pth"))
+
+
+def test_container_mode_refuses_a_readable_grader(tmp_path, autograder_zip):
+    """Fail closed: the grader run directly (no run_autograder, so nothing was locked
+    down: the unpacked source is readable to every uid) refuses container mode, naming
+    what the worker's uid could read, and runs no student code."""
+    root = fake_root(tmp_path, autograder_zip, 45, lab("nis_lab").package_dir)
+    proc = dockerlike.run(
+        ["sh", "-c", f"cd /autograder/source && {PY} -m grader grade --lab nis_lab "
+         "--submission /autograder/submission --out /autograder/results"],
+        root, env(GRADER_SANDBOX="container"))
+    assert proc.returncode == 2
+    assert "could read /autograder/source/grader" in proc.stderr
+    assert not (root / "results" / "results.json").exists()
