@@ -11,6 +11,13 @@ at most :attr:`Limits.wall_seconds`.  Once the budget or the wall time is
 spent, or the worker has been restarted :attr:`Limits.max_restarts` times,
 every remaining call fails at once.  A batch job still grading one
 submission after :attr:`Limits.job_seconds` is killed (:mod:`grader.batch`).
+
+The ``RLIMIT_*`` limits are per process.  The limits on a worker's whole tree --
+every process it starts, however it detaches -- are its cgroup's
+(:mod:`grader.cgroups`): :attr:`Limits.tree_mem_bytes` of memory in total (swap
+off), :attr:`Limits.tree_pids` tasks and :attr:`Limits.tree_cpus` CPUs.  Where no
+cgroup can be had, :attr:`Limits.nproc_without_cgroup` processes stand in (so the
+tree holds at most that many times ``mem_bytes``).
 """
 
 from __future__ import annotations
@@ -41,3 +48,7 @@ class Limits:
     output_bytes: int = 20_000        # student output kept for feedback
     log_output_bytes: int = 4_000     # output of hidden tests kept in grader.log (instructor)
     max_restarts: int = 4             # fresh workers after a crash, per submission
+    tree_mem_bytes: int = 2 << 30     # the worker's whole tree, resident + page cache + /tmp
+    tree_pids: int = 64               # tasks (processes and threads) in the whole tree
+    tree_cpus: float = 1.0            # CPUs the whole tree may use at once (a CFS quota)
+    nproc_without_cgroup: int = 8     # RLIMIT_NPROC where no cgroup bounds the tree

@@ -30,6 +30,7 @@ from typing import TYPE_CHECKING, Any
 from course.labs import Lab
 from course.labs import lab as lab_record
 
+from . import cgroups
 from .intake import Intake, SubmissionError, take_in
 from .launch import mode_name, probe
 from .limits import Limits
@@ -381,7 +382,7 @@ def grade(lab: str, submission: Path | str, out_dir: Path | str,
         work = Path(tmp)
         got = receive(job, work)
         session = start_worker(job, got, work)
-        session.events.append(f"sandbox: {_mode(job)}")
+        session.events.append(f"sandbox: {_mode(job)}; {cgroups.status(job.limits)}")
         try:
             if job.sandboxed:
                 require_sandbox()            # the probe's verdict, before anything counts

@@ -24,7 +24,7 @@ from pathlib import Path
 
 import numpy as np
 
-from . import cputime
+from . import cgroups, cputime
 from .launch import (
     BOX_SUB,
     HERE,
@@ -84,16 +84,20 @@ def next_uid() -> int:
 
 
 def worker_config(limits: Limits, sub_root: str, preimport: tuple[str, ...] = (),
-                  uid: int | None = None, tmp_bytes: int | None = None) -> WorkerConfig:
+                  uid: int | None = None, tmp_bytes: int | None = None,
+                  cgroup: bool = True) -> WorkerConfig:
     """The one place a worker's configuration is built from the :class:`Limits`.
 
     ``tmp_bytes`` set: the worker (or the zygote's child) mounts its own ``/tmp``
     of that size holding at most :attr:`Limits.tmp_inodes` files and folders.
+    ``cgroup`` false: no cgroup bounds the worker's tree, so its process limit is
+    the tighter :attr:`Limits.nproc_without_cgroup`.
     """
+    nproc = limits.nproc if cgroup else min(limits.nproc, limits.nproc_without_cgroup)
     return WorkerConfig(sub_root=sub_root, preimport=preimport,
                         mem_bytes=limits.mem_bytes, cpu_seconds=limits.cpu_seconds,
                         fsize_bytes=limits.fsize_bytes, nofile=limits.nofile,
-                        nproc=limits.nproc if uid is not None else None,
+                        nproc=nproc if uid is not None else None,
                         tmp_bytes=tmp_bytes,
                         tmp_inodes=limits.tmp_inodes if tmp_bytes is not None else None,
                         uid=uid)
@@ -109,6 +113,7 @@ class Worker:
         self.limits = limits
         self.started = 0.0
         self._clock: cputime.TreeClock | None = None   # its CPU clock, made on first read
+        self.cgroup: cgroups.Cgroup | None = None      # its whole tree's limits, if any
 
     # -- what each kind provides ---------------------------------------------
     def start(self) -> Worker:
@@ -133,7 +138,11 @@ class Worker:
 
     def cpu_seconds(self) -> float | None:
         """CPU seconds the worker's processes have used so far, counted by the host's
-        kernel (:mod:`grader.cputime`); ``None`` where that cannot be read."""
+        kernel: its cgroup's count where it has one (every process of the tree, one that
+        left it by a new session or a dead parent too), else the process tree's
+        (:mod:`grader.cputime`); ``None`` where neither can be read."""
+        if self.cgroup is not None and (used := self.cgroup.cpu_seconds()) is not None:
+            return used
         root = self.host_root()
         if root is None or not cputime.available():
             return None
@@ -204,6 +213,25 @@ class Worker:
         self.kill()
 
 
+def _joiner(cg: cgroups.Cgroup | None):
+    """A ``preexec_fn`` that moves the child into ``cg`` before it executes anything:
+    raw writes of a path list made beforehand (between fork and exec nothing else is
+    safe), and an exception -- Popen then fails, and no worker runs unbounded."""
+    if cg is None:
+        return None
+    paths = [str(d / "cgroup.procs") for d in cg.dirs.values()]
+
+    def join() -> None:
+        me = str(os.getpid()).encode()
+        for path in paths:
+            fd = os.open(path, os.O_WRONLY)
+            try:
+                os.write(fd, me)
+            finally:
+                os.close(fd)
+    return join
+
+
 class ProcessWorker(Worker):
     """A worker in a sandbox of its own (or, unsafe, a plain subprocess)."""
 
@@ -217,6 +245,8 @@ class ProcessWorker(Worker):
 
     def start(self) -> ProcessWorker:
         fds: tuple[int, ...] = ()
+        self.cgroup = cgroups.create(self.limits) if self.sandboxed else None
+        bounded = self.cgroup is not None
         if self.sandboxed and sandbox_mode() == "container":
             # The platform's container is the boundary: the worker starts as root outside
             # any namespace, with only its copy of the submission, the sandbox package and
@@ -226,7 +256,8 @@ class ProcessWorker(Worker):
             kill_uid(self.uid)                       # nothing left from an earlier worker
             sub, home = container_submission(self.sub_dir, self.uid)
             view = container_view()
-            cfg = worker_config(self.limits, str(sub), self.preimport, uid=self.uid)
+            cfg = worker_config(self.limits, str(sub), self.preimport, uid=self.uid,
+                                cgroup=bounded)
             cmd = entry_argv(_real(sys.executable), "worker", [self.lab, cfg.to_json()],
                              root=str(view.grader), runtime=(str(view.runtime),))
             env, cwd = {**box_env(), "HOME": str(home)}, str(home)
@@ -234,7 +265,8 @@ class ProcessWorker(Worker):
             root = os.geteuid() == 0
             cfg = worker_config(self.limits, BOX_SUB, self.preimport,
                                 uid=next_uid() if root else None,
-                                tmp_bytes=self.limits.tmp_bytes if tmp_capped() else None)
+                                tmp_bytes=self.limits.tmp_bytes if tmp_capped() else None,
+                                cgroup=bounded)
             box = bwrap_command([self.lab, cfg.to_json()], self.sub_dir, self.limits)
             fds = (options_fd(box),)
             cmd, env, cwd = box.argv(fds[0]), {}, None
@@ -247,7 +279,8 @@ class ProcessWorker(Worker):
             with open(self.capture, "ab") as out:
                 self.proc = subprocess.Popen(cmd, stdin=subprocess.PIPE, stdout=subprocess.PIPE,
                                              stderr=out, env=env, cwd=cwd, close_fds=True,
-                                             pass_fds=fds, start_new_session=True)
+                                             pass_fds=fds, start_new_session=True,
+                                             preexec_fn=_joiner(self.cgroup))
         finally:
             for fd in fds:
                 os.close(fd)
@@ -295,6 +328,9 @@ class ProcessWorker(Worker):
             p.wait(timeout=5)
         except subprocess.TimeoutExpired:
             pass
+        if self.cgroup is not None:
+            self.cgroup.remove()             # kills whatever of the tree is left
+            self.cgroup = None
         for f in (p.stdin, p.stdout):
             if f is not None:
                 f.close()
@@ -408,10 +444,23 @@ class ForkedWorker(Worker):
         self._host: int | None = None          # self.pid as the host sees it
 
     def start(self) -> ForkedWorker:
-        cfg = worker_config(self.limits, BOX_SUB, uid=next_uid(), tmp_bytes=self.limits.tmp_bytes)
+        self.cgroup = cgroups.create(self.limits)
+        cfg = worker_config(self.limits, BOX_SUB, uid=next_uid(), tmp_bytes=self.limits.tmp_bytes,
+                            cgroup=self.cgroup is not None)
         self.started = time.monotonic()
         self.pid, wfd, rfd = self.zygote.spawn(self.lab, cfg, self.capture)
         self.fds = (rfd, wfd)
+        if self.cgroup is not None:
+            # the child waits for its files before it imports anything of the student's:
+            # into its cgroup now, or not at all
+            host = self.host_root()
+            try:
+                if host is None:
+                    raise OSError("the zygote's child has no host pid")
+                self.cgroup.add(host)
+            except OSError as exc:
+                self.kill()
+                raise WorkerDied(f"the worker could not join its cgroup ({exc})") from None
         files = {path.relative_to(self.sub_dir).as_posix():
                  np.frombuffer(path.read_bytes(), dtype=np.uint8)
                  for path in sorted(self.sub_dir.rglob("*.py"))}
@@ -439,6 +488,9 @@ class ForkedWorker(Worker):
             self.dead = True
             if self.zygote.alive():
                 self.zygote.kill_child(self.pid)
+        if self.cgroup is not None:
+            self.cgroup.remove()
+            self.cgroup = None
         for fd in self.fds or ():
             try:
                 os.close(fd)
