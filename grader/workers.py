@@ -457,7 +457,10 @@ class ForkedWorker(Worker):
             try:
                 if host is None:
                     raise OSError("the zygote's child has no host pid")
-                self.cgroup.add(host)
+                # the intermediate and the namespace's PID 1 it has already forked (the
+                # worker itself): a cgroup holds what forks after joining, not before
+                for pid in cputime.subtree(host):
+                    self.cgroup.add(pid)
             except OSError as exc:
                 self.kill()
                 raise WorkerDied(f"the worker could not join its cgroup ({exc})") from None

@@ -195,10 +195,12 @@ def test_a_busy_or_greedy_neighbour_cannot_zero_the_reference(tmp_path, zygote):
     assert ref.status == "graded" and ref.score == ref.max_score > 0, ref
     out = json.loads((graded["greedy"].out / "results.json").read_text())["output"]
     line = next((ln for ln in out.splitlines() if ln.startswith("MEMORY-TREE")), None)
-    if line is not None:                     # the worker itself may have been the one killed
-        held = int(line.split("held=")[1].split()[0])
-        alive = int(line.split("alive=")[1])
-        assert held <= 2 and alive <= 2, line   # 3 x 900 MiB > 2 GiB
+    # the kernel's OOM killer takes the largest task: a 900 MiB child, not the worker
+    assert line is not None, out[-1000:]
+    held = int(line.split("held=")[1].split()[0])
+    alive = int(line.split("alive=")[1])
+    assert held <= 2 and alive <= 2, line       # 3 x 900 MiB > 2 GiB
+    assert held >= 1, line                      # one fits: the limit, not a broken fork
     assert (Limits().tree_mem_bytes // (900 << 20)) == 2
     log = (graded["ref"].out / "grader.log").read_text()
     assert "the whole tree at most 2048 MiB, 64 tasks, 1 CPU" in log
