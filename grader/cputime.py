@@ -21,7 +21,7 @@ import functools
 import os
 from pathlib import Path
 
-__all__ = ["available", "subtree", "TreeClock", "tree_cpu_seconds", "host_pid"]
+__all__ = ["available", "subtree", "TreeClock", "tree_cpu_seconds", "host_pid", "run_delays"]
 
 PROC = Path("/proc")
 TICK = os.sysconf("SC_CLK_TCK") if hasattr(os, "sysconf") else 100
@@ -140,3 +140,18 @@ def host_pid(root: int, inner: int) -> int | None:
         if len(ids) > 1 and ids[-1] == inner and (best is None or len(ids) < best[0]):
             best = (len(ids), p)
     return best[1] if best else None
+
+
+def run_delays(root: int) -> dict[int, float]:
+    """Seconds each process of ``root``'s tree has spent runnable but waiting for a CPU
+    (the second field of every thread's ``schedstat``, summed per process): the time a
+    neighbour -- or the tree itself -- took from it.  Read twice, the difference is what
+    a deadline lost to waiting in that span."""
+    out = {}
+    for p in subtree(root):
+        ns = 0
+        for tid in _tasks(p):
+            fields = _read(PROC / str(p) / "task" / tid / "schedstat").split()
+            ns += int(fields[1]) if len(fields) > 1 else 0
+        out[p] = ns / 1e9
+    return out

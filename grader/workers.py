@@ -151,16 +151,45 @@ class Worker:
         return self._clock()
 
     # -- the channel, with deadlines ---------------------------------------------
+    def _delays(self) -> dict[int, float] | None:
+        """Each process's run-queue wait so far (:func:`cputime.run_delays`), or None."""
+        root = self.host_root()
+        if root is None or not cputime.available():
+            return None
+        return cputime.run_delays(root)
+
+    def _stolen(self, base: dict[int, float]) -> float:
+        """The most any of the worker's processes has waited for a CPU since ``base``."""
+        now = self._delays() or {}
+        return max((now[p] - base.get(p, 0.0) for p in now), default=0.0)
+
     def _waiter(self, deadline: float, write: bool = False) -> channel.Wait:
         """A wait hook for the channel: until ``fd`` is readable (writable), the worker
-        exits, or ``deadline`` passes (:class:`CallTimeout`)."""
+        exits, or ``deadline`` passes (:class:`CallTimeout`).
+
+        A deadline counts the worker's own time, not a neighbour's: when it passes,
+        it moves on by as long as the worker's processes waited, runnable, for a CPU
+        since the wait began (the kernel's run-queue delay, not the wall clock) -- at
+        most once more the whole span, so that no wait is unbounded.  A worker that
+        sleeps or blocks waits for no CPU and gets nothing more."""
+        began = time.monotonic()
+        span = max(0.0, deadline - began)
+        base = None if write else self._delays()
+        extended = 0.0
+
         def ready(fd: int, timeout: float) -> bool:
             r, w, _ = select.select([] if write else [fd], [fd] if write else [], [], timeout)
             return bool(r or w)
 
         def wait(fd: int) -> None:
+            nonlocal extended
             while True:
-                left = deadline - time.monotonic()
+                left = deadline + extended - time.monotonic()
+                if left <= 0 and base is not None and extended < span:
+                    more = min(span, self._stolen(base))
+                    if more > extended + 1e-3:
+                        extended = more
+                        continue
                 if left <= 0:
                     raise CallTimeout("the worker did not read or answer before the deadline"
                                       if write else "no answer before the deadline")

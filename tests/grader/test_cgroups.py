@@ -8,16 +8,18 @@ cannot coexist under a 1 GiB tree limit; a tree of at most 12 tasks cannot fork 
 from __future__ import annotations
 
 import json
+import os
 import subprocess
 import sys
 import time
+from pathlib import Path
 
 import pytest
 from helpers import FAST, grade_set, make_submission, need_sandbox
 
 from grader import cgroups
 from grader.limits import Limits
-from grader.workers import _joiner
+from grader.workers import CallTimeout, Worker, _joiner
 
 needs_cgroups = pytest.mark.skipif(not cgroups.available(),
                                    reason=f"no cgroups here: {cgroups.status()}")
@@ -205,3 +207,68 @@ def test_a_busy_or_greedy_neighbour_cannot_zero_the_reference(tmp_path, zygote):
     log = (graded["ref"].out / "grader.log").read_text()
     assert "the whole tree at most 2048 MiB, 64 tasks, 1 CPU" in log
     assert FAST.call_seconds < Limits().call_seconds
+
+
+# -- deadlines count the worker's own time -------------------------------------------
+
+SPIN = "import time\nend = time.monotonic() + 3\nwhile time.monotonic() < end:\n    pass\n"
+
+
+def _pinned(cpu: int) -> subprocess.Popen:
+    return subprocess.Popen([sys.executable, "-c", SPIN],
+                            preexec_fn=lambda: os.sched_setaffinity(0, {cpu}))
+
+
+def test_run_delay_measures_the_cpu_a_neighbour_takes():
+    """Two busy loops pinned to one CPU: over 1 s each waits, runnable, about half of it
+    (the scheduler shares the CPU evenly); the kernel counts that as run-queue delay."""
+    from grader import cputime
+    if not cputime.available():
+        pytest.skip("this kernel does not expose per-thread schedstat")
+    cpu = min(os.sched_getaffinity(0))
+    victim, rival = _pinned(cpu), _pinned(cpu)
+    try:
+        time.sleep(0.3)
+        before = cputime.run_delays(victim.pid)[victim.pid]
+        time.sleep(1.0)
+        waited = cputime.run_delays(victim.pid)[victim.pid] - before
+    finally:
+        for p in (victim, rival):
+            p.kill()
+            p.wait()
+    assert 0.3 <= waited <= 1.0, waited
+
+
+class _Silent(Worker):
+    """A worker that never answers, whose run-queue delay is scripted."""
+
+    def __init__(self, delays):
+        super().__init__("nis_lab", Path("/nonexistent"), Path("/dev/null"), Limits())
+        self.r, self.w = os.pipe()
+        self.delays = iter(delays)
+        self.last = {1: 0.0}
+
+    def _fds(self):
+        return self.r, self.w
+
+    def _exited(self):
+        return False
+
+    def kill(self):
+        pass
+
+    def _delays(self):
+        self.last = next(self.delays, self.last)
+        return self.last
+
+
+@pytest.mark.parametrize("stolen, expect", [(0.0, 1.0), (0.5, 1.5), (5.0, 2.0)])
+def test_a_deadline_moves_on_by_the_cpu_wait_at_most_once_more(stolen, expect):
+    """A 1 s wait: a worker that waited for no CPU times out at 1 s; one kept off the CPU
+    for 0.5 s at 1.5 s; one kept off for 5 s at 2 s (at most once more the span)."""
+    w = _Silent([{1: 0.0}, {1: stolen}])
+    t0 = time.monotonic()
+    with pytest.raises(CallTimeout):
+        w._waiter(t0 + 1.0)(w.r)
+    took = time.monotonic() - t0
+    assert expect - 0.05 <= took <= expect + 0.3, took
