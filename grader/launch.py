@@ -32,6 +32,7 @@ from typing import NamedTuple
 
 from course.labs import NAMES as REFERENCE_PACKAGES
 
+from . import seccomp
 from .limits import Limits
 
 HERE = Path(__file__).resolve().parent
@@ -47,6 +48,14 @@ Bind = tuple[Path, Path]            # (host path, path inside the sandbox)
 #: thread pool only spins after each call, and on two cores it takes the core the other
 #: side of the channel needs.
 SINGLE_THREADED = {"OPENBLAS_NUM_THREADS": "1", "OMP_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}
+
+
+#: The sandbox's /dev: the character devices code needs and nothing else.  bubblewrap's
+#: ``--dev`` also mounts a devpts with ``/dev/ptmx``, from which one process can take 50
+#: pseudo-terminals and enough processes the host's whole pool (issue 27, item 18).
+DEV_NODES = ("null", "zero", "full", "random", "urandom")
+MINIMAL_DEV = ("--perms", "0755", "--tmpfs", "/dev",
+               *(a for n in DEV_NODES for a in ("--dev-bind", f"/dev/{n}", f"/dev/{n}")))
 
 
 class SandboxUnavailable(RuntimeError):
@@ -192,6 +201,21 @@ def options_fd(cmd: BwrapCommand) -> int:
     return fd
 
 
+def sandbox_fds(cmd: BwrapCommand) -> tuple[int, ...]:
+    """The descriptors a bubblewrap command needs, the options' first: the seccomp filter
+    (:mod:`grader.seccomp`: no new user namespace, anywhere in the sandbox) is added to
+    the options as ``--seccomp FD``, then the options are sealed (:func:`options_fd`).
+    The caller passes them all to the child and closes them."""
+    extra: list[int] = []
+    if seccomp.supported():
+        fd = os.memfd_create("bwrap-seccomp", os.MFD_CLOEXEC)
+        os.write(fd, seccomp.deny_user_namespaces())
+        os.lseek(fd, 0, os.SEEK_SET)
+        extra.append(fd)
+        cmd.options.extend(["--seccomp", str(fd)])
+    return (options_fd(cmd), *extra)
+
+
 def bwrap_command(args: list[str], sub_dir: Path | None, limits: Limits,
                   entry: str = "worker", extra_caps: tuple[str, ...] = ()) -> BwrapCommand:
     """The bubblewrap options and command that run ``sandbox.<entry>`` on ``args``.
@@ -233,7 +257,7 @@ def bwrap_command(args: list[str], sub_dir: Path | None, limits: Limits,
         cmd.extend(["--ro-bind", str(sub_dir), BOX_SUB])
     else:                                    # the zygote mounts a fresh /sub per child
         cmd.extend(["--perms", "0755", "--dir", BOX_SUB])
-    cmd.extend(["--proc", "/proc", "--dev", "/dev",
+    cmd.extend(["--proc", "/proc", *MINIMAL_DEV,
                 "--size", str(limits.tmp_bytes), "--perms", "1777", "--tmpfs", "/tmp",
                 "--chdir", "/tmp"])
     if os.geteuid() == 0:

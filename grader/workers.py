@@ -36,7 +36,7 @@ from .launch import (
     entry_argv,
     host_runtime_path,
     kill_uid,
-    options_fd,
+    sandbox_fds,
     sandbox_mode,
     tmp_capped,
 )
@@ -297,7 +297,7 @@ class ProcessWorker(Worker):
                                 tmp_bytes=self.limits.tmp_bytes if tmp_capped() else None,
                                 cgroup=bounded)
             box = bwrap_command([self.lab, cfg.to_json()], self.sub_dir, self.limits)
-            fds = (options_fd(box),)
+            fds = sandbox_fds(box)
             cmd, env, cwd = box.argv(fds[0]), {}, None
         else:
             cfg = worker_config(self.limits, str(self.sub_dir), self.preimport)
@@ -384,14 +384,15 @@ class Zygote:
         cfg = worker_config(self.limits, BOX_SUB, self.preimport)
         box = bwrap_command([cfg.to_json()], None, self.limits, entry="zygote",
                             extra_caps=("CAP_SYS_ADMIN", "CAP_KILL"))
-        fd = options_fd(box)
+        fds = sandbox_fds(box)
         try:
-            self.proc = subprocess.Popen(box.argv(fd), stdin=theirs.fileno(),
+            self.proc = subprocess.Popen(box.argv(fds[0]), stdin=theirs.fileno(),
                                          stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
-                                         env={}, close_fds=True, pass_fds=(fd,),
+                                         env={}, close_fds=True, pass_fds=fds,
                                          start_new_session=True)
         finally:
-            os.close(fd)
+            for fd in fds:
+                os.close(fd)
         theirs.close()
         self.sock = ours
         return self
