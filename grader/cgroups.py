@@ -6,8 +6,10 @@ memory, and 40 busy loops that each call ``setsid()`` get a scheduler autogroup
 each and take the machine from a neighbour graded at the same moment.  A cgroup
 holds every process a worker starts, however it detaches, and its limits apply
 to their sum: ``memory.max`` (v2) / ``memory.limit_in_bytes`` (v1), swap off for
-it, ``pids.max`` and a CPU quota (``cpu.max`` / ``cpu.cfs_quota_us``; a task in a
-cgroup of its own is scheduled as that group, so no autogroup trick applies).
+it, ``pids.max``, and the CPU as one scheduling group (``cpu.weight`` / ``cpu.shares``,
+optionally a quota, ``cpu.max`` / ``cpu.cfs_quota_us``): the tasks of a cgroup share
+that group's one share of a contended CPU, however many they are, and a task in a
+cgroup of its own is never put in an autogroup, so ``setsid()`` buys nothing.
 
 Both versions are supported, each where the grader's own cgroup is: a child of
 it is made per worker (v2 needs the controllers enabled in the grader's cgroup's
@@ -138,8 +140,10 @@ def status(limits: Limits | None = None) -> str:
     if place is None:
         return (f"no cgroups ({why}): rlimits only, {limits.nproc_without_cgroup} processes "
                 f"of {limits.mem_bytes >> 20} MiB address space each")
+    cpu = ("one group's share of the CPUs" if limits.tree_cpus is None
+           else f"{limits.tree_cpus:g} CPU")
     return (f"{why}: the whole tree at most {limits.tree_mem_bytes >> 20} MiB, "
-            f"{limits.tree_pids} tasks, {limits.tree_cpus:g} CPU")
+            f"{limits.tree_pids} tasks, {cpu}")
 
 
 class Cgroup:
@@ -168,14 +172,16 @@ class Cgroup:
 
     def _limit(self, limits: Limits) -> None:
         period = 100_000                                   # microseconds
-        quota = int(limits.tree_cpus * period)
+        quota = None if limits.tree_cpus is None else int(limits.tree_cpus * period)
         if self.version == 2:
             d = self.dirs[""]
             (d / "memory.max").write_text(str(limits.tree_mem_bytes))
             if (d / "memory.swap.max").exists():
                 (d / "memory.swap.max").write_text("0")
             (d / "pids.max").write_text(str(limits.tree_pids))
-            (d / "cpu.max").write_text(f"{quota} {period}")
+            (d / "cpu.weight").write_text("100")            # the default, said once
+            if quota is not None:
+                (d / "cpu.max").write_text(f"{quota} {period}")
         else:
             m = self.dirs["memory"]
             (m / "memory.limit_in_bytes").write_text(str(limits.tree_mem_bytes))
@@ -183,8 +189,10 @@ class Cgroup:
                 (m / "memory.memsw.limit_in_bytes").write_text(str(limits.tree_mem_bytes))
             (self.dirs["pids"] / "pids.max").write_text(str(limits.tree_pids))
             c = self.dirs["cpu"]
-            (c / "cpu.cfs_period_us").write_text(str(period))
-            (c / "cpu.cfs_quota_us").write_text(str(quota))
+            (c / "cpu.shares").write_text("1024")            # the default, said once
+            if quota is not None:
+                (c / "cpu.cfs_period_us").write_text(str(period))
+                (c / "cpu.cfs_quota_us").write_text(str(quota))
 
     def add(self, pid: int) -> None:
         """Move ``pid`` (and, as it forks from now on, its children) into this cgroup."""

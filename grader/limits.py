@@ -15,7 +15,8 @@ submission after :attr:`Limits.job_seconds` is killed (:mod:`grader.batch`).
 The ``RLIMIT_*`` limits are per process.  The limits on a worker's whole tree --
 every process it starts, however it detaches -- are its cgroup's
 (:mod:`grader.cgroups`): :attr:`Limits.tree_mem_bytes` of memory in total (swap
-off), :attr:`Limits.tree_pids` tasks and :attr:`Limits.tree_cpus` CPUs.  Where no
+off), :attr:`Limits.tree_pids` tasks and one scheduling group's share of the CPUs
+(:attr:`Limits.tree_cpus` sets a quota too).  Where no
 cgroup can be had, :attr:`Limits.nproc_without_cgroup` processes stand in (so the
 tree holds at most that many times ``mem_bytes``).
 """
@@ -50,5 +51,10 @@ class Limits:
     max_restarts: int = 4             # fresh workers after a crash, per submission
     tree_mem_bytes: int = 2 << 30     # the worker's whole tree, resident + page cache + /tmp
     tree_pids: int = 64               # tasks (processes and threads) in the whole tree
-    tree_cpus: float = 1.0            # CPUs the whole tree may use at once (a CFS quota)
+    # CPUs the whole tree may use at once (a CFS quota), or None: no quota, the tree is
+    # one scheduling group of the default weight -- a fair share however many processes
+    # it runs.  A quota of exactly 1 CPU throttled an honest single-threaded worker (the
+    # quota is handed to each CPU in slices): the red-team corpus's honest twin used 6.06
+    # s of its 6 s call budget with it, 5.17 s without, under the same load.
+    tree_cpus: float | None = None
     nproc_without_cgroup: int = 8     # RLIMIT_NPROC where no cgroup bounds the tree

@@ -205,7 +205,7 @@ def test_a_busy_or_greedy_neighbour_cannot_zero_the_reference(tmp_path, zygote):
     assert held >= 1, line                      # one fits: the limit, not a broken fork
     assert (Limits().tree_mem_bytes // (900 << 20)) == 2
     log = (graded["ref"].out / "grader.log").read_text()
-    assert "the whole tree at most 2048 MiB, 64 tasks, 1 CPU" in log
+    assert "the whole tree at most 2048 MiB, 64 tasks, one group's share of the CPUs" in log
     assert FAST.call_seconds < Limits().call_seconds
 
 
