@@ -30,16 +30,118 @@ LEFT_OUT = ("book/", "tests/", "bench/", ".ci/", "_config.yml", "_toc.yml")
 
 SETUP_SH = """\
 #!/usr/bin/env bash
-# Gradescope runs this once, as root, when it builds the autograder image.
+# Gradescope runs this once, as root, when it builds the autograder image (Ubuntu 22.04 or
+# 24.04).  It installs only what grading needs: bubblewrap, a Python >= 3.11 and the
+# grader's pinned, hashed subset of the course's lock (requirements-grader.lock: NumPy,
+# SciPy, pytest and their dependencies; not the book's toolchain), then grades the
+# references and the stubs once (selftest), so that every submission starts warm.
+# SETUP_NO_APT=1 skips apt-get (the course's own test runs this on a machine that has
+# what apt would bring); SETUP_PYTHON names the interpreter to use.
 set -euo pipefail
 export DEBIAN_FRONTEND=noninteractive
-apt-get update
-# Python 3.11 (the lock's interpreter), bubblewrap (the grader's sandbox), make
-apt-get install -y --no-install-recommends python3.11 python3.11-venv bubblewrap make
-cd /autograder/source
-make venv PYTHON=python3.11      # the pinned, hashed requirements.lock and this package
-.venv/bin/python -m course.release.gradescope probe   # which sandbox this image allows
+SRC="${{AUTOGRADER_SOURCE:-/autograder/source}}"
+cd "$SRC"
+if [ -z "${{SETUP_NO_APT:-}}" ]; then
+  apt-get update
+  apt-get install -y --no-install-recommends bubblewrap ca-certificates python3 python3-venv
+fi
+new_enough() {{ "$1" -c 'import sys; sys.exit(sys.version_info < (3, 11))' 2>/dev/null; }}
+PY="${{SETUP_PYTHON:-}}"
+if [ -z "$PY" ]; then
+  # the image's own Python if it is new enough (24.04: 3.12), else 3.11 from the archive
+  # (22.04 has it), else one installed by uv (pinned in the lock) under /opt, where every
+  # uid can read it (container mode runs the submission as an unprivileged uid)
+  for c in python3 python3.13 python3.12 python3.11; do
+    if command -v "$c" >/dev/null && new_enough "$(command -v "$c")"; then
+      PY="$(command -v "$c")"; break
+    fi
+  done
+fi
+if [ -z "$PY" ] && [ -z "${{SETUP_NO_APT:-}}" ]; then
+  apt-get install -y --no-install-recommends python3.11 python3.11-venv \\
+    && PY="$(command -v python3.11)" || true
+fi
+if [ -z "$PY" ]; then
+  python3 -m venv /opt/uv-bootstrap
+  awk '/^uv==/{{p=1}} p{{print; if ($0 !~ /\\\\$/) exit}}' requirements-grader.lock > /opt/uv.lock
+  /opt/uv-bootstrap/bin/python -m pip install --quiet --require-hashes --no-deps -r /opt/uv.lock
+  UV_PYTHON_INSTALL_DIR=/opt/uv-python /opt/uv-bootstrap/bin/uv python install 3.11
+  PY="$(UV_PYTHON_INSTALL_DIR=/opt/uv-python /opt/uv-bootstrap/bin/uv python find 3.11)"
+fi
+if [ -z "${{SETUP_NO_APT:-}}" ]; then    # Ubuntu ships venv's ensurepip separately
+  ver="$("$PY" -c 'import sys; print("%d.%d" % sys.version_info[:2])')"
+  case "$PY" in /usr/*) apt-get install -y --no-install-recommends "python$ver-venv" || true;; esac
+fi
+echo "setup.sh: grading with $PY ($("$PY" --version))"
+rm -rf .venv
+"$PY" -m venv .venv
+awk '/^uv==/{{p=1}} p{{print; if ($0 !~ /\\\\$/) exit}}' requirements-grader.lock > .venv/uv.lock
+.venv/bin/python -m pip install --quiet --no-compile --require-hashes --no-deps -r .venv/uv.lock
+.venv/bin/uv pip install --quiet --python .venv/bin/python --index-strategy unsafe-best-match \\
+  --require-hashes --no-deps -r requirements-grader.lock
+.venv/bin/python -m pip install --quiet --no-deps --no-build-isolation -e .
+# byte-code once, here: the sandbox imports NumPy and SciPy read-only
+.venv/bin/python -m compileall -q -j 0 -x '/tests/' \\
+  "$(.venv/bin/python -c 'import sysconfig; print(sysconfig.get_paths()["purelib"])')" >/dev/null
+.venv/bin/python -m compileall -q grader course labsolutions >/dev/null
+.venv/bin/python -m course.release.gradescope probe   # which sandbox this machine allows
+# the references full marks, the stubs zero, in the mode the probe chose (container mode
+# needs the source private to root, as run_autograder leaves it)
+.venv/bin/python -m course.release.gradescope lock-down --root "$(dirname "$SRC")"
+GRADER_SANDBOX="$(.venv/bin/python -m course.release.gradescope probe --mode-only)" \\
+  .venv/bin/python -m grader selftest --lab {lab}
 """
+
+#: What grading imports, whose pins (with their dependencies, as the lock's ``# via``
+#: comments name them) make requirements-grader.lock: NumPy, SciPy and pytest for the
+#: grader, the suites and the references; setuptools and wheel for the editable install
+#: of this package; uv to install the rest fast.
+GRADER_ROOTS = ("numpy", "scipy", "pytest", "setuptools", "wheel", "uv")
+
+
+def _entries(lock: str) -> dict[str, tuple[str, set[str]]]:
+    """The lock's entries: name -> (its text, the packages that pulled it in)."""
+    import re
+    out: dict[str, tuple[str, set[str]]] = {}
+    blocks = re.split(r"\n(?=[A-Za-z0-9])", lock)
+    for block in blocks:
+        m = re.match(r"([A-Za-z0-9][A-Za-z0-9._-]*)==", block)
+        if not m:
+            continue
+        name = m.group(1).lower().replace("_", "-")
+        via = set()
+        for line in block.splitlines():
+            t = line.strip().removeprefix("#").strip()
+            if t.startswith("via "):
+                t = t[4:]
+            if line.strip().startswith("#") and t and t != "via" and not t.startswith("-r"):
+                via.add(t.lower().replace("_", "-"))
+        text = "\n".join(ln for ln in block.splitlines()
+                         if not ln.strip().startswith("#")).rstrip()
+        out[name] = (text, via)
+    return out
+
+
+def grader_requirements(lock: str, roots: tuple[str, ...] = GRADER_ROOTS) -> str:
+    """The part of ``lock`` (pip-compile's output, hashes and ``# via`` comments) that
+    ``roots`` need: each root and, transitively, every entry pulled in by one of them."""
+    entries = _entries(lock)
+    missing = [r for r in roots if r not in entries]
+    if missing:
+        raise ValueError(f"not in the lock: {', '.join(missing)}")
+    need = set(roots)
+    grew = True
+    while grew:
+        grew = False
+        for name, (_, via) in entries.items():
+            if name not in need and via & need:
+                need.add(name)
+                grew = True
+    head = ("# The grading image's requirements: requirements.lock's pins for "
+            + ", ".join(roots) + " and what they pull in.\n"
+            "# Generated by `make autograder` (course/release/gradescope.py); do not edit.\n")
+    return head + "\n".join(entries[n][0] for n in sorted(need)) + "\n"
+
 
 RUN_AUTOGRADER = """\
 #!/usr/bin/env bash
@@ -250,11 +352,13 @@ def build(lab: str, out: Path = RELEASE, root: Path = ROOT) -> Path:
         copy_tracked(root, folder, skip=LEFT_OUT)
         # Gradescope unpacks the zip into /autograder/source: setup.sh and run_autograder
         # sit at its root, beside the source they use
-        for name, text in (("setup.sh", SETUP_SH), ("run_autograder",
-                                                    RUN_AUTOGRADER.format(
-                                                    lab=lab, failed=FAILED_MESSAGE))):
+        for name, text in (("setup.sh", SETUP_SH.format(lab=lab)),
+                           ("run_autograder", RUN_AUTOGRADER.format(
+                               lab=lab, failed=FAILED_MESSAGE))):
             (folder / name).write_text(text)
             (folder / name).chmod(0o755)
+        (folder / "requirements-grader.lock").write_text(
+            grader_requirements((root / "requirements.lock").read_text()))
         target = out / f"autograder-{lab}.zip"
         target.unlink(missing_ok=True)
         return write_zip(folder, target, prefix="")
@@ -272,11 +376,17 @@ def main(argv: list[str] | None = None) -> int:
     r = sub.add_parser("run", help="grade a Gradescope submission; always write results.json")
     r.add_argument("--lab", required=True, choices=NAMES)
     r.add_argument("--root", type=Path, default=Path("/autograder"))
-    sub.add_parser("probe", help="print the sandbox mode this machine allows, and why")
+    pr = sub.add_parser("probe", help="print the sandbox mode this machine allows, and why")
+    pr.add_argument("--mode-only", action="store_true", help="print the mode's name alone")
+    lk = sub.add_parser("lock-down", help="make /autograder's secrets root's alone")
+    lk.add_argument("--root", type=Path, default=Path("/autograder"))
     args = ap.parse_args(argv)
     if args.cmd == "probe":
         mode = choose_mode()
-        print(f"sandbox mode: {mode.name} ({mode.why})")
+        print(mode.name if args.mode_only else f"sandbox mode: {mode.name} ({mode.why})")
+        return 0
+    if args.cmd == "lock-down":
+        lock_down(args.root)
         return 0
     if args.cmd == "run":
         return run(args.lab, args.root)

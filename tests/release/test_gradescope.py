@@ -3,10 +3,12 @@
 from __future__ import annotations
 
 import json
+import os
 import shutil
 import subprocess
 import sys
 import zipfile
+from pathlib import Path
 
 import pytest
 
@@ -172,3 +174,60 @@ def test_hidden_tests_never_go_out_visible():
     assert [t["visibility"] for t in out["tests"]] == ["visible", "after_due_date",
                                                          "after_published"]
     assert out["stdout_visibility"] == "hidden"
+
+
+def test_the_grading_image_gets_only_what_grading_needs(autograder_zip):
+    """requirements-grader.lock: the lock's own pins and hashes for NumPy, SciPy, pytest
+    (and what the lock says each pulls in), the editable install's setuptools and wheel,
+    and uv; none of the book's toolchain."""
+    with zipfile.ZipFile(autograder_zip) as z:
+        sub = z.read("requirements-grader.lock").decode()
+        setup = z.read("setup.sh").decode()
+    lock = (gradescope.ROOT / "requirements.lock").read_text()
+    names = {ln.split("==")[0] for ln in sub.splitlines() if "==" in ln and ln[0].isalnum()}
+    assert names == {"numpy", "scipy", "pytest", "iniconfig", "packaging", "pluggy",
+                     "pygments", "setuptools", "wheel", "uv"}
+    for line in sub.splitlines():                   # every pin and hash as the lock has it
+        if line.strip() and not line.startswith("#"):
+            assert line in lock.splitlines(), line
+    assert "jupyter-book" not in sub and "sphinx" not in sub and "matplotlib" not in sub
+    assert "requirements-grader.lock" in setup and "selftest --lab nis_lab" in setup
+    assert "make venv" not in setup
+
+
+def test_a_package_missing_from_the_lock_is_refused():
+    with pytest.raises(ValueError, match="not in the lock: nosuchpkg"):
+        gradescope.grader_requirements("numpy==1.0 \\\n    --hash=sha256:00\n",
+                                       ("numpy", "nosuchpkg"))
+
+
+SETUP_JOB_SECONDS = 900
+
+
+@needs_bwrap
+def test_setup_sh_builds_a_warm_grading_environment(tmp_path, autograder_zip):
+    """setup.sh in a throw-away /autograder (as far as this machine allows: apt-get is
+    skipped, SETUP_NO_APT, since this Debian machine has bubblewrap and its Python;
+    the interpreter is this project's 3.11).  It makes a venv from the grader subset
+    (from PyPI), installs the package, byte-compiles, probes the sandbox and runs
+    selftest; then run_autograder grades with that venv alone."""
+    root = _fake_root(tmp_path, autograder_zip, 71, lab("nis_lab").package_dir)
+    base = Path(sys.base_prefix) / "bin" / f"python{sys.version_info[0]}.{sys.version_info[1]}"
+    proc = subprocess.run(["bash", str(root / "source" / "setup.sh")],
+                          # the machine's environment (its certificates and package
+                          # index settings reach PyPI), the venv's PATH left out
+                          env={**os.environ, "PATH": "/usr/bin:/bin",
+                               "AUTOGRADER_SOURCE": str(root / "source"),
+                               "SETUP_NO_APT": "1", "SETUP_PYTHON": str(base)},
+                          capture_output=True, text=True, timeout=SETUP_JOB_SECONDS)
+    assert proc.returncode == 0, (proc.stdout[-2000:], proc.stderr[-3000:])
+    assert "sandbox mode: bubblewrap" in proc.stdout
+    assert "setup.sh: grading with" in proc.stdout
+    venv = root / "source" / ".venv" / "bin" / "python"
+    listed = subprocess.run([str(venv), "-m", "pip", "list", "--format=freeze"],
+                            capture_output=True, text=True, check=True).stdout
+    assert "numpy==" in listed and "scipy==" in listed and "pytest==" in listed
+    assert "Sphinx" not in listed and "jupyter-book" not in listed
+    proc = _run(root, python=str(venv))
+    results = json.loads((root / "results" / "results.json").read_text())
+    assert results["score"] == results["max_score"] > 0, proc.stdout[-2000:]
