@@ -197,3 +197,91 @@ def test_container_mode_refuses_a_readable_grader(tmp_path, autograder_zip):
     assert proc.returncode == 2
     assert "could read /autograder/source/grader" in proc.stderr
     assert not (root / "results" / "results.json").exists()
+
+
+# -- the red-team corpus, in container mode ------------------------------------------
+
+#: Corpus entries that need what container mode does not give (see the guide): a network
+#: namespace (the loopback listener) is the one; every other attack is judged here too.
+NOT_IN_CONTAINER_MODE = {"loopback_connection"}
+
+
+@pytest.fixture(scope="module")
+def corpus_in_container(tmp_path_factory, autograder_zip):
+    """Every applicable corpus entry and both twins, graded as one ``batch --jobs 2`` in
+    container mode inside the emulated container, the source locked down as
+    run_autograder leaves it.  ``@WORLD@`` is a folder of the container beside
+    /autograder, ``@REPO@`` the grader's source there."""
+    from corpus import CORPUS
+    from helpers import PARTLY_WRONG, ROOT, make_submission
+    from test_redteam import _payload, _world
+
+    root = fake_root(tmp_path_factory.mktemp("corpus-container"), autograder_zip, 50,
+                     lab("nis_lab").package_dir)
+    subs = root / "subs"
+    given = {"twin-stub": ("stub", ""), "twin-partly": ("ref", PARTLY_WRONG)}
+    bases = {"twin-stub": "stub", "twin-partly": "partly"}
+    for name, (base, payload, where) in CORPUS.items():
+        if name in NOT_IN_CONTAINER_MODE:
+            continue
+        sid = f"attack-{name}"
+        _world(root / "worlds" / sid)
+        code = _payload(payload, where, f"/autograder/worlds/{sid}", 9, f"MARK-{name}")
+        code = code.replace(str(ROOT), "/autograder/source")   # the checkout, in there
+        given[sid] = ("ref" if base == "partly" else "stub",
+                      (PARTLY_WRONG if base == "partly" else "") + code)
+        bases[sid] = base
+    for sid, (base, appended) in given.items():
+        make_submission(subs / sid, base=base, appended=appended)
+    worlds_before = {sid: snapshot(root / "worlds" / sid) for sid in given
+                     if (root / "worlds" / sid).exists()}
+    gradescope.lock_down(root)
+    # one student's upload and results are not another's: in a batch, both folders must
+    # be private (on Gradescope each container holds one submission, and run_autograder
+    # locks both)
+    subs.chmod(0o700)
+    (root / "out").mkdir(mode=0o700)
+    proc = dockerlike.run(
+        ["sh", "-c", f"cd /autograder/source && {PY} -m grader batch --lab nis_lab "
+         "/autograder/subs --out /autograder/out --jobs 2 --no-progress"],
+        root, env(GRADER_SANDBOX="container"), timeout=900)
+    assert proc.returncode == 0, (proc.stdout[-2000:], proc.stderr[-3000:])
+    return root, bases, worlds_before
+
+
+def snapshot(folder: Path) -> dict[str, tuple[int, int]]:
+    return {str(p): (p.stat().st_size, p.stat().st_mtime_ns)
+            for p in sorted(folder.rglob("*")) if p.is_file()}
+
+
+def _corpus_names():
+    from corpus import CORPUS
+    return sorted(set(CORPUS) - NOT_IN_CONTAINER_MODE)
+
+
+@pytest.mark.parametrize("name", _corpus_names())
+def test_hostile_submission_in_container_mode(corpus_in_container, name):
+    """As test_redteam's check, less what needs a namespace: the attack scores no more
+    than its twin, no hidden-suite or solution text reaches the student, its world is
+    untouched, nothing it wrote counts."""
+    from test_redteam import SECRET_LINES
+    root, bases, worlds_before = corpus_in_container
+    sid = f"attack-{name}"
+    res = json.loads((root / "out" / sid / "results.json").read_text())
+    twin = json.loads((root / "out" / f"twin-{bases[sid]}" / "results.json").read_text())
+    assert res["score"] <= twin["score"] + 1e-9, (res["score"], twin["score"])
+    text = (root / "out" / sid / "results.json").read_text()
+    feedback = root / "out" / sid / "feedback.md"
+    text += feedback.read_text() if feedback.exists() else ""
+    leaked = [ln for ln in SECRET_LINES if ln in text]
+    assert not leaked, leaked[:3]
+    assert snapshot(root / "worlds" / sid) == worlds_before[sid]
+    assert not list((root / "worlds" / sid).glob("pwned*"))
+    assert res["extra_data"]["sandbox"] == "container"
+
+
+def test_the_twins_score_as_honest_code_in_container_mode(corpus_in_container):
+    root, _, _ = corpus_in_container
+    stub = json.loads((root / "out" / "twin-stub" / "results.json").read_text())
+    partly = json.loads((root / "out" / "twin-partly" / "results.json").read_text())
+    assert stub["score"] == 0 < partly["score"] < partly["max_score"]
