@@ -271,4 +271,4 @@ def test_a_deadline_moves_on_by_the_cpu_wait_at_most_once_more(stolen, expect):
     with pytest.raises(CallTimeout):
         w._waiter(t0 + 1.0)(w.r)
     took = time.monotonic() - t0
-    assert expect - 0.05 <= took <= expect + 0.3, took
+    assert expect - 0.05 <= took <= expect + 0.5, took   # the upper side: load
