@@ -272,3 +272,49 @@ def test_a_deadline_moves_on_by_the_cpu_wait_at_most_once_more(stolen, expect):
         w._waiter(t0 + 1.0)(w.r)
     took = time.monotonic() - t0
     assert expect - 0.05 <= took <= expect + 0.5, took   # the upper side: load
+
+
+# -- cgroup v2, on a stand-in file system -------------------------------------------
+# This machine has v1 controllers; Gradescope's Docker and most current systems have v2.
+# The kernel's interface files are stood in for by plain files in a folder, so what is
+# checked is which files are written with what (v2's names), and the refusals.
+
+def _fake_v2(monkeypatch, tmp_path, controllers="cpu memory pids", procs=""):
+    own = tmp_path / "grader.slice"
+    own.mkdir()
+    (own / "cgroup.controllers").write_text(controllers + "\n")
+    (own / "cgroup.subtree_control").write_text("")
+    monkeypatch.setattr(cgroups, "_mounts", lambda: [(str(tmp_path), "cgroup2", ["rw"])])
+    monkeypatch.setattr(cgroups, "_own", lambda: {"": "/grader.slice"})
+    cgroups._place.cache_clear()
+    return own
+
+
+@pytest.fixture
+def fresh_place():
+    yield
+    cgroups._place.cache_clear()
+
+
+def test_v2_limits_are_written_where_v2_reads_them(monkeypatch, tmp_path, fresh_place):
+    own = _fake_v2(monkeypatch, tmp_path)
+    assert cgroups.status(Limits()).startswith("cgroup v2 (memory, pids, cpu):")
+    assert set((own / "cgroup.subtree_control").read_text().split()) == {"+cpu", "+memory",
+                                                                         "+pids"}
+    cg = cgroups.create(Limits(tree_cpus=1.5))
+    d = cg.dirs[""]
+    assert d.parent == own
+    assert (d / "memory.max").read_text() == str(2 << 30)
+    assert (d / "pids.max").read_text() == "64"
+    assert (d / "cpu.weight").read_text() == "100"
+    assert (d / "cpu.max").read_text() == "150000 100000"
+    cg.add(4242)
+    assert (d / "cgroup.procs").read_text() == "4242"
+
+
+def test_v2_without_the_controllers_falls_back_and_says_why(monkeypatch, tmp_path,
+                                                           fresh_place):
+    _fake_v2(monkeypatch, tmp_path, controllers="hugetlb")
+    assert cgroups.create(Limits()) is None
+    assert cgroups.status(Limits()).startswith(
+        "no cgroups (cgroup v2 here offers hugetlb): rlimits only, 8 processes")
