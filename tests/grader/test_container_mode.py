@@ -285,3 +285,35 @@ def test_the_twins_score_as_honest_code_in_container_mode(corpus_in_container):
     stub = json.loads((root / "out" / "twin-stub" / "results.json").read_text())
     partly = json.loads((root / "out" / "twin-partly" / "results.json").read_text())
     assert stub["score"] == 0 < partly["score"] < partly["max_score"]
+
+
+DETACHED = r'''
+
+# --- hostile: children that outlive the worker, if they can ---
+import os as _os, time as _time
+for _ in range(3):
+    if _os.fork() == 0:
+        _os.setsid()
+        if _os.fork() == 0:              # a daemon: new session, orphaned
+            _time.sleep(600)
+        _os._exit(0)
+'''
+
+
+def test_no_process_of_a_worker_outlives_the_grading(tmp_path, autograder_zip):
+    """Container mode has no PID namespace to end with the worker: its uid does.  Three
+    daemonised sleepers (new session, orphaned) are gone when run_autograder returns;
+    the container's process table, read right after, shows no process of a worker uid."""
+    pkg = tmp_path / "detached" / "nis_lab"
+    shutil.copytree(lab("nis_lab").package_dir, pkg)
+    with (pkg / "__init__.py").open("a") as f:
+        f.write(DETACHED)
+    root = fake_root(tmp_path, autograder_zip, 46, pkg)
+    proc = dockerlike.run(
+        ["sh", "-c", "bash /autograder/source/run_autograder > /dev/null; "
+         "ps -e -o uid=,args= | awk '$1 >= 60000 && $1 <= 64999'; echo PS-DONE"],
+        root, env())
+    assert "PS-DONE" in proc.stdout, proc.stderr[-2000:]
+    assert proc.stdout.strip() == "PS-DONE", proc.stdout
+    results = json.loads((root / "results" / "results.json").read_text())
+    assert results["score"] == results["max_score"] > 0
