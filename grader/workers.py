@@ -24,16 +24,20 @@ from pathlib import Path
 
 import numpy as np
 
-from . import cputime
+from . import cgroups, cputime
 from .launch import (
     BOX_SUB,
     HERE,
     _real,
     box_env,
     bwrap_command,
+    container_submission,
+    container_view,
     entry_argv,
     host_runtime_path,
-    options_fd,
+    kill_uid,
+    sandbox_fds,
+    sandbox_mode,
     tmp_capped,
 )
 from .limits import Limits
@@ -80,16 +84,20 @@ def next_uid() -> int:
 
 
 def worker_config(limits: Limits, sub_root: str, preimport: tuple[str, ...] = (),
-                  uid: int | None = None, tmp_bytes: int | None = None) -> WorkerConfig:
+                  uid: int | None = None, tmp_bytes: int | None = None,
+                  cgroup: bool = True) -> WorkerConfig:
     """The one place a worker's configuration is built from the :class:`Limits`.
 
     ``tmp_bytes`` set: the worker (or the zygote's child) mounts its own ``/tmp``
     of that size holding at most :attr:`Limits.tmp_inodes` files and folders.
+    ``cgroup`` false: no cgroup bounds the worker's tree, so its process limit is
+    the tighter :attr:`Limits.nproc_without_cgroup`.
     """
+    nproc = limits.nproc if cgroup else min(limits.nproc, limits.nproc_without_cgroup)
     return WorkerConfig(sub_root=sub_root, preimport=preimport,
                         mem_bytes=limits.mem_bytes, cpu_seconds=limits.cpu_seconds,
                         fsize_bytes=limits.fsize_bytes, nofile=limits.nofile,
-                        nproc=limits.nproc if uid is not None else None,
+                        nproc=nproc if uid is not None else None,
                         tmp_bytes=tmp_bytes,
                         tmp_inodes=limits.tmp_inodes if tmp_bytes is not None else None,
                         uid=uid)
@@ -105,6 +113,7 @@ class Worker:
         self.limits = limits
         self.started = 0.0
         self._clock: cputime.TreeClock | None = None   # its CPU clock, made on first read
+        self.cgroup: cgroups.Cgroup | None = None      # its whole tree's limits, if any
 
     # -- what each kind provides ---------------------------------------------
     def start(self) -> Worker:
@@ -129,7 +138,11 @@ class Worker:
 
     def cpu_seconds(self) -> float | None:
         """CPU seconds the worker's processes have used so far, counted by the host's
-        kernel (:mod:`grader.cputime`); ``None`` where that cannot be read."""
+        kernel: its cgroup's count where it has one (every process of the tree, one that
+        left it by a new session or a dead parent too), else the process tree's
+        (:mod:`grader.cputime`); ``None`` where neither can be read."""
+        if self.cgroup is not None and (used := self.cgroup.cpu_seconds()) is not None:
+            return used
         root = self.host_root()
         if root is None or not cputime.available():
             return None
@@ -138,16 +151,45 @@ class Worker:
         return self._clock()
 
     # -- the channel, with deadlines ---------------------------------------------
+    def _delays(self) -> dict[int, float] | None:
+        """Each process's run-queue wait so far (:func:`cputime.run_delays`), or None."""
+        root = self.host_root()
+        if root is None or not cputime.available():
+            return None
+        return cputime.run_delays(root)
+
+    def _stolen(self, base: dict[int, float]) -> float:
+        """The most any of the worker's processes has waited for a CPU since ``base``."""
+        now = self._delays() or {}
+        return max((now[p] - base.get(p, 0.0) for p in now), default=0.0)
+
     def _waiter(self, deadline: float, write: bool = False) -> channel.Wait:
         """A wait hook for the channel: until ``fd`` is readable (writable), the worker
-        exits, or ``deadline`` passes (:class:`CallTimeout`)."""
+        exits, or ``deadline`` passes (:class:`CallTimeout`).
+
+        A deadline counts the worker's own time, not a neighbour's: when it passes,
+        it moves on by as long as the worker's processes waited, runnable, for a CPU
+        since the wait began (the kernel's run-queue delay, not the wall clock) -- at
+        most once more the whole span, so that no wait is unbounded.  A worker that
+        sleeps or blocks waits for no CPU and gets nothing more."""
+        began = time.monotonic()
+        span = max(0.0, deadline - began)
+        base = None if write else self._delays()
+        extended = 0.0
+
         def ready(fd: int, timeout: float) -> bool:
             r, w, _ = select.select([] if write else [fd], [fd] if write else [], [], timeout)
             return bool(r or w)
 
         def wait(fd: int) -> None:
+            nonlocal extended
             while True:
-                left = deadline - time.monotonic()
+                left = deadline + extended - time.monotonic()
+                if left <= 0 and base is not None and extended < span:
+                    more = min(span, self._stolen(base))
+                    if more > extended + 1e-3:
+                        extended = more
+                        continue
                 if left <= 0:
                     raise CallTimeout("the worker did not read or answer before the deadline"
                                       if write else "no answer before the deadline")
@@ -200,6 +242,25 @@ class Worker:
         self.kill()
 
 
+def _joiner(cg: cgroups.Cgroup | None):
+    """A ``preexec_fn`` that moves the child into ``cg`` before it executes anything:
+    raw writes of a path list made beforehand (between fork and exec nothing else is
+    safe), and an exception -- Popen then fails, and no worker runs unbounded."""
+    if cg is None:
+        return None
+    paths = [str(d / "cgroup.procs") for d in cg.dirs.values()]
+
+    def join() -> None:
+        me = str(os.getpid()).encode()
+        for path in paths:
+            fd = os.open(path, os.O_WRONLY)
+            try:
+                os.write(fd, me)
+            finally:
+                os.close(fd)
+    return join
+
+
 class ProcessWorker(Worker):
     """A worker in a sandbox of its own (or, unsafe, a plain subprocess)."""
 
@@ -209,16 +270,34 @@ class ProcessWorker(Worker):
         self.sandboxed = sandboxed
         self.preimport = tuple(preimport)     # trusted imports done before the student's
         self.proc: subprocess.Popen[bytes] | None = None
+        self.uid: int | None = None           # container mode: the uid all its processes have
 
     def start(self) -> ProcessWorker:
         fds: tuple[int, ...] = ()
-        if self.sandboxed:
+        self.cgroup = cgroups.create(self.limits) if self.sandboxed else None
+        bounded = self.cgroup is not None
+        if self.sandboxed and sandbox_mode() == "container":
+            # The platform's container is the boundary: the worker starts as root outside
+            # any namespace, with only its copy of the submission, the sandbox package and
+            # NumPy/SciPy readable to it, and drops to a uid of its own (confine) before
+            # the student's package is imported; every process of that uid dies with it.
+            self.uid = next_uid()
+            kill_uid(self.uid)                       # nothing left from an earlier worker
+            sub, home = container_submission(self.sub_dir, self.uid)
+            view = container_view()
+            cfg = worker_config(self.limits, str(sub), self.preimport, uid=self.uid,
+                                cgroup=bounded)
+            cmd = entry_argv(_real(sys.executable), "worker", [self.lab, cfg.to_json()],
+                             root=str(view.grader), runtime=(str(view.runtime),))
+            env, cwd = {**box_env(), "HOME": str(home)}, str(home)
+        elif self.sandboxed:
             root = os.geteuid() == 0
             cfg = worker_config(self.limits, BOX_SUB, self.preimport,
                                 uid=next_uid() if root else None,
-                                tmp_bytes=self.limits.tmp_bytes if tmp_capped() else None)
+                                tmp_bytes=self.limits.tmp_bytes if tmp_capped() else None,
+                                cgroup=bounded)
             box = bwrap_command([self.lab, cfg.to_json()], self.sub_dir, self.limits)
-            fds = (options_fd(box),)
+            fds = sandbox_fds(box)
             cmd, env, cwd = box.argv(fds[0]), {}, None
         else:
             cfg = worker_config(self.limits, str(self.sub_dir), self.preimport)
@@ -229,7 +308,8 @@ class ProcessWorker(Worker):
             with open(self.capture, "ab") as out:
                 self.proc = subprocess.Popen(cmd, stdin=subprocess.PIPE, stdout=subprocess.PIPE,
                                              stderr=out, env=env, cwd=cwd, close_fds=True,
-                                             pass_fds=fds, start_new_session=True)
+                                             pass_fds=fds, start_new_session=True,
+                                             preexec_fn=_joiner(self.cgroup))
         finally:
             for fd in fds:
                 os.close(fd)
@@ -269,10 +349,17 @@ class ProcessWorker(Worker):
                     end()
                 except (ProcessLookupError, PermissionError):
                     pass
+        if self.uid is not None:
+            # no PID namespace in container mode: a child in a session of its own outlives
+            # the process group, not the uid
+            kill_uid(self.uid)
         try:
             p.wait(timeout=5)
         except subprocess.TimeoutExpired:
             pass
+        if self.cgroup is not None:
+            self.cgroup.remove()             # kills whatever of the tree is left
+            self.cgroup = None
         for f in (p.stdin, p.stdout):
             if f is not None:
                 f.close()
@@ -297,14 +384,15 @@ class Zygote:
         cfg = worker_config(self.limits, BOX_SUB, self.preimport)
         box = bwrap_command([cfg.to_json()], None, self.limits, entry="zygote",
                             extra_caps=("CAP_SYS_ADMIN", "CAP_KILL"))
-        fd = options_fd(box)
+        fds = sandbox_fds(box)
         try:
-            self.proc = subprocess.Popen(box.argv(fd), stdin=theirs.fileno(),
+            self.proc = subprocess.Popen(box.argv(fds[0]), stdin=theirs.fileno(),
                                          stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
-                                         env={}, close_fds=True, pass_fds=(fd,),
+                                         env={}, close_fds=True, pass_fds=fds,
                                          start_new_session=True)
         finally:
-            os.close(fd)
+            for fd in fds:
+                os.close(fd)
         theirs.close()
         self.sock = ours
         return self
@@ -386,10 +474,26 @@ class ForkedWorker(Worker):
         self._host: int | None = None          # self.pid as the host sees it
 
     def start(self) -> ForkedWorker:
-        cfg = worker_config(self.limits, BOX_SUB, uid=next_uid(), tmp_bytes=self.limits.tmp_bytes)
+        self.cgroup = cgroups.create(self.limits)
+        cfg = worker_config(self.limits, BOX_SUB, uid=next_uid(), tmp_bytes=self.limits.tmp_bytes,
+                            cgroup=self.cgroup is not None)
         self.started = time.monotonic()
         self.pid, wfd, rfd = self.zygote.spawn(self.lab, cfg, self.capture)
         self.fds = (rfd, wfd)
+        if self.cgroup is not None:
+            # the child waits for its files before it imports anything of the student's:
+            # into its cgroup now, or not at all
+            host = self.host_root()
+            try:
+                if host is None:
+                    raise OSError("the zygote's child has no host pid")
+                # the intermediate and the namespace's PID 1 it has already forked (the
+                # worker itself): a cgroup holds what forks after joining, not before
+                for pid in cputime.subtree(host):
+                    self.cgroup.add(pid)
+            except OSError as exc:
+                self.kill()
+                raise WorkerDied(f"the worker could not join its cgroup ({exc})") from None
         files = {path.relative_to(self.sub_dir).as_posix():
                  np.frombuffer(path.read_bytes(), dtype=np.uint8)
                  for path in sorted(self.sub_dir.rglob("*.py"))}
@@ -417,6 +521,9 @@ class ForkedWorker(Worker):
             self.dead = True
             if self.zygote.alive():
                 self.zygote.kill_child(self.pid)
+        if self.cgroup is not None:
+            self.cgroup.remove()
+            self.cgroup = None
         for fd in self.fds or ():
             try:
                 os.close(fd)
