@@ -128,8 +128,10 @@ def test_worked_example_1_by_exact_arithmetic(ch3):
     assert ch3["ex1_a"]["computed"] == pytest.approx(float(a), abs=1e-14)
     assert ch3["ex1_b"]["computed"] == pytest.approx(float(b), abs=1e-14)
     r = [zi - a - b * xi for xi, zi in zip(x, z, strict=True)]
-    assert max(range(4), key=lambda i: abs(r[i])) == 2              # masking, exactly
-    assert ch3["ex1_masked_index"]["computed"] == 2
+    assert max(range(4), key=lambda i: abs(r[i])) == 2              # swamping, exactly
+    assert ch3["ex1_swamped_index"]["computed"] == 2
+    assert abs(r[3]) < abs(r[2])                                    # the outlier is masked
+    assert ch3["ex1_outlier_masked"]["computed"] == pytest.approx(float(abs(r[3])), abs=1e-14)
 
 
 def _wls_exact(w, x=(0, 1, 2, 3), z=(1, 3, 5, 0)):
@@ -229,18 +231,21 @@ def test_opencv_usac_is_repeatable_between_processes():
 
 def test_the_errata_are_the_ones_the_chapter_explains(ch3):
     errata = {k for k, e in ch3.items() if e["status"] == "erratum"}
-    assert errata == {"ex3_ad", "ex3_det", "ex3_n1", "ex3_anum", "ex3_a", "start_matters",
-                      "tab_huber1_a", "tab_huber1_b", "init_vs_kernel"}
+    expected = {"ex3_ad", "ex3_det", "ex3_n1", "ex3_anum", "ex3_a", "start_matters",
+                "tab_huber1_a", "tab_huber1_b", "init_vs_kernel"}
+    expected |= {"ex1_masking_words"}             # the lesson's masking is swamping
+    assert errata == expected
 
 
 # Statements of Chapter 3's prose that a number decides: each must be a ledger claim that holds
 # (dropping one from the chapter, or turning it back into a bare record, fails here).
-CLAIMS = ["ex1_inverted", "ex1_masked_index", "ex1_drop_worse", "huber_join_gap",
+CLAIMS = ["ex1_inverted", "ex1_swamped_index", "ex1_drop_worse", "huber_join_gap",
           "ex2_huber_same_as_at_1", "ex2_cauchy_below_half", "ex3_still_wrong", "mad_w_min",
           "mad_fit_wmin", "tab_recovered_count", "lev_hides", "sm_matched_gap", "sp_agree",
           "sp_agree_raw", "cv_fp", "cv_refit_gap", "fm1_broken_flag", "fm1_fixed_ok", "barron_gap",
           "dcs_gap", "forty_claim_mid", "forty_fails_end", "exA_one_cost", "exA_many_lines",
           "exB_smaller", "exD_w3_zero", "exD_exact"]
+CLAIMS += ["ex1_outlier_masked"]                                    # masking, in its usual sense
 
 
 @pytest.mark.parametrize("key", CLAIMS)

@@ -81,8 +81,10 @@ def test_the_lessons_claims_carry_the_number_that_decides_them(ch4):
         assert ch4[key]["computed"] < 1e-8, key           # 'exactly', 'identical', 'the arms agree'
     assert ch4["lev_ratio"]["status"] == "agrees"                           # '23x'
     assert ch4["n_minima"]["computed"] >= 3                          # 'at least three basins'
-    for key in ("fo_half_ratio", "c_tail_relerr", "gap_peak_claim", "window_min_lesson",
-                "far_ratio_min", "bad_r_others_max"):
+    refuted = ["fo_half_ratio", "c_tail_relerr", "gap_peak_claim", "window_min_lesson",
+               "far_ratio_min", "bad_r_others_max"]
+    refuted += ["sw0_masking_words"]
+    for key in refuted:
         e = ch4[key]
         assert e["status"] == "erratum" and e["claim"] and len(e["note"]) > 20, key
 
@@ -200,6 +202,7 @@ CLAIMS = ["e1_huber_minus_l2", "l2_lock_dev", "huber_same_fit", "huber_lock_dev"
           "trap_right_dev", "h_inl_max", "exf_holds", "exf_match", "exl_is_bar", "exh2_agree",
           "exh2_larger", "ens_mean_diff", "bnd_detent", "n_minima_best_is_warm",
           "n_minima_one_pair", "tr_cap_hit", "ens4000_all_low", "loose_inert"]
+CLAIMS += ["sw0_swamped", "sw0_not_masked"]                         # swamping at sweep 0
 
 
 @pytest.mark.book

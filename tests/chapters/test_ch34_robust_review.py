@@ -1,0 +1,73 @@
+"""Issue 29's recomputations, by an IRLS written here (not ``irls_lab.irls``).
+
+Each test re-derives a number that decides one of the review's corrections of
+Chapters 3 and 4 (masking and swamping, Huber's recovery on the bench, the
+displacement beside the bounded share, the far-end leverage, the cluster's
+spurious basin, the consensus fix) and checks the chapter's ledger against it.
+Only the data come from ``irls_lab`` (the published points).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import irls_lab as il
+
+
+def _wls(H, y, w):
+    """Weighted least squares by NumPy's SVD solver on sqrt(w)-scaled rows."""
+    s = np.sqrt(w)
+    return np.linalg.lstsq(H * s[:, None], y * s, rcond=None)[0]
+
+
+def _irls(H, y, weight, theta, tol=1e-12, iters=100_000):
+    """Plain IRLS: freeze the weights, solve, stop when no parameter moves by tol."""
+    for _ in range(iters):
+        new = _wls(H, y, weight(y - H @ theta))
+        if np.max(np.abs(new - theta)) < tol:
+            return new
+        theta = new
+    raise AssertionError("IRLS did not converge")
+
+
+def huber(delta):
+    return lambda r: np.minimum(1.0, delta / np.maximum(np.abs(r), 1e-300))
+
+
+def cauchy(c):
+    return lambda r: 1.0 / (1.0 + (r / c) ** 2)
+
+
+def design(x):
+    return np.column_stack([np.ones(len(x)), x])
+
+
+@pytest.fixture(scope="module")
+def ch3(ledgers):
+    return {e["key"]: e for e in ledgers["ch3"]["entries"]}
+
+
+@pytest.fixture(scope="module")
+def ch4(ledgers):
+    return {e["key"]: e for e in ledgers["ch4"]["entries"]}
+
+
+FOUR_X, FOUR_Z = np.arange(4.0), np.array([1.0, 3.0, 5.0, 0.0])
+
+
+@pytest.mark.book
+def test_four_points_mask_the_outlier_and_swamp_x2(ch3):
+    H = design(FOUR_X)
+    r = FOUR_Z - H @ _wls(H, FOUR_Z, np.ones(4))
+    order = np.argsort(-np.abs(r))
+    assert order[0] == 2 and order[0] != 3                     # swamped: x = 2 is flagged
+    assert abs(r[3]) < abs(r[2])                               # masked: the outlier is not
+    assert ch3["ex1_masking_words"]["status"] == "erratum"
+    assert "swamping" in ch3["ex1_masking_words"]["note"]
+
+
+@pytest.fixture(scope="module")
+def bench():
+    x, y = il.bench_points()
+    return x, y, design(x), il.BENCH_OUTLIER
