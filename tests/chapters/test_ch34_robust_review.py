@@ -71,3 +71,17 @@ def test_four_points_mask_the_outlier_and_swamp_x2(ch3):
 def bench():
     x, y = il.bench_points()
     return x, y, design(x), il.BENCH_OUTLIER
+
+
+@pytest.mark.book
+def test_plain_huber_from_least_squares_recovers_on_the_bench(ch4, bench):
+    x, y, H, k = bench
+    o = _wls(H, y, np.ones(len(y)))
+    th = _irls(H, y, huber(1.0), o)
+    assert th == pytest.approx([1.0642, 1.9897], abs=5e-5)
+    assert abs(th[0] - 1) < 0.1 * abs(o[0] - 1)
+    assert ch4["big14_huber_recovers"]["computed"] == pytest.approx(abs(th[0] - 1), abs=1e-8)
+    assert ch4["big14_ols_a"]["computed"] == pytest.approx(abs(o[0] - 1), abs=1e-12)
+    # sweep 0 swamps five good points and flags the outlier hardest
+    w0 = huber(1.0)(y - H @ o)
+    assert int(np.sum(np.delete(w0, k) < 1)) == 5 and int(np.argmin(w0)) == k

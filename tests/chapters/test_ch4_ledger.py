@@ -84,6 +84,7 @@ def test_the_lessons_claims_carry_the_number_that_decides_them(ch4):
     refuted = ["fo_half_ratio", "c_tail_relerr", "gap_peak_claim", "window_min_lesson",
                "far_ratio_min", "bad_r_others_max"]
     refuted += ["sw0_masking_words"]
+    refuted += ["big14_lesson_no"]
     for key in refuted:
         e = ch4[key]
         assert e["status"] == "erratum" and e["claim"] and len(e["note"]) > 20, key
@@ -203,6 +204,7 @@ CLAIMS = ["e1_huber_minus_l2", "l2_lock_dev", "huber_same_fit", "huber_lock_dev"
           "exh2_larger", "ens_mean_diff", "bnd_detent", "n_minima_best_is_warm",
           "n_minima_one_pair", "tr_cap_hit", "ens4000_all_low", "loose_inert"]
 CLAIMS += ["sw0_swamped", "sw0_not_masked"]                         # swamping at sweep 0
+CLAIMS += ["big14_huber_recovers"]                                  # the 14-residual row
 
 
 @pytest.mark.book
