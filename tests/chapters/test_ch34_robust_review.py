@@ -67,6 +67,21 @@ def test_four_points_mask_the_outlier_and_swamp_x2(ch3):
     assert "swamping" in ch3["ex1_masking_words"]["note"]
 
 
+@pytest.mark.book
+def test_consensus_alone_does_not_fix_huber_and_mad_there_is_zero(ch3):
+    H = design(FOUR_X)
+    th = _irls(H, FOUR_Z, huber(1.0), np.array([1.0, 2.0]))
+    assert abs(th[1] - 2.0) > 1.0                              # walks back to a wrong line
+    assert ch3["fm1_huber_cons_err"]["computed"] == pytest.approx(abs(th[1] - 2.0), abs=1e-6)
+    r = FOUR_Z - H @ np.array([1.0, 2.0])
+    assert np.allclose(r, [0, 0, 0, -7])
+    assert np.median(np.abs(r - np.median(r))) == 0.0          # the MAD has nothing to measure
+    th_c = _irls(H, FOUR_Z, cauchy(1.0), _wls(H, FOUR_Z, np.ones(4)))
+    assert ch3["fm1_cauchy_ols_err"]["computed"] == pytest.approx(abs(th_c[1] - 2.0), abs=1e-6)
+    good = _irls(H, FOUR_Z, cauchy(1.0), np.array([1.0, 2.0]))
+    assert abs(good[1] - 2.0) < 0.2                            # kernel + start + scale: recovers
+
+
 @pytest.fixture(scope="module")
 def bench():
     x, y = il.bench_points()

@@ -234,6 +234,7 @@ def test_the_errata_are_the_ones_the_chapter_explains(ch3):
     expected = {"ex3_ad", "ex3_det", "ex3_n1", "ex3_anum", "ex3_a", "start_matters",
                 "tab_huber1_a", "tab_huber1_b", "init_vs_kernel"}
     expected |= {"ex1_masking_words"}             # the lesson's masking is swamping
+    expected |= {"fm1_fix_words"}                 # Huber after consensus is not the fix
     assert errata == expected
 
 
@@ -246,6 +247,8 @@ CLAIMS = ["ex1_inverted", "ex1_swamped_index", "ex1_drop_worse", "huber_join_gap
           "dcs_gap", "forty_claim_mid", "forty_fails_end", "exA_one_cost", "exA_many_lines",
           "exB_smaller", "exD_w3_zero", "exD_exact"]
 CLAIMS += ["ex1_outlier_masked"]                                    # masking, in its usual sense
+CLAIMS += ["fm1_huber_cons_err", "fm1_cauchy_ols_err", "fm1_mad_at_cons",
+           "fm1_inlier_r_max"]                                      # failure mode 1's fix
 
 
 @pytest.mark.parametrize("key", CLAIMS)
