@@ -100,3 +100,19 @@ def test_plain_huber_from_least_squares_recovers_on_the_bench(ch4, bench):
     # sweep 0 swamps five good points and flags the outlier hardest
     w0 = huber(1.0)(y - H @ o)
     assert int(np.sum(np.delete(w0, k) < 1)) == 5 and int(np.argmin(w0)) == k
+
+
+@pytest.mark.book
+def test_the_share_stays_half_while_the_l2_line_runs_away(ch4, bench):
+    x, y, H, k = bench
+    y = y.copy()
+    y[k] = -1000.0
+    o = _wls(H, y, np.ones(len(y)))
+    r = y - H @ o
+    assert abs(r[k]) / np.abs(r).sum() == pytest.approx(0.5, abs=1e-12)
+    assert o == pytest.approx([-85.4, 4.87], abs=0.05)
+    assert ch4["y1000_l2_a"]["computed"] == pytest.approx(o[0], abs=1e-9)
+    assert ch4["y1000_l2_b"]["computed"] == pytest.approx(o[1], abs=1e-9)
+    th = _irls(H, y, huber(1.0), o)
+    assert ch4["y1000_h_a"]["computed"] == pytest.approx(th[0], abs=1e-8)
+    assert ch4["y1000_h_b"]["computed"] == pytest.approx(th[1], abs=1e-8)

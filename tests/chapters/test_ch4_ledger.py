@@ -205,6 +205,7 @@ CLAIMS = ["e1_huber_minus_l2", "l2_lock_dev", "huber_same_fit", "huber_lock_dev"
           "n_minima_one_pair", "tr_cap_hit", "ens4000_all_low", "loose_inert"]
 CLAIMS += ["sw0_swamped", "sw0_not_masked"]                         # swamping at sweep 0
 CLAIMS += ["big14_huber_recovers"]                                  # the 14-residual row
+CLAIMS += ["y1000_l2_share", "y1000_l2_moved", "y1000_h_frozen"]    # displacement beside share
 
 
 @pytest.mark.book
