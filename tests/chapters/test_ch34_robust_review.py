@@ -116,3 +116,22 @@ def test_the_share_stays_half_while_the_l2_line_runs_away(ch4, bench):
     th = _irls(H, y, huber(1.0), o)
     assert ch4["y1000_h_a"]["computed"] == pytest.approx(th[0], abs=1e-8)
     assert ch4["y1000_h_b"]["computed"] == pytest.approx(th[1], abs=1e-8)
+
+
+@pytest.mark.book
+def test_huber_caps_the_far_end_point(ch4):
+    x, y = il.bench_points(clean=True)
+    y = y.copy()
+    y[13] -= 15.0                                     # the far-end construction (pull 15.0)
+    H = design(x)
+    o = _wls(H, y, np.ones(14))
+    th = _irls(H, y, huber(1.0), o)
+    r13 = y[13] - H[13] @ th
+    assert r13 == pytest.approx(-14.6, abs=0.05)
+    assert ch4["far13_h_r"]["computed"] == pytest.approx(r13, abs=1e-6)
+    assert ch4["far13_h_w"]["computed"] == pytest.approx(1 / abs(r13), abs=1e-8)
+    ratio = abs(o[1] - 2) / abs(th[1] - 2)
+    assert ratio > 5 and ch4["far_huber_cut"]["computed"] == pytest.approx(ratio, rel=1e-6)
+    # hat value of x = 10 among the fourteen abscissae, from its closed form
+    hat = 1 / 14 + (x[13] - x.mean()) ** 2 / ((x - x.mean()) ** 2).sum()
+    assert ch4["far13_hat"]["computed"] == pytest.approx(hat, abs=1e-12)

@@ -85,6 +85,7 @@ def test_the_lessons_claims_carry_the_number_that_decides_them(ch4):
                "far_ratio_min", "bad_r_others_max"]
     refuted += ["sw0_masking_words"]
     refuted += ["big14_lesson_no"]
+    refuted += ["far_huber_lesson"]
     for key in refuted:
         e = ch4[key]
         assert e["status"] == "erratum" and e["claim"] and len(e["note"]) > 20, key
@@ -206,6 +207,7 @@ CLAIMS = ["e1_huber_minus_l2", "l2_lock_dev", "huber_same_fit", "huber_lock_dev"
 CLAIMS += ["sw0_swamped", "sw0_not_masked"]                         # swamping at sweep 0
 CLAIMS += ["big14_huber_recovers"]                                  # the 14-residual row
 CLAIMS += ["y1000_l2_share", "y1000_l2_moved", "y1000_h_frozen"]    # displacement beside share
+CLAIMS += ["far13_h_w", "far_huber_cut"]                            # the far-end leverage
 
 
 @pytest.mark.book
