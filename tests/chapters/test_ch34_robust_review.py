@@ -135,3 +135,20 @@ def test_huber_caps_the_far_end_point(ch4):
     # hat value of x = 10 among the fourteen abscissae, from its closed form
     hat = 1 / 14 + (x[13] - x.mean()) ** 2 / ((x - x.mean()) ** 2).sum()
     assert ch4["far13_hat"]["computed"] == pytest.approx(hat, abs=1e-12)
+
+
+@pytest.mark.book
+def test_the_clusters_second_minimum_is_not_the_cluster(ch4):
+    x, y = il.bench_points(clean=True)
+    z = y.copy()
+    z[[5, 6, 7]] -= il.BENCH_PULL
+    H = design(x)
+    b = (z[7] - z[5]) / (x[7] - x[5])
+    cold = _irls(H, z, cauchy(1.0), np.array([z[5] - b * x[5], b]))
+    r = z - H @ cold
+    assert ch4["ns_cluster_b"]["computed"] == pytest.approx(cold[1], abs=1e-6)
+    assert int(np.sum(np.abs(r[[5, 6, 7]]) > 1.0)) == 2
+    own = _wls(H[[5, 6, 7]], z[[5, 6, 7]], np.ones(3))
+    assert ch4["ns_cluster_ls_b"]["computed"] == pytest.approx(own[1], abs=1e-12)
+    moved = _irls(H, z, cauchy(1.0), own)
+    assert np.max(np.abs(moved - own)) > 1.0 and np.allclose(moved, cold, atol=1e-6)

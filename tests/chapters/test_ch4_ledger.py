@@ -208,6 +208,8 @@ CLAIMS += ["sw0_swamped", "sw0_not_masked"]                         # swamping a
 CLAIMS += ["big14_huber_recovers"]                                  # the 14-residual row
 CLAIMS += ["y1000_l2_share", "y1000_l2_moved", "y1000_h_frozen"]    # displacement beside share
 CLAIMS += ["far13_h_w", "far_huber_cut"]                            # the far-end leverage
+CLAIMS += ["ns_cluster_beyond_c", "ns_cluster_ls_leaves",
+           "ns_cluster_ls_to_spurious"]                             # the cluster's basin
 
 
 @pytest.mark.book
