@@ -32,6 +32,24 @@ The statuses (the JSON carries their string values):
                nobody has explained why -- the build warns (``-W`` fails it)
                and the ledger test fails.
 
+Four more statuses say that a difference from the lesson is *not* an error
+of the lesson's (the Errata page counts them apart from the errata):
+
+``exact abscissae``  the lesson computed with its generator's exact
+               abscissae, and ``alt_value`` (the same computation on them) is
+               within tolerance of the printed number; only the frozen
+               listing's four-decimal x differ (``kind="exact abscissae"``);
+``last digit`` the printed last digit differs by at most two units: a
+               rounding straddle or a rounded intermediate carried forward
+               (``kind="last digit"``);
+``other draw`` a number read off a random draw the lesson does not publish,
+               outside this course's draw (``kind="other draw"``);
+``reconstructed`` a number that agrees, but only because the course
+               inferred its construction from the lesson's own numbers, so the
+               agreement is no evidence (``reconstructed="how"``).
+
+Each carries its reason in the note, as an erratum does.
+
 :meth:`Ledger.publish` (the last cell of a chapter) glues the whole ledger as
 JSON; ``course.book.sphinxext`` collects it into ``_build/ledger/<chapter>.json``
 and renders the Errata page from it.
@@ -53,6 +71,7 @@ from enum import StrEnum
 from typing import Any
 
 __all__ = ["Ledger", "Entry", "Status", "Tolerance", "ClaimTest", "STATUSES", "CLAIM_OPS",
+           "NOT_ERRORS", "LAST_DIGIT_UNITS",
            "parse_printed", "compare", "scientific", "tolerance_for", "decide"]
 
 
@@ -65,9 +84,16 @@ class Status(StrEnum):
     MEASURED = "measured"
     HOLDS = "holds"
     DISAGREES = "DISAGREES"
+    EXACT_ABSCISSAE = "exact abscissae"
+    LAST_DIGIT = "last digit"
+    OTHER_DRAW = "other draw"
+    RECONSTRUCTED = "reconstructed"
 
 
 STATUSES = tuple(s.value for s in Status)
+# explained differences that are not the lesson's errors (the ``kind=`` of a record)
+NOT_ERRORS = (Status.EXACT_ABSCISSAE, Status.LAST_DIGIT, Status.OTHER_DRAW)
+LAST_DIGIT_UNITS = 2      # a "last digit" difference is at most this many units of the last digit
 DEFAULT_BASIS = "half a unit in the last printed digit"
 
 _MINUS = "\u2212"
@@ -229,7 +255,9 @@ class ClaimTest:
 
 def decide(value: float, band: Tolerance | None = None, *, measured: bool = False,
            erratum: str | None = None, test: ClaimTest | None = None,
-           refuted: bool = False) -> tuple[Status, list[str]]:
+           refuted: bool = False, kind: Status | str | None = None,
+           alt_value: float | None = None,
+           reconstructed: str | None = None) -> tuple[Status, list[str]]:
     """The status step: a :class:`Status` and the notes that explain it.
 
     ``band`` is the printed number's tolerance (``None`` when the lesson
@@ -242,7 +270,40 @@ def decide(value: float, band: Tolerance | None = None, *, measured: bool = Fals
     (<Status.AGREES: 'agrees'>, [])
     >>> decide(0.95, test=ClaimTest("<", 1.0))[0]
     <Status.HOLDS: 'holds'>
+
+    ``kind`` turns an erratum into one of :data:`NOT_ERRORS` when its own check
+    passes (``alt_value`` within the band for ``exact abscissae``; at most
+    :data:`LAST_DIGIT_UNITS` units of the last digit for ``last digit``), and
+    ``reconstructed`` marks an agreement that is no evidence:
+
+    >>> band = Tolerance(0.570, 0.0005, DEFAULT_BASIS)
+    >>> decide(0.5694, band, erratum="rounds to 0.569", kind="last digit")[0]
+    <Status.LAST_DIGIT: 'last digit'>
+    >>> decide(0.5620, band, erratum="rounds to 0.562", kind="last digit")[0]
+    <Status.DISAGREES: 'DISAGREES'>
     """
+    if reconstructed is not None:
+        if band is None or erratum or kind:
+            return Status.DISAGREES, ["'reconstructed' needs a printed value and no erratum"]
+        if compare(value, band.printed_value, band.tolerance, band.basis):
+            return Status.RECONSTRUCTED, [reconstructed]
+        return Status.DISAGREES, ["marked reconstructed but the values disagree", reconstructed]
+    if kind is not None:
+        kind = Status(kind)
+        if kind not in NOT_ERRORS:
+            raise ValueError(f"kind must be one of {[k.value for k in NOT_ERRORS]}; got {kind!r}")
+        if band is None or not erratum or test is not None or refuted:
+            return Status.DISAGREES, [f"{kind.value!r} needs a printed value and its reason"]
+        if compare(value, band.printed_value, band.tolerance, band.basis):
+            return Status.DISAGREES, [f"marked {kind.value!r} but the values agree", erratum]
+        if kind is Status.EXACT_ABSCISSAE and (alt_value is None or not compare(
+                alt_value, band.printed_value, band.tolerance, band.basis)):
+            return Status.DISAGREES, ["the exact abscissae do not give the printed value", erratum]
+        if kind is Status.LAST_DIGIT and (band.basis != DEFAULT_BASIS or abs(
+                value - band.printed_value) > 2 * LAST_DIGIT_UNITS * band.tolerance * (1 + 1e-9)):
+            return Status.DISAGREES, [f"more than {LAST_DIGIT_UNITS} units of the last digit "
+                                      "apart: not a last-digit difference", erratum]
+        return kind, [erratum]
     if measured:
         return Status.MEASURED, []
     if refuted:
@@ -286,6 +347,7 @@ class Entry:
     claim_op: str | None = None       # a claim's comparison: computed <op> claim_ref ...
     claim_ref: float | None = None
     claim_margin: float | None = None  # ... with this much to spare
+    alt_value: float | None = None    # 'exact abscissae': the value the exact abscissae give
     extra: dict[str, Any] = field(default_factory=dict)
 
 
@@ -331,7 +393,9 @@ class Ledger:
                tol: float | None = None, tol_basis: str | None = None,
                mc_se: float | None = None, mc_k: float = 3.0,
                erratum: str | None = None, note: str = "", claim: str | None = None,
-               measured: bool = False, sci: int | None = None, **extra: Any) -> float:
+               measured: bool = False, sci: int | None = None, kind: str | None = None,
+               alt_value: float | None = None, reconstructed: str | None = None,
+               **extra: Any) -> float:
         """Register one computed number and glue it; returns it as a float.
 
         Parameters
@@ -375,6 +439,16 @@ class Ledger:
             recorded with :meth:`claim`.)
         measured : bool
             A machine measurement such as a timing: glued but never compared.
+        kind : {"exact abscissae", "last digit", "other draw"}, optional
+            With ``erratum`` (the reason): the difference is explained and is
+            not the lesson's error; the status is ``kind``, checked as
+            :func:`decide` says.
+        alt_value : float, optional
+            For ``kind="exact abscissae"``: the value the exact abscissae give
+            (it must match the printed number).
+        reconstructed : str, optional
+            The value agrees only because its construction was inferred from
+            the lesson's numbers; how (status ``reconstructed``).
         sci : int, optional
             Also glue ``key_sci``, the value as ``7.5 × 10⁻³⁶`` with ``sci``
             decimals, for prose where ``e`` notation would read as code.
@@ -393,13 +467,17 @@ class Ledger:
         if printed is not None and not measured and claim is None:
             band = tolerance_for(printed, tol=tol, tol_basis=tol_basis, mc_se=mc_se, mc_k=mc_k)
         status, notes = decide(value, band, measured=measured, erratum=erratum,
-                               refuted=claim is not None)
+                               refuted=claim is not None, kind=kind,
+                               alt_value=None if alt_value is None else float(alt_value),
+                               reconstructed=reconstructed)
         entry = Entry(key=key, computed=value, printed=printed,
                       printed_value=band.printed_value if band else None,
                       tolerance=band.tolerance if band else None,
                       tolerance_basis=band.basis if band else None, status=status,
                       note=" ".join(notes + ([note] if note else [])), unit=unit, what=what,
-                      section=self.section, fmt=fmt, claim=claim, extra=dict(extra))
+                      section=self.section, fmt=fmt, claim=claim,
+                      alt_value=None if alt_value is None else float(alt_value),
+                      extra=dict(extra))
         return self._add(entry, sci)
 
     def claim(self, key: str, computed: Any, op: str, ref: Any, *, says: str,

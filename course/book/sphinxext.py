@@ -265,40 +265,93 @@ def _table(header, rows, widths):
     return table
 
 
+# The Errata page's groups, in the order it lists them: the lesson's errors first, then the
+# differences that are not errors (course.book.ledger's explained statuses), each with its count.
+ERRATA_GROUPS = (
+    (("erratum", "DISAGREES"), "Errata",
+     "The lesson's number or statement is wrong, for the reason given."),
+    (("exact abscissae",), "Computed with the exact abscissae",
+     "Not errors: the lesson computed with its generator's abscissae 10i/13, and so do these "
+     "values; they differ only from the frozen listing's four-decimal x (one erratum above)."),
+    (("last digit",), "Last-digit differences",
+     "Not errors of substance: the printed last digit differs by at most two units, a rounding "
+     "straddle or a rounded intermediate carried forward."),
+    (("other draw",), "Another random draw",
+     "Not errors: read off a random draw the lesson does not publish."),
+    (("reconstructed",), "Reconstructed, so not evidence",
+     "These agree, but only because the course inferred their construction from the lesson's "
+     "own numbers; the agreement proves nothing."),
+)
+
+
+def errata_groups(ledgers: dict) -> list[dict]:
+    """The Errata page's content, pure data: one dict per group, in page order.
+
+    Each has ``statuses``, ``title``, ``text``, ``count`` (over every chapter)
+    and ``chapters``: ``[(chapter id, title, entries)]`` for the chapters with
+    entries in the group, sorted by chapter id.
+    """
+    groups = []
+    for statuses, title, text in ERRATA_GROUPS:
+        chapters = []
+        for chapter in sorted(ledgers):
+            ledger = ledgers[chapter]
+            entries = [e for e in ledger["entries"] if e["status"] in statuses]
+            if entries:
+                chapters.append((chapter, ledger["title"] or chapter, entries))
+        groups.append({"statuses": statuses, "title": title, "text": text,
+                       "count": sum(len(c[2]) for c in chapters), "chapters": chapters})
+    return groups
+
+
+def _errata_nodes(ledgers) -> list:
+    groups = errata_groups(ledgers)
+    summary = "; ".join(f"{g['title'].lower()}: {g['count']}" for g in groups)
+    out = [nodes.paragraph(text=f"Counts over all chapters \u2014 {summary}.")]
+    for g in groups:
+        if not g["count"]:
+            continue
+        out += [nodes.rubric(text=f"{g['title']} ({g['count']})", classes=["errata-group"]),
+                nodes.paragraph(text=g["text"])]
+        for _, title, entries in g["chapters"]:
+            rows = [[e["section"], e["what"] or e["key"],
+                     e["printed"] or (f"\u201c{e['claim']}\u201d" if e.get("claim")
+                                      else "\u2014"),
+                     _fmt(e["computed"], e["fmt"], e["unit"]), _why(e)]
+                    for e in entries]
+            out += [nodes.rubric(text=f"{title} ({len(entries)})"),
+                    _table(["Where", "Quantity", "The lesson printed", "Course value",
+                            "Why it differs"], rows, [12, 22, 12, 12, 42])]
+    return out
+
+
+def _ledger_table_nodes(ledgers) -> list:
+    out = []
+    for chapter in sorted(ledgers):
+        ledger = ledgers[chapter]
+        entries = ledger["entries"]
+        counts = {}
+        for e in entries:
+            counts[e["status"]] = counts.get(e["status"], 0) + 1
+        summary = ", ".join(f"{n} {s}" for s, n in sorted(counts.items()))
+        out += [nodes.rubric(text=f"{ledger['title'] or chapter} "
+                                  f"({len(entries)} entries: {summary})")]
+        rows = [[e["key"], e["what"], _printed_or_test(e),
+                 _fmt(e["computed"], e["fmt"], e["unit"]),
+                 "\u2014" if e["tolerance"] is None else f"{e['tolerance']:.3g}",
+                 e["status"], _note(e)] for e in entries]
+        out += [_table(["Key", "Quantity", "Printed", "Computed", "Tolerance",
+                        "Status", "Note"], rows, [14, 20, 10, 12, 11, 9, 24])]
+    return out
+
+
 def _render(app, doctree, docname):
     ledgers = getattr(app.env, "course_ledgers", {})
     for node in list(doctree.findall(ledger_placeholder)):
-        kind = node["kind"]
         out = []
-        for chapter in sorted(ledgers):
-            ledger = ledgers[chapter]
-            entries = ledger["entries"]
-            if kind == "errata":
-                entries = [e for e in entries if e["status"] in ("erratum", "DISAGREES")]
-                if not entries:
-                    continue
-                section = nodes.rubric(text=f"{ledger['title'] or chapter}")
-                rows = [[e["section"], e["what"] or e["key"],
-                         e["printed"] or (f"\u201c{e['claim']}\u201d" if e.get("claim")
-                                          else "\u2014"),
-                         _fmt(e["computed"], e["fmt"], e["unit"]), _why(e)]
-                        for e in entries]
-                out += [section, _table(["Where", "Quantity", "The lesson printed",
-                                         "Correct value", "Why it differs"],
-                                        rows, [12, 22, 12, 12, 42])]
-            else:
-                counts = {}
-                for e in entries:
-                    counts[e["status"]] = counts.get(e["status"], 0) + 1
-                summary = ", ".join(f"{n} {s}" for s, n in sorted(counts.items()))
-                out += [nodes.rubric(text=f"{ledger['title'] or chapter} "
-                                          f"({len(entries)} entries: {summary})")]
-                rows = [[e["key"], e["what"], _printed_or_test(e),
-                         _fmt(e["computed"], e["fmt"], e["unit"]),
-                         "\u2014" if e["tolerance"] is None else f"{e['tolerance']:.3g}",
-                         e["status"], _note(e)] for e in entries]
-                out += [_table(["Key", "Quantity", "Printed", "Computed", "Tolerance",
-                                "Status", "Note"], rows, [14, 20, 10, 12, 11, 9, 24])]
+        if ledgers:
+            out = (_errata_nodes(ledgers) if node["kind"] == "errata"
+                   else _ledger_table_nodes(ledgers))
         if not out:
             out = [nodes.paragraph(text="No entries.")]
         node.replace_self(out)

@@ -13,7 +13,10 @@ import operator
 
 OPS = {"<": operator.lt, "<=": operator.le, ">": operator.gt, ">=": operator.ge,
        "==": operator.eq}
-KNOWN = {"agrees", "erratum", "new", "measured", "holds", "DISAGREES"}
+KNOWN = {"agrees", "erratum", "new", "measured", "holds", "DISAGREES",
+         "exact abscissae", "last digit", "other draw", "reconstructed"}
+# a "last digit" difference is at most two units of the last printed digit (4 half-units)
+LAST_DIGIT_HALF_UNITS = 4
 
 
 def within(computed: float, printed: float, tol: float, basis: str) -> bool:
@@ -62,6 +65,8 @@ def verdict_errors(where: str, e: dict) -> list[str]:
         if e["printed"] is not None or not reason_ok:
             return [f"{where}: a refuted claim takes no printed value and needs its reason"]
         return []
+    if status in ("exact abscissae", "last digit", "other draw", "reconstructed"):
+        return _explained_errors(where, e, reason_ok)
     ok = within(e["computed"], e["printed_value"], e["tolerance"], e["tolerance_basis"])
     if status == "agrees" and not ok:
         return [f"{where}: marked agrees but is outside tolerance"]
@@ -70,4 +75,29 @@ def verdict_errors(where: str, e: dict) -> list[str]:
             return [f"{where}: an erratum that agrees with the lesson"]
         if not reason_ok:
             return [f"{where}: an erratum needs its reason"]
+    return []
+
+
+def _explained_errors(where: str, e: dict, reason_ok: bool) -> list[str]:
+    """The four explained statuses: each needs a printed value, its reason, and its own check."""
+    status = e["status"]
+    if e["printed"] is None or e.get("claim"):
+        return [f"{where}: {status!r} needs a printed value"]
+    if not reason_ok:
+        return [f"{where}: {status!r} needs its reason"]
+    ok = within(e["computed"], e["printed_value"], e["tolerance"], e["tolerance_basis"])
+    if status == "reconstructed":
+        return [] if ok else [f"{where}: reconstructed but outside tolerance"]
+    if ok:
+        return [f"{where}: {status!r} but the values agree"]
+    if status == "exact abscissae":
+        alt = e.get("alt_value")
+        if alt is None or not within(alt, e["printed_value"], e["tolerance"],
+                                     e["tolerance_basis"]):
+            return [f"{where}: the exact abscissae's value {alt!r} does not match the printed one"]
+    if status == "last digit":
+        if e["tolerance_basis"] != "half a unit in the last printed digit" or abs(
+                e["computed"] - e["printed_value"]) > LAST_DIGIT_HALF_UNITS * e["tolerance"] * (
+                1 + 1e-9):
+            return [f"{where}: more than two units of the last digit apart"]
     return []

@@ -97,11 +97,12 @@ def test_every_number_pasted_in_the_prose_is_a_ledger_entry(ledgers, docname):
 
 
 def test_errata_page_lists_every_erratum(ledgers):
-    """The generated Errata page shows each erratum's printed value and reason."""
+    """The generated Errata page shows each erratum's (and each explained difference's) reason."""
     html = (HTML / "book" / "errata.html").read_text()
     html = re.sub(r"\s+", " ", html)
     for cid, e in _entries(ledgers):
-        if e["status"] == "erratum":
+        if e["status"] in ("erratum", "exact abscissae", "last digit", "other draw",
+                           "reconstructed"):
             reason = re.sub(r"\s+", " ", e["note"]).replace("&", "&amp;").replace("<", "&lt;")
             assert reason[:60].replace('"', "&quot;") in html or reason[:60] in html, \
                 (cid, e["key"])

@@ -88,7 +88,8 @@ def test_statuses_are_an_enum_with_the_json_strings():
     data = json.loads(led.to_json())
     assert [e["status"] for e in data["entries"]] == ["agrees", "holds"]
     assert led.entries["a"].status is Status.AGREES
-    assert set(STATUSES) == {"agrees", "erratum", "new", "measured", "holds", "DISAGREES"}
+    assert set(STATUSES) == {"agrees", "erratum", "new", "measured", "holds", "DISAGREES",
+                             "exact abscissae", "last digit", "other draw", "reconstructed"}
 
 
 def test_tolerance_step():

@@ -107,7 +107,8 @@ def test_the_exact_abscissae_reproduce_the_lessons_frozen_offset(ch4, printed):
     for key, j in (("fo_da", 0), ("fo_db", 1)):
         assert abs(_frozen_offset(exact, y)[j] - p[key]) <= 5e-7          # six printed decimals
         assert abs(_frozen_offset(x, y)[j] - p[key]) > 5e-7               # the published x do not
-        assert ch4[key]["status"] == "erratum" and "exact abscissae" in ch4[key]["note"]
+        assert ch4[key]["status"] == "exact abscissae" and "exact abscissae" in ch4[key]["note"]
+        assert abs(ch4[key]["alt_value"] - p[key]) <= 5e-7
 
 
 @pytest.mark.book
