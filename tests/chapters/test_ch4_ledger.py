@@ -211,6 +211,7 @@ CLAIMS += ["y1000_l2_share", "y1000_l2_moved", "y1000_h_frozen"]    # displaceme
 CLAIMS += ["far13_h_w", "far_huber_cut"]                            # the far-end leverage
 CLAIMS += ["ns_cluster_beyond_c", "ns_cluster_ls_leaves",
            "ns_cluster_ls_to_spurious"]                             # the cluster's basin
+CLAIMS += ["eff_dec_z"]                                             # efficiency, decided
 
 
 @pytest.mark.book
