@@ -235,6 +235,7 @@ def test_the_errata_are_the_ones_the_chapter_explains(ch3):
                 "tab_huber1_a", "tab_huber1_b", "init_vs_kernel"}
     expected |= {"ex1_masking_words"}             # the lesson's masking is swamping
     expected |= {"fm1_fix_words"}                 # Huber after consensus is not the fix
+    expected |= {"blk_words"}                     # Ceres has no noise model; the block's norm
     assert errata == expected
 
 
@@ -249,6 +250,7 @@ CLAIMS = ["ex1_inverted", "ex1_swamped_index", "ex1_drop_worse", "huber_join_gap
 CLAIMS += ["ex1_outlier_masked"]                                    # masking, in its usual sense
 CLAIMS += ["fm1_huber_cons_err", "fm1_cauchy_ols_err", "fm1_mad_at_cons",
            "fm1_inlier_r_max"]                                      # failure mode 1's fix
+CLAIMS += ["blk_eff2_below"]                                        # Huber on a 2-D block
 
 
 @pytest.mark.parametrize("key", CLAIMS)
