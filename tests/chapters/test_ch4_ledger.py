@@ -212,6 +212,7 @@ CLAIMS += ["far13_h_w", "far_huber_cut"]                            # the far-en
 CLAIMS += ["ns_cluster_beyond_c", "ns_cluster_ls_leaves",
            "ns_cluster_ls_to_spurious"]                             # the cluster's basin
 CLAIMS += ["eff_dec_z"]                                             # efficiency, decided
+CLAIMS += ["n_minima_inlier_pairs_good"]                            # not any two points
 
 
 @pytest.mark.book
