@@ -252,6 +252,7 @@ CLAIMS += ["fm1_huber_cons_err", "fm1_cauchy_ols_err", "fm1_mad_at_cons",
            "fm1_inlier_r_max"]                                      # failure mode 1's fix
 CLAIMS += ["blk_eff2_below"]                                        # Huber on a 2-D block
 CLAIMS += ["exA_on_boundary", "exA_never_inside", "mad_break_45_ratio"]  # the Low items
+CLAIMS += ["mm_monotone", "mm_majorises"]                           # IRLS as MM
 
 
 @pytest.mark.parametrize("key", CLAIMS)
