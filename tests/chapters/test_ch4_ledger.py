@@ -213,6 +213,7 @@ CLAIMS += ["ns_cluster_beyond_c", "ns_cluster_ls_leaves",
            "ns_cluster_ls_to_spurious"]                             # the cluster's basin
 CLAIMS += ["eff_dec_z"]                                             # efficiency, decided
 CLAIMS += ["n_minima_inlier_pairs_good"]                            # not any two points
+CLAIMS += ["guard_w0", "obs_det_identity"]                          # the loop's two details
 
 
 @pytest.mark.book
