@@ -46,7 +46,7 @@ def masking():
         bx.text(i, abs(ri) + 0.05, f"{ri:+.1f}", ha="center", fontsize=8)
     bx.set_xticks(range(4), [f"x = {v:.0f}" for v in x])
     bx.set_ylabel("|residual| at the least-squares fit")
-    bx.set_title("largest: a clean point (masking)", fontsize=9)
+    bx.set_title("largest: a clean point (swamped; the outlier is masked)", fontsize=9)
     bx.grid(False)
     return fig
 
@@ -60,17 +60,25 @@ def _influence_panels(params, title):
     names = {"l2": "L2", "huber": f"Huber δ = {params['delta']:g}",
              "cauchy": f"Cauchy c = {params['c']:g}"}
     labels = {"rho": "ρ(r): cost", "psi": "ψ(r) = ρ′: pull", "w": "w(r) = ψ/r: weight"}
+    limits = {"rho": (-0.5, 12), "psi": (-4, 4), "w": (-0.05, 1.1)}
     for ax, q in zip(axes, ("rho", "psi", "w"), strict=True):
+        lo, hi = limits[q]
+        n_off = 0
         for k in ("l2", "huber", "cauchy"):
             ax.plot(r, out["curves"][k][q], color=colours[k], label=names[k])
             v = out["at"][k][q]
-            ax.plot([params["r"]], [v], "o", color=colours[k], ms=4)
+            if v > hi:      # off the panel (L2 at r = 10): an arrow at the edge, with its value
+                ax.plot([params["r"]], [hi], "^", color=colours[k], ms=5, clip_on=False)
+                ax.annotate(f"{v:.3g}", (params["r"], hi), xytext=(-4, -10 - 9 * n_off),
+                            textcoords="offset points", ha="right", fontsize=7.5,
+                            color=colours[k])
+                n_off += 1
+            else:
+                ax.plot([params["r"]], [v], "o", color=colours[k], ms=4)
         ax.axvline(params["r"], color=GREY, lw=0.7, ls=":")
         ax.set_title(labels[q])
         ax.set_xlabel("whitened residual r")
-    axes[0].set_ylim(-0.5, 12)
-    axes[1].set_ylim(-4, 4)
-    axes[2].set_ylim(-0.05, 1.1)
+        ax.set_ylim(lo, hi)
     axes[1].legend(fontsize=7.5, loc="upper left")
     fig.suptitle(title, fontsize=9.5, y=1.04)
     return fig

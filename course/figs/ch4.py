@@ -153,7 +153,7 @@ def basins():
 
 # The whiteboard sketch: six good dots on y = 1 + 2x and one bad dot far out to the
 # right and well below.  Far out matters: only a leverage point drags the line so far
-# that a good dot carries the largest residual (masking).
+# that a good dot carries the largest residual (it is swamped; the bad dot is masked).
 WHITEBOARD_X = (0.0, 1.0, 2.0, 3.0, 4.0, 5.0, 12.0)
 WHITEBOARD_Y = (1.0, 3.0, 5.0, 7.0, 9.0, 11.0, 0.0)
 
