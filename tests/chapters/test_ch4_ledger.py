@@ -81,8 +81,12 @@ def test_the_lessons_claims_carry_the_number_that_decides_them(ch4):
         assert ch4[key]["computed"] < 1e-8, key           # 'exactly', 'identical', 'the arms agree'
     assert ch4["lev_ratio"]["status"] == "agrees"                           # '23x'
     assert ch4["n_minima"]["computed"] >= 3                          # 'at least three basins'
-    for key in ("fo_half_ratio", "c_tail_relerr", "gap_peak_claim", "window_min_lesson",
-                "far_ratio_min", "bad_r_others_max"):
+    refuted = ["fo_half_ratio", "c_tail_relerr", "gap_peak_claim", "window_min_lesson",
+               "far_ratio_min", "bad_r_others_max"]
+    refuted += ["sw0_masking_words"]
+    refuted += ["big14_lesson_no"]
+    refuted += ["far_huber_lesson"]
+    for key in refuted:
         e = ch4[key]
         assert e["status"] == "erratum" and e["claim"] and len(e["note"]) > 20, key
 
@@ -103,7 +107,8 @@ def test_the_exact_abscissae_reproduce_the_lessons_frozen_offset(ch4, printed):
     for key, j in (("fo_da", 0), ("fo_db", 1)):
         assert abs(_frozen_offset(exact, y)[j] - p[key]) <= 5e-7          # six printed decimals
         assert abs(_frozen_offset(x, y)[j] - p[key]) > 5e-7               # the published x do not
-        assert ch4[key]["status"] == "erratum" and "exact abscissae" in ch4[key]["note"]
+        assert ch4[key]["status"] == "exact abscissae" and "exact abscissae" in ch4[key]["note"]
+        assert abs(ch4[key]["alt_value"] - p[key]) <= 5e-7
 
 
 @pytest.mark.book
@@ -199,6 +204,15 @@ CLAIMS = ["e1_huber_minus_l2", "l2_lock_dev", "huber_same_fit", "huber_lock_dev"
           "trap_right_dev", "h_inl_max", "exf_holds", "exf_match", "exl_is_bar", "exh2_agree",
           "exh2_larger", "ens_mean_diff", "bnd_detent", "n_minima_best_is_warm",
           "n_minima_one_pair", "tr_cap_hit", "ens4000_all_low", "loose_inert"]
+CLAIMS += ["sw0_swamped", "sw0_not_masked"]                         # swamping at sweep 0
+CLAIMS += ["big14_huber_recovers"]                                  # the 14-residual row
+CLAIMS += ["y1000_l2_share", "y1000_l2_moved", "y1000_h_frozen"]    # displacement beside share
+CLAIMS += ["far13_h_w", "far_huber_cut"]                            # the far-end leverage
+CLAIMS += ["ns_cluster_beyond_c", "ns_cluster_ls_leaves",
+           "ns_cluster_ls_to_spurious"]                             # the cluster's basin
+CLAIMS += ["eff_dec_z"]                                             # efficiency, decided
+CLAIMS += ["n_minima_inlier_pairs_good"]                            # not any two points
+CLAIMS += ["guard_w0", "obs_det_identity"]                          # the loop's two details
 
 
 @pytest.mark.book
