@@ -97,9 +97,6 @@ class Finding:
 class NoInvReport:
     violations: list[Finding] = field(default_factory=list)
     review: list[Finding] = field(default_factory=list)
-    #: no longer filled (issue 27): a file the checker cannot read is a violation and a
-    #: review flag; the field stays for the readers of older reports
-    unparsable: list[str] = field(default_factory=list)
 
 
 #: the encodings a source file may declare: CPython's default, with or without a BOM

@@ -63,7 +63,9 @@ def rules_line(rep: NoInvReport, spy_calls: int, penalty: float, charge: bool) -
     calls, tampered = decode(spy_calls)
     found = [str(f) for f in rep.violations]
     if calls:
-        found.append(f"while your code ran, the worker saw {calls} computation(s) of an "
+        # "at least one": the count is the worker's to set, so no number of it reaches the
+        # student (issue 27: a counter advanced by hand carried a hidden input's digits)
+        found.append(f"while your code ran, the worker saw at least one computation of an "
                      f"inverse: {SPY_COUNTS}")
     review = [str(f) for f in rep.review] + ([TAMPERED] if tampered else [])
     failed = bool(found) and charge
@@ -80,9 +82,6 @@ def rules_line(rep: NoInvReport, spy_calls: int, penalty: float, charge: bool) -
         lines += [f"  [review, no penalty] {x}" for x in review[:LISTED]]
         if len(review) > LISTED:
             lines.append(f"  ... and {len(review) - LISTED} more")
-    if rep.unparsable:
-        lines.append("Files that could not be parsed (read by nobody; no penalty): "
-                     + ", ".join(rep.unparsable))
     if not lines:
         lines.append("No explicit inverse found.")
     return {
