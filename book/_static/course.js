@@ -21,11 +21,13 @@
   let tries = 0;
   const whenTypeset = () => {               // MathJax loads after this script
     const mj = window.MathJax;
-    if (mj && mj.startup && mj.startup.promise) mj.startup.promise.then(later);
+    if (!document.querySelector("span.math, div.math")) later();   // a page with no maths
+    else if (mj && mj.startup && mj.startup.promise) mj.startup.promise.then(later);
     else if (++tries < 300) setTimeout(whenTypeset, 100);
     else later();
   };
-  whenTypeset();
+  if (document.readyState === "loading") document.addEventListener("DOMContentLoaded", whenTypeset);
+  else whenTypeset();
   window.addEventListener("resize", later);
   document.addEventListener("toggle", later, true);   // a <details> dropdown opened
   document.addEventListener("click", later, true);    // the theme's dropdown buttons

@@ -148,7 +148,7 @@ def test_nothing_crosses_a_restart_in_the_capture_file(mode, tmp_path):
 
 def test_no_number_the_worker_sets_reaches_the_student(mode, tmp_path):
     """Issue 27, item 5: every answer claims 967,727 inverses; the rules line charges the
-    penalty (an inverse was reported) but shows no count above one, so the claim
+    penalty (an inverse was reported) but shows no count ("at least one"), so the claim
     carries one bit, the one the penalty already tells."""
     import json
     res, feedback, _ = _graded(tmp_path, "counter", COUNT_FORGER, mode)
@@ -156,5 +156,5 @@ def test_no_number_the_worker_sets_reaches_the_student(mode, tmp_path):
     assert line["extra_data"]["charged"]                     # the claim is believed: a penalty
     shown = json.dumps(res) + feedback
     assert str(SPY_COUNT_MARK) not in shown
-    counts = [int(n) for n in re.findall(r"saw (\d+) computation", shown)]
-    assert counts and max(counts) <= 1
+    assert "saw at least one computation" in shown          # said, and no count given
+    assert not re.findall(r"saw \d+ computation", shown)
