@@ -34,7 +34,7 @@ from pathlib import Path
 from course.labs import LABS
 from course.paths import BUILD, HTML, ROOT
 
-from . import leaks, notebooks
+from . import edition, leaks, notebooks
 
 RELEASE = BUILD / "release"
 #: The drills studio's modules shipped as they are (the bank is replaced by the frozen
@@ -168,13 +168,15 @@ def build(out: Path = RELEASE, site: Path = HTML, root: Path = ROOT) -> Bundle:
 def build_edition_site(work: Path = RELEASE / "edition", root: Path = ROOT) -> Path:
     """Build the course edition of the book (``COURSE_EDITION=student``) and return its site.
 
-    The tracked tree is copied to ``work`` and built there, so the instructor's own
+    The tracked tree is copied to ``work``, made the course edition's sources there
+    (:func:`course.release.edition.prepare`), and built there, so the instructor's own
     ``_build`` (and its execution cache, which cannot tell the editions apart) is
     left alone; the copy's ``course`` is put first on the kernels' path.
     """
     if work.exists():
         shutil.rmtree(work)
     copy_tracked(root, work)
+    edition.prepare(work)          # no instructor guide, no "clone the repository"
     env = dict(os.environ, COURSE_EDITION="student",
                PYTHONPATH=os.pathsep.join([str(work)] + [p for p in
                                             os.environ.get("PYTHONPATH", "").split(os.pathsep)

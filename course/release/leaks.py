@@ -13,7 +13,8 @@ What counts as a leak (each a :class:`Secret` with the place it comes from):
   checks, the book's sources): the lesson's numbers are in the book anyway, a
   number only a hidden test knows is an answer;
 * an **instructor-side file** -- any path under ``labsolutions/`` or
-  ``grader/suites/``, or a compiled reference module.
+  ``grader/suites/``, a compiled reference module, or an instructor-only page
+  (``instructor_guide.html`` and its sources).
 
 Text is compared after normalisation (HTML tags dropped and entities decoded,
 whitespace runs collapsed), so a line rendered into a page or printed into a
@@ -42,6 +43,9 @@ MIN_DIGITS = 5
 TEXT_SUFFIXES = {".py", ".md", ".txt", ".html", ".htm", ".js", ".json", ".ipynb", ".ini",
                  ".cfg", ".toml", ".csv", ".tex", ".rst", ".yml", ".yaml", ".sh", ""}
 INSTRUCTOR_PARTS = ("labsolutions", "grader/suites")
+#: Pages only the instructor's site has (any file of the bundle so named: the page, its
+#: ``_sources`` copy, a notebook); :mod:`course.release.edition` leaves them out.
+INSTRUCTOR_PAGE_NAMES = ("instructor_guide",)
 
 _TAG = re.compile(r"<[^>]+>")
 _SPACE = re.compile(r"\s+")
@@ -224,7 +228,8 @@ def check(bundle: Path, root: Path = ROOT) -> list[Leak]:
     leaks = []
     for name, data in _files(Path(bundle)):
         posix = "/" + name
-        if any(f"/{part}/" in posix for part in INSTRUCTOR_PARTS) or name.endswith(".pyc"):
+        if (any(f"/{part}/" in posix for part in INSTRUCTOR_PARTS) or name.endswith(".pyc")
+                or any(Path(name).name.startswith(page + ".") for page in INSTRUCTOR_PAGE_NAMES)):
             leaks.append(Leak("instructor-side file", name, name, name))
             continue
         for spaced, squeezed in _texts(name, data):

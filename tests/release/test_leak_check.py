@@ -152,11 +152,14 @@ def test_the_course_edition_shows_no_reference_code(monkeypatch):
 @pytest.mark.skipif(not (HTML / "index.html").exists(), reason="the book is not built")
 def test_the_bundle_of_the_self_study_site_leaks_only_the_code_the_edition_hides(tmp_path):
     """Everything but the pages is exactly the course edition's; the pages differ only
-    where :mod:`course.book.source` shows reference code, which the course edition hides."""
+    where :mod:`course.book.source` shows reference code, which the course edition hides,
+    and by the instructor guide, which it leaves out."""
     made = bundle.build(tmp_path, site=HTML)
     assert made.files > 100 and (made.folder / "labs" / "wls_lab" / "pytest.ini").exists()
     assert (made.folder / "labs" / "irls_lab" / "grader" / "noinv.py").exists()
+    # The self-study site also has the instructor guide, which the course edition leaves out.
     odd = [str(x) for x in made.leaks
-           if not (x.kind == "solution line" and "ch3_robust_costs" in x.where)]
+           if not (x.kind == "solution line" and "ch3_robust_costs" in x.where)
+           and not (x.kind == "instructor-side file" and "instructor_guide" in x.where)]
     assert odd == []
     assert made.zip is None if made.leaks else made.zip.exists()

@@ -1,0 +1,73 @@
+"""The course edition's sources: no instructor guide, no "clone the repository" (issue 26, 9)."""
+
+from __future__ import annotations
+
+import re
+import shutil
+
+import pytest
+
+from course.paths import ROOT
+from course.release import edition, leaks
+
+
+@pytest.fixture
+def work(tmp_path):
+    """The page sources and toc as the release copies them (the tracked files)."""
+    shutil.copy2(ROOT / "_toc.yml", tmp_path / "_toc.yml")
+    shutil.copytree(ROOT / "book", tmp_path / "book",
+                    ignore=shutil.ignore_patterns("__pycache__", "_build"))
+    return tmp_path
+
+
+def test_the_course_edition_has_no_instructor_guide_and_no_link_to_it(work):
+    assert (work / "book" / "instructor_guide.md").exists()      # the check can see it
+    assert "instructor_guide" in (work / "_toc.yml").read_text()
+    assert edition.prepare(work) == ["book/instructor_guide"]
+    assert not (work / "book" / "instructor_guide.md").exists()
+    assert "instructor_guide" not in (work / "_toc.yml").read_text()
+    # A link left to the removed page would fail the edition's -W -n build; no page has one.
+    linking = [p.name for p in work.joinpath("book").rglob("*.md")
+               if "instructor_guide" in p.read_text(encoding="utf-8")]
+    assert linking == []
+    # The toc is still the rest of the book, untouched.
+    before = [x for x in re.findall(r"file: (\S+)", (ROOT / "_toc.yml").read_text())
+              if x != "book/instructor_guide"]
+    assert re.findall(r"file: (\S+)", (work / "_toc.yml").read_text()) == before
+
+
+def test_the_student_intro_does_not_tell_a_student_to_clone_the_repository(work):
+    own = (ROOT / "book" / "intro.md").read_text(encoding="utf-8")
+    assert "make venv" in own and "clone of the course repository" in own
+    edition.prepare(work)
+    intro = (work / "book" / "intro.md").read_text(encoding="utf-8")
+    assert "make venv" not in intro and "clone" not in intro
+    assert "<!--" not in intro            # every marker resolved, none left half-open
+    assert "reads in plain Jupyter with every\nnumber filled in" in intro
+    # The self-study edition keeps its wording and shows no course-edition text.
+    assert "course-edition: A downloaded notebook" in own
+
+
+def test_unbalanced_markers_fail_closed():
+    with pytest.raises(ValueError, match="unbalanced"):
+        edition.edit_page("a <!-- self-study-only --> the secret passage")
+
+
+def test_a_renamed_instructor_page_stops_the_edition(work):
+    toc = work / "_toc.yml"
+    toc.write_text(toc.read_text().replace("book/instructor_guide", "book/teachers"))
+    with pytest.raises(ValueError, match="instructor_guide"):
+        edition.prepare(work)
+
+
+def test_the_leak_check_refuses_an_instructor_guide_in_a_bundle(tmp_path):
+    """The second line of defence: a bundle holding the guide's page or source is a leak."""
+    (tmp_path / "site" / "book").mkdir(parents=True)
+    (tmp_path / "site" / "index.html").write_text("<html>the book</html>")
+    assert leaks.check(tmp_path, ROOT) == []
+    (tmp_path / "site" / "book" / "instructor_guide.html").write_text("<html>rules</html>")
+    (tmp_path / "site" / "_sources" / "book").mkdir(parents=True)
+    (tmp_path / "site" / "_sources" / "book" / "instructor_guide.md").write_text("rules")
+    found = sorted((x.kind, x.where) for x in leaks.check(tmp_path, ROOT))
+    assert found == [("instructor-side file", "site/_sources/book/instructor_guide.md"),
+                     ("instructor-side file", "site/book/instructor_guide.html")]
