@@ -39,7 +39,7 @@ def main(argv: list[str] | None = None) -> int:
     for leak in made.leaks:
         print(leak)
     if made.leaks:
-        print(f"release: {len(made.leaks)} leak(s): no zip written ({made.folder})")
+        print(f"release: {len(made.leaks)} leak(s): no zip written, {made.folder} removed")
         return 1
     print(f"release: {made.folder} ({made.files} files, {made.bytes / 1e6:.1f} MB), "
           f"{made.zip} ({made.zip.stat().st_size / 1e6:.1f} MB); leak check clean")

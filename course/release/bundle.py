@@ -74,7 +74,8 @@ ZIP_DATE = (2026, 1, 1, 0, 0, 0)
 
 @dataclass(frozen=True)
 class Bundle:
-    """A built bundle: its folder, its zip, and what the leak check found."""
+    """A built bundle: its folder, its zip, and what the leak check found (with leaks, the
+    folder has been removed and ``zip`` is None; ``files`` and ``bytes`` are what it held)."""
 
     folder: Path
     zip: Path | None
@@ -154,15 +155,25 @@ def _drills(dst: Path, root: Path) -> None:
 
 
 def build(out: Path = RELEASE, site: Path = HTML, root: Path = ROOT) -> Bundle:
-    """Assemble, leak-check, and zip the student bundle (no zip if anything leaks)."""
+    """Assemble, leak-check, and zip the student bundle.
+
+    If anything leaks, no zip is written and the assembled folder is removed
+    (``Bundle.folder`` then names where it was)."""
     folder = assemble(out, site, root)
     found = tuple(leaks.check(folder, root))
     files = [p for p in folder.rglob("*") if p.is_file()]
+    size = sum(p.stat().st_size for p in files)
     target = out / "student.zip"
     if target.exists():
         target.unlink()
-    zipped = None if found else write_zip(folder, target)
-    return Bundle(folder, zipped, len(files), sum(p.stat().st_size for p in files), found)
+    zipped = None
+    if found:
+        # A leaking folder left in place is one drag away from being handed out: remove it
+        # (the leaks are listed, and the folder is rebuilt by the next run).
+        shutil.rmtree(folder)
+    else:
+        zipped = write_zip(folder, target)
+    return Bundle(folder, zipped, len(files), size, found)
 
 
 def build_edition_site(work: Path = RELEASE / "edition", root: Path = ROOT) -> Path:

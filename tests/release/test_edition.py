@@ -71,3 +71,33 @@ def test_the_leak_check_refuses_an_instructor_guide_in_a_bundle(tmp_path):
     found = sorted((x.kind, x.where) for x in leaks.check(tmp_path, ROOT))
     assert found == [("instructor-side file", "site/_sources/book/instructor_guide.md"),
                      ("instructor-side file", "site/book/instructor_guide.html")]
+
+
+def test_a_failed_leak_check_removes_the_leaking_folder(tmp_path, capsys):
+    """Issue 26 item 6: no zip, and no leaking ``student/`` folder left to hand out."""
+    from course.release import __main__ as cli
+    from course.release import bundle
+
+    site = tmp_path / "site"
+    (site / "book").mkdir(parents=True)
+    (site / "index.html").write_text("<html>the book</html>")
+    (site / "book" / "instructor_guide.html").write_text("<html>rules</html>")
+    out = tmp_path / "release"
+    made = bundle.build(out, site=site)
+    assert [x.where for x in made.leaks] == ["site/book/instructor_guide.html"]
+    assert made.zip is None and not (out / "student.zip").exists()
+    assert made.folder == out / "student" and not made.folder.exists()
+    # The command says so and fails.
+    monkey = pytest.MonkeyPatch()
+    monkey.setattr(bundle, "RELEASE", out)
+    monkey.setattr(bundle.build, "__defaults__", (out, bundle.HTML, ROOT))
+    try:
+        assert cli.main(["student", "--site", str(site)]) == 1
+    finally:
+        monkey.undo()
+    said = capsys.readouterr().out
+    assert "no zip written" in said and "removed" in said and not made.folder.exists()
+    # A clean site still gives the folder and the zip.
+    (site / "book" / "instructor_guide.html").unlink()
+    made = bundle.build(out, site=site)
+    assert made.leaks == () and made.folder.is_dir() and made.zip.exists()
