@@ -32,8 +32,7 @@ def main(argv: list[str] | None = None) -> int:
     if args.cmd == "check":
         return leaks.main([str(args.bundle)])
     if args.cmd == "autograder":
-        print(gradescope.build(args.lab))
-        return 0
+        return gradescope.main(["build", "--lab", args.lab])
     site = args.site or bundle.build_edition_site()
     made = bundle.build(site=site)
     for leak in made.leaks:

@@ -342,10 +342,41 @@ def student_id(metadata: Path) -> str:
     raise SystemExit(f"{metadata} names no user and no submission id")
 
 
+class UntrackedFiles(RuntimeError):
+    """Files in the grading tree that git does not track: the zip would lack them."""
+
+    def __init__(self, paths: list[str]):
+        self.paths = paths
+        shown = "\n  ".join(paths[:20]) + ("\n  ..." if len(paths) > 20 else "")
+        super().__init__(
+            f"{len(paths)} file(s) in the grading source are not tracked by git, so the "
+            f"autograder zip would leave them out (a new hidden test would be graded by "
+            f"selftest here and be missing on Gradescope):\n  {shown}\n"
+            "`git add` them (or delete them, or list them in .gitignore), then run again.")
+
+
+def untracked(root: Path = ROOT, skip: tuple[str, ...] = LEFT_OUT) -> list[str]:
+    """Untracked, not ignored files under ``root`` outside ``skip``, sorted (posix paths)."""
+    import subprocess
+    out = subprocess.run(["git", "ls-files", "--others", "--exclude-standard", "-z"],
+                         cwd=root, capture_output=True, check=True)
+    return sorted(p for p in out.stdout.decode().split("\0") if p and not p.startswith(skip))
+
+
 def build(lab: str, out: Path = RELEASE, root: Path = ROOT) -> Path:
-    """Write ``autograder-<lab>.zip`` (setup.sh, run_autograder, the grading source)."""
+    """Write ``autograder-<lab>.zip`` (setup.sh, run_autograder, the grading source).
+
+    The source is the files git tracks, as they are in the working tree (a modified
+    tracked file is packed as modified).  An untracked file in the grading tree raises
+    :class:`UntrackedFiles` naming it, and no zip is written: packing only tracked files
+    silently dropped a new, not yet added hidden test (issue 26 item 3), and packing
+    every untracked file would carry whatever lies around (results, notes) to Gradescope.
+    """
     if lab not in NAMES:
         raise ValueError(f"unknown lab {lab!r}; the labs are {', '.join(NAMES)}")
+    loose = untracked(root)
+    if loose:
+        raise UntrackedFiles(loose)
     out.mkdir(parents=True, exist_ok=True)
     with tempfile.TemporaryDirectory() as tmp:
         folder = Path(tmp) / f"autograder-{lab}"
@@ -393,7 +424,11 @@ def main(argv: list[str] | None = None) -> int:
     if args.cmd == "student-id":
         print(student_id(args.metadata))
         return 0
-    print(build(args.lab))
+    try:
+        print(build(args.lab))
+    except UntrackedFiles as e:
+        print(f"autograder: {e}", file=sys.stderr)
+        return 2
     return 0
 
 
