@@ -2,7 +2,9 @@
 
 Grades each lab's reference solution (must score full marks) and a student
 stub freshly made by the course's stub generator (``course.labs.stubs``, the
-same that writes ``labs/<lab>/<lab>/``; must score zero).
+same that writes ``labs/<lab>/<lab>/``; must score zero).  For each line the reference
+fails it prints the student's message and the reason grader.log holds for it (the error
+of a check the grader could not complete: a test's own bug, such as a missing import).
 """
 
 from __future__ import annotations
@@ -16,7 +18,7 @@ from course.labs.stubs import generate
 
 from .pipeline import GraderError, GradeResult, Options, grade
 
-__all__ = ["write_stub", "run_selftest"]
+__all__ = ["write_stub", "run_selftest", "instructor_detail"]
 
 
 def write_stub(lab: Lab, dest: Path) -> Path:
@@ -26,6 +28,28 @@ def write_stub(lab: Lab, dest: Path) -> Path:
         path.parent.mkdir(parents=True, exist_ok=True)
         path.write_text(text)
     return dest
+
+
+def instructor_detail(out_dir: Path, test: dict) -> str:
+    """The instructor-only detail grader.log holds for results line ``test`` (e.g.
+    ``grader error NameError: name 'expect_scalar' is not defined``), or "".
+
+    The student's message of a hidden check the grader could not complete says only
+    that; the reason is logged beside the line's stable id, ``[...]`` at the line's end.
+    """
+    extra = test.get("extra_data") or {}
+    tid = extra.get("id") if isinstance(extra, dict) else None
+    log = out_dir / "grader.log"
+    if not tid or not log.exists():
+        return ""
+    for line in log.read_text(encoding="utf-8", errors="replace").splitlines():
+        fields = line.split()
+        # "<seconds> s  <status> <score>/<points>  <id>  [reason: ...]  [[detail]]"
+        if len(fields) >= 5 and fields[1] == "s" and fields[4] == tid:
+            if line.endswith("]") and "  [" in line:
+                return line[line.rindex("  [") + 3:-1]
+            return ""
+    return ""
 
 
 def _line(lab: str, sol: GradeResult, stub: GradeResult, sol_ok: bool, stub_ok: bool) -> str:
@@ -53,6 +77,9 @@ def run_selftest(labs: list[str] | None = None, unsafe: bool = False) -> int:
                 for t in sol.tests if not sol_ok else []:
                     if t["status"] != "passed":
                         print(f"   solution failed: {t['name']}: {t['output'][:200]}")
+                        why = instructor_detail(sol.out_dir, t)
+                        if why:                 # e.g. the NameError of a test missing an import
+                            print(f"      {why}")
         except GraderError as exc:
             print(f"selftest: the grader could not run: {exc}")
             ok = False
