@@ -1,11 +1,13 @@
 """Turn whatever a student handed in into a clean copy of their package.
 
 The submission is a folder (or a ``.zip`` of one) holding ``<lab>/`` as
-``labs/<lab>/`` is laid out.  It is never installed (a build backend runs
-code) and never imported here.  Only regular ``.py`` files inside the package
-folder whose names are plain identifiers are copied; everything else is
-listed as ignored or refused, and a zip entry that would land outside the
-extraction folder refuses the whole archive.
+``labs/<lab>/`` is laid out, or -- when there is no ``<lab>/`` package in it -- the
+package's own files at its top level (``__init__.py`` and the modules beside it, as a
+Gradescope upload of the files rather than their folder lands), taken as ``<lab>/``.
+It is never installed (a build backend runs code) and never imported here.  Only
+regular ``.py`` files inside the package folder whose names are plain identifiers
+are copied; everything else is listed as ignored or refused, and a zip entry that
+would land outside the extraction folder refuses the whole archive.
 
 Intake cannot crash: whatever is wrong with an archive (a bad CRC, an encryption
 flag, an unknown compression method, a size that lies, a name that is both a file
@@ -54,6 +56,11 @@ class SubmissionError(Exception):
     """The submission cannot be graded at all (bad archive, no package)."""
 
 
+class NoPackage(SubmissionError):
+    """No ``<lab>/__init__.py`` anywhere (only this case may fall back to a flat layout:
+    two packages, or a linked one, stay refused)."""
+
+
 def shown(name: str) -> str:
     """A name as a report may show it: printable (escapes for the rest), cut to size."""
     text = "".join(c if c.isprintable() else repr(c)[1:-1] for c in
@@ -70,6 +77,8 @@ class Intake:
     refused: list[str] = field(default_factory=list)
     #: rel path -> the file's text as CPython decodes it, with its bytes (noinv.SourceText)
     sources: dict[str, SourceText] = field(default_factory=dict)
+    #: the package's files were handed in at the submission's top level (no <lab>/ folder)
+    flat: bool = False
 
 
 def safe_extract(archive: Path, dest: Path) -> None:
@@ -179,7 +188,23 @@ def find_package(root: Path, lab: str) -> Path:
             return hits[0]
         if len(hits) > 1:
             raise SubmissionError(f"more than one {lab}/ package in the submission")
-    raise SubmissionError(f"no {lab}/__init__.py found in the submission")
+    raise NoPackage(f"no {lab}/__init__.py found in the submission (upload the {lab} "
+                          f"folder, or all the files inside it: __init__.py and the modules "
+                          f"beside it)")
+
+
+def is_flat(root: Path) -> bool:
+    """True when ``root`` itself is the package: its ``__init__.py`` at the top level, as a
+    Gradescope upload of the package's files (dragged, not their folder) lands.
+
+    Only the top level counts (not a folder below it): a folder of another name holding
+    an ``__init__.py`` is more likely another lab or a copy than this lab's package, and is
+    left to :func:`find_package`'s "no package" message.
+    """
+    init = root / "__init__.py"
+    if init.is_symlink():
+        raise SubmissionError("__init__.py is a symlink: refused")
+    return init.is_file()
 
 
 def _dirs_at(root: Path, depth: int) -> list[Path]:
@@ -197,14 +222,20 @@ def _dirs_at(root: Path, depth: int) -> list[Path]:
     return level
 
 
-def copy_package(pkg: Path, dest: Path, lab: str) -> Intake:
-    """Copy the whitelisted sources of ``pkg`` to ``dest/<lab>/``."""
+def copy_package(pkg: Path, dest: Path, lab: str, flat: bool = False) -> Intake:
+    """Copy the whitelisted sources of ``pkg`` to ``dest/<lab>/``.
+
+    ``flat``: ``pkg`` is the submission's own top folder (:func:`is_flat`).  Its files are
+    taken under exactly the rules of a package folder's (what is refused inside a package
+    is refused here, nothing beside the package is ever copied), and there is no "beside"
+    to report: the folder's parent is not the student's.
+    """
     out = dest / lab
     out.mkdir(parents=True)
-    intake = Intake(package_dir=out, root=dest)
+    intake = Intake(package_dir=out, root=dest, flat=flat)
     total = 0
     # also report what sits beside the package: it is never copied
-    for sib in sorted(pkg.parent.iterdir()):
+    for sib in [] if flat else sorted(pkg.parent.iterdir()):
         if sib == pkg:
             continue
         rel = shown(sib.name)
@@ -300,10 +331,17 @@ def _take_in(submission: Path, lab: str, work: Path) -> Intake:
         root = submission
     else:
         raise SubmissionError(f"{shown(submission.name)}: neither a folder nor a .zip")
-    pkg = find_package(root, lab)
+    try:
+        pkg, flat = find_package(root, lab), False
+    except NoPackage:
+        # no <lab>/ package anywhere: the package's own files at the top level are the
+        # package (a <lab>/ folder, wherever it is, always wins over this)
+        if not is_flat(root):
+            raise
+        pkg, flat = root, True
     dest = work / "sub"
     dest.mkdir()
-    intake = copy_package(pkg, dest, lab)
+    intake = copy_package(pkg, dest, lab, flat=flat)
     if f"{lab}/__init__.py" not in intake.files:
         raise SubmissionError(f"{lab}/__init__.py was refused ({', '.join(intake.refused)})")
     return intake
