@@ -13,7 +13,10 @@
   gives ``python -m drills``), its bank frozen into ``drills/answers.json`` by the
   instructor's tree (:mod:`drills.frozen`): the studio's modules without the live
   bank and its solves, which need the reference labs;
-* ``README.md`` -- how to work a lab, check it, submit it, and the no-inverse rule.
+* ``README.md`` -- how to set up (one command), work a lab, check it, submit it, and the
+  no-inverse rule;
+* ``requirements.txt`` -- the student environment, pinned and hashed from the course's
+  lock (:data:`STUDENT_ROOTS` and what they pull in).
 
 The bundle is built from an allow-list (never by copying the repository and
 deleting), and :func:`build` runs the leak check on the result and refuses to
@@ -66,6 +69,12 @@ packages = ["drills"]
 drills = ["answers.json"]
 """
 README = Path(__file__).with_name("student_readme.md")
+#: What a student's environment needs, pinned and hashed from the course's own lock (the
+#: versions the labs, the public checks and the drills were tested with): NumPy and SciPy
+#: for the labs, pytest for the checks, platformdirs for the drills, setuptools and wheel
+#: for ``pip install .`` without build isolation (nothing unpinned is fetched).
+STUDENT_ROOTS = ("numpy", "scipy", "pytest", "platformdirs", "setuptools", "wheel")
+REQUIREMENTS = "requirements.txt"
 #: Never copied, wherever they appear.
 SKIP_NAMES = {"__pycache__", ".pytest_cache", ".ipynb_checkpoints", ".DS_Store"}
 #: The zip's entries carry this timestamp, so two builds give the same bytes.
@@ -139,6 +148,10 @@ def assemble(out: Path, site: Path = HTML, root: Path = ROOT) -> Path:
     _drills(folder / "drills", root)
     (folder / "pyproject.toml").write_text(PYPROJECT)
     shutil.copy2(README, folder / "README.md")
+    from .gradescope import grader_requirements
+    (folder / REQUIREMENTS).write_text(grader_requirements(
+        (root / "requirements.lock").read_text(), STUDENT_ROOTS,
+        purpose="The student environment", made_by="`make release` (course/release/bundle.py)"))
     return folder
 
 

@@ -13,7 +13,9 @@ student site has
   the course repository and ``make venv``", which a student holding the bundle cannot
   do, and its link to the instructor guide);
 * the **course-edition passages**: an HTML comment ``<!-- course-edition: TEXT -->``,
-  invisible in the self-study edition, becomes ``TEXT``.
+  invisible in the self-study edition, becomes ``TEXT``;
+* the **student's words** (:data:`STUDENT_WORDS`): "from the repository root" on a page
+  becomes the bundle's top folder, which is what a student has.
 
 The leak check refuses any instructor-only page in a bundle as well
 (:data:`course.release.leaks.INSTRUCTOR_PAGE_NAMES`), so a page that escaped this
@@ -32,6 +34,10 @@ SELF_STUDY_ONLY = re.compile(r"<!-- self-study-only -->.*?<!-- /self-study-only 
                              re.DOTALL)
 #: A course-edition passage: the comment's text is the passage.
 COURSE_ONLY = re.compile(r"<!-- course-edition: (.*?) -->", re.DOTALL)
+#: A student holding the bundle has no repository: the lab pages' "from the repository
+#: root" is, for them, the bundle's top folder (where ``pytest labs/<lab>`` works the same).
+STUDENT_WORDS = ((re.compile(r"\b(F|f)rom the repository root"),
+                  r"\1rom the top folder of your bundle (the one holding `labs/`)"),)
 
 
 def edit_page(text: str) -> str:
@@ -65,6 +71,8 @@ def prepare(work: Path) -> list[str]:
     for src in sorted((work / "book").rglob("*.md")):
         old = src.read_text(encoding="utf-8")
         new = edit_page(old)
+        for pattern, words in STUDENT_WORDS:
+            new = pattern.sub(words, new)
         if new != old:
             src.write_text(new, encoding="utf-8")
     return list(INSTRUCTOR_PAGES)

@@ -21,7 +21,7 @@ def student(tmp_path_factory):
 
 def test_the_bundle_is_the_allow_list(student):
     top = sorted(p.name for p in student.iterdir())
-    assert top == ["README.md", "drills", "labs", "pyproject.toml", "site"]
+    assert top == ["README.md", "drills", "labs", "pyproject.toml", "requirements.txt", "site"]
     assert sorted(p.name for p in (student / "labs").iterdir()) == sorted(x.name for x in LABS)
     assert not list(student.rglob("__pycache__"))
 

@@ -101,3 +101,14 @@ def test_a_failed_leak_check_removes_the_leaking_folder(tmp_path, capsys):
     (site / "book" / "instructor_guide.html").unlink()
     made = bundle.build(out, site=site)
     assert made.leaks == () and made.folder.is_dir() and made.zip.exists()
+
+
+def test_no_student_page_says_from_the_repository_root(work):
+    """Issue 26 item 10: a student holding the bundle has no repository root."""
+    assert "From the repository root" in (work / "book" / "labs" / "nis_lab.md").read_text()
+    edition.prepare(work)
+    saying = [p.name for p in work.joinpath("book").rglob("*.md")
+              if re.search(r"(?i)from the repository root", p.read_text(encoding="utf-8"))]
+    assert saying == []
+    assert "From the top folder of your bundle (the one holding `labs/`):" in (
+        work / "book" / "labs" / "nis_lab.md").read_text()
