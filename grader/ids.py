@@ -24,6 +24,10 @@ under its escaped id (``%2Ealice``), never skipped for its name alone.
 :func:`csv_cell` neutralises a text cell that a spreadsheet would read as a formula
 (it begins with ``=``, ``+``, ``-``, ``@``, a tab or a carriage return) by putting a
 ``'`` in front, as OWASP advises; the id itself is unchanged (``ids.csv`` maps them).
+Only the grader's own CSVs are neutralised: the id reaches the gradebook as it is, and
+``nbgrader export``'s CSV (nbgrader's file) writes it unescaped (the instructor guide
+says so).  ``ids.csv`` also spells each non-ASCII name by its code points
+(:func:`code_points`), so NFC and NFD variants, identical on screen, can be told apart.
 """
 
 from __future__ import annotations
@@ -33,8 +37,8 @@ import zipfile
 from dataclasses import dataclass, field
 from pathlib import Path, PurePosixPath
 
-__all__ = ["MAX_BYTES", "Roster", "Skipped", "csv_cell", "read_roster", "student_id",
-           "submission_name"]
+__all__ = ["MAX_BYTES", "Roster", "Skipped", "code_points", "csv_cell", "read_roster",
+           "student_id", "submission_name"]
 
 #: an id's length cap in UTF-8 bytes (folder names hold 255; room for ``~NN`` and more)
 MAX_BYTES = 180
@@ -87,6 +91,19 @@ def _is_hex(text: str) -> bool:
     return len(text) == 2 and all(c in "0123456789ABCDEFabcdef" for c in text)
 
 
+def code_points(name: str) -> str:
+    """``name`` with every character outside printable ASCII written ``<U+XXXX>``, or ""
+    when there is none: two names that look the same (``José`` as one code point, or as
+    ``e`` plus a combining accent) read differently here.
+
+    >>> code_points("Jos\u00e9"), code_points("Jose\u0301"), code_points("bob")
+    ('Jos<U+00E9>', 'Jose<U+0301>', '')
+    """
+    if all(" " <= c <= "~" for c in name):
+        return ""
+    return "".join(c if " " <= c <= "~" else f"<U+{ord(c):04X}>" for c in name)
+
+
 def csv_cell(text: str) -> str:
     """``text`` as a CSV cell a spreadsheet never evaluates: a leading ``'`` when it would
     begin a formula."""
@@ -112,18 +129,23 @@ class Roster:
 
     def summary(self) -> list[str]:
         """Lines for the batch summary: every renaming and every skipped entry."""
-        lines = [f"renamed: {self.names[sid]!r} is graded as {sid!r} ({why})"
+        lines = [f"renamed: {self.names[sid]!r}"
+                 + (f" (code points {code_points(self.names[sid])})"
+                    if code_points(self.names[sid]) else "")
+                 + f" is graded as {sid!r} ({why})"
                  for sid, why in sorted(self.renamed.items())]
         lines += [f"skipped: {s.name!r}: {s.reason}" for s in self.skipped]
         return lines
 
     def rows(self) -> list[list[str]]:
-        """``ids.csv``: student_id, submission (the name on disk), status, note."""
-        out = [["student_id", "submission", "status", "note"]]
+        """``ids.csv``: student_id, submission (the name on disk), status, note, code_points
+        (the name on disk spelt by :func:`code_points`, for a name outside plain ASCII)."""
+        out = [["student_id", "submission", "status", "note", "code_points"]]
         for sid in sorted(self.entries):
             status = "renamed" if sid in self.renamed else "ok"
-            out.append([sid, self.names[sid], status, self.renamed.get(sid, "")])
-        out += [["", s.name, "skipped", s.reason] for s in self.skipped]
+            out.append([sid, self.names[sid], status, self.renamed.get(sid, ""),
+                        code_points(self.names[sid])])
+        out += [["", s.name, "skipped", s.reason, code_points(s.name)] for s in self.skipped]
         return [[csv_cell(c) for c in row] for row in out]
 
 
@@ -190,6 +212,7 @@ def read_roster(folder: Path, lab: str | None = None) -> Roster:
             same = unicodedata.normalize("NFC", other.removesuffix(".zip")) == \
                 unicodedata.normalize("NFC", p.name.removesuffix(".zip"))
             roster.renamed[sid] = (f"the same id as {other!r}"
+                                   + (f" ({code_points(other)})" if code_points(other) else "")
                                    + (" after Unicode normalisation" if same
                                       else " (the name is cut at its length cap)"))
         roster.entries[sid] = p

@@ -117,3 +117,24 @@ def test_batch_grades_colliding_names_and_writes_safe_csv(tmp_path, capsys):
         ids = list(csv.DictReader(f))
     assert {r["submission"] for r in ids if r["status"] == "skipped"} == {".DS_Store"}
     assert {r["status"] for r in ids if r["student_id"] == f"{NFC}~2"} == {"renamed"}
+
+
+def test_ids_csv_tells_nfc_and_nfd_apart_by_their_code_points(tmp_path):
+    """Issue 26 item 8: the two José rows of ids.csv looked identical; the code points
+    differ (U+00E9 against e + U+0301, the Unicode standard's decomposition of é)."""
+    from grader.ids import code_points
+    assert unicodedata.decomposition("\u00e9") == "0065 0301"          # the standard's own
+    assert code_points(NFC) == "Jos<U+00E9>" and code_points(NFD) == "Jose<U+0301>"
+    assert code_points("bob") == "" and code_points("张伟") == "<U+5F20><U+4F1F>"
+    roster = read_roster(_folder(tmp_path))
+    header, *body = roster.rows()
+    assert header == ["student_id", "submission", "status", "note", "code_points"]
+    spelt = {row[1]: row[4] for row in body}
+    assert spelt[NFC] == "Jos<U+00E9>" and spelt[NFD] == "Jose<U+0301>"
+    assert spelt["bob.zip"] == "" and spelt[".DS_Store"] == ""
+    renamed = next(row for row in body if row[2] == "renamed")
+    # the note names the other submission by its code points as well
+    other = NFD if renamed[1] == NFC else NFC
+    assert f"({code_points(other)})" in renamed[3]
+    summary = "\n".join(roster.summary())
+    assert f"code points {code_points(renamed[1])}" in summary
