@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import re
 import shutil
+import subprocess
 
 import pytest
 
@@ -112,3 +113,39 @@ def test_no_student_page_says_from_the_repository_root(work):
     assert saying == []
     assert "From the top folder of your bundle (the one holding `labs/`):" in (
         work / "book" / "labs" / "nis_lab.md").read_text()
+
+
+def test_make_release_builds_the_book_from_the_prepared_sources(tmp_path, monkeypatch):
+    """The wiring: the course edition's build (stood in for here; the real one takes
+    minutes) sees a tree without the guide and with the student intro."""
+    from course.release import bundle
+
+    seen = {}
+
+    def fake_build(cmd, cwd, env):
+        work = cwd
+        seen["guide"] = (work / "book" / "instructor_guide.md").exists()
+        seen["toc"] = "instructor_guide" in (work / "_toc.yml").read_text()
+        seen["intro"] = (work / "book" / "intro.md").read_text(encoding="utf-8")
+        seen["edition"] = env["COURSE_EDITION"]
+        (work / "_build" / "html").mkdir(parents=True)
+        return subprocess.CompletedProcess(cmd, 0)
+
+    monkeypatch.setattr(bundle.subprocess, "run", _passthrough(fake_build))
+    site = bundle.build_edition_site(tmp_path / "edition", ROOT)
+    assert site == tmp_path / "edition" / "_build" / "html"
+    assert seen["edition"] == "student" and not seen["guide"] and not seen["toc"]
+    assert "make venv" not in seen["intro"] and "instructor_guide" not in seen["intro"]
+    assert (ROOT / "book" / "instructor_guide.md").exists()     # the instructor's tree untouched
+
+
+def _passthrough(fake):
+    """``subprocess.run`` for git (copy_tracked lists the tracked files), ``fake`` for the
+    book build."""
+    real = subprocess.run
+
+    def run(cmd, *args, **kw):
+        if cmd[0] == "git":
+            return real(cmd, *args, **kw)
+        return fake(cmd, kw["cwd"], kw["env"])
+    return run
