@@ -32,14 +32,13 @@ def main(argv: list[str] | None = None) -> int:
     if args.cmd == "check":
         return leaks.main([str(args.bundle)])
     if args.cmd == "autograder":
-        print(gradescope.build(args.lab))
-        return 0
+        return gradescope.main(["build", "--lab", args.lab])
     site = args.site or bundle.build_edition_site()
     made = bundle.build(site=site)
     for leak in made.leaks:
         print(leak)
     if made.leaks:
-        print(f"release: {len(made.leaks)} leak(s): no zip written ({made.folder})")
+        print(f"release: {len(made.leaks)} leak(s): no zip written, {made.folder} removed")
         return 1
     print(f"release: {made.folder} ({made.files} files, {made.bytes / 1e6:.1f} MB), "
           f"{made.zip} ({made.zip.stat().st_size / 1e6:.1f} MB); leak check clean")

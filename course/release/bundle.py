@@ -13,7 +13,10 @@
   gives ``python -m drills``), its bank frozen into ``drills/answers.json`` by the
   instructor's tree (:mod:`drills.frozen`): the studio's modules without the live
   bank and its solves, which need the reference labs;
-* ``README.md`` -- how to work a lab, check it, submit it, and the no-inverse rule.
+* ``README.md`` -- how to set up (one command), work a lab, check it, submit it, and the
+  no-inverse rule;
+* ``requirements.txt`` -- the student environment, pinned and hashed from the course's
+  lock (:data:`STUDENT_ROOTS` and what they pull in).
 
 The bundle is built from an allow-list (never by copying the repository and
 deleting), and :func:`build` runs the leak check on the result and refuses to
@@ -34,7 +37,7 @@ from pathlib import Path
 from course.labs import LABS
 from course.paths import BUILD, HTML, ROOT
 
-from . import leaks, notebooks
+from . import edition, leaks, notebooks
 
 RELEASE = BUILD / "release"
 #: The drills studio's modules shipped as they are (the bank is replaced by the frozen
@@ -66,6 +69,12 @@ packages = ["drills"]
 drills = ["answers.json"]
 """
 README = Path(__file__).with_name("student_readme.md")
+#: What a student's environment needs, pinned and hashed from the course's own lock (the
+#: versions the labs, the public checks and the drills were tested with): NumPy and SciPy
+#: for the labs, pytest for the checks, platformdirs for the drills, setuptools and wheel
+#: for ``pip install .`` without build isolation (nothing unpinned is fetched).
+STUDENT_ROOTS = ("numpy", "scipy", "pytest", "platformdirs", "setuptools", "wheel")
+REQUIREMENTS = "requirements.txt"
 #: Never copied, wherever they appear.
 SKIP_NAMES = {"__pycache__", ".pytest_cache", ".ipynb_checkpoints", ".DS_Store"}
 #: The zip's entries carry this timestamp, so two builds give the same bytes.
@@ -74,7 +83,8 @@ ZIP_DATE = (2026, 1, 1, 0, 0, 0)
 
 @dataclass(frozen=True)
 class Bundle:
-    """A built bundle: its folder, its zip, and what the leak check found."""
+    """A built bundle: its folder, its zip, and what the leak check found (with leaks, the
+    folder has been removed and ``zip`` is None; ``files`` and ``bytes`` are what it held)."""
 
     folder: Path
     zip: Path | None
@@ -138,6 +148,10 @@ def assemble(out: Path, site: Path = HTML, root: Path = ROOT) -> Path:
     _drills(folder / "drills", root)
     (folder / "pyproject.toml").write_text(PYPROJECT)
     shutil.copy2(README, folder / "README.md")
+    from .gradescope import grader_requirements
+    (folder / REQUIREMENTS).write_text(grader_requirements(
+        (root / "requirements.lock").read_text(), STUDENT_ROOTS,
+        purpose="The student environment", made_by="`make release` (course/release/bundle.py)"))
     return folder
 
 
@@ -154,27 +168,39 @@ def _drills(dst: Path, root: Path) -> None:
 
 
 def build(out: Path = RELEASE, site: Path = HTML, root: Path = ROOT) -> Bundle:
-    """Assemble, leak-check, and zip the student bundle (no zip if anything leaks)."""
+    """Assemble, leak-check, and zip the student bundle.
+
+    If anything leaks, no zip is written and the assembled folder is removed
+    (``Bundle.folder`` then names where it was)."""
     folder = assemble(out, site, root)
     found = tuple(leaks.check(folder, root))
     files = [p for p in folder.rglob("*") if p.is_file()]
+    size = sum(p.stat().st_size for p in files)
     target = out / "student.zip"
     if target.exists():
         target.unlink()
-    zipped = None if found else write_zip(folder, target)
-    return Bundle(folder, zipped, len(files), sum(p.stat().st_size for p in files), found)
+    zipped = None
+    if found:
+        # A leaking folder left in place is one drag away from being handed out: remove it
+        # (the leaks are listed, and the folder is rebuilt by the next run).
+        shutil.rmtree(folder)
+    else:
+        zipped = write_zip(folder, target)
+    return Bundle(folder, zipped, len(files), size, found)
 
 
 def build_edition_site(work: Path = RELEASE / "edition", root: Path = ROOT) -> Path:
     """Build the course edition of the book (``COURSE_EDITION=student``) and return its site.
 
-    The tracked tree is copied to ``work`` and built there, so the instructor's own
+    The tracked tree is copied to ``work``, made the course edition's sources there
+    (:func:`course.release.edition.prepare`), and built there, so the instructor's own
     ``_build`` (and its execution cache, which cannot tell the editions apart) is
     left alone; the copy's ``course`` is put first on the kernels' path.
     """
     if work.exists():
         shutil.rmtree(work)
     copy_tracked(root, work)
+    edition.prepare(work)          # no instructor guide, no "clone the repository"
     env = dict(os.environ, COURSE_EDITION="student",
                PYTHONPATH=os.pathsep.join([str(work)] + [p for p in
                                             os.environ.get("PYTHONPATH", "").split(os.pathsep)
