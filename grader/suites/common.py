@@ -40,12 +40,19 @@ def indefinite(rng: np.random.Generator, m: int) -> np.ndarray:
     return 0.5 * (S + S.T)
 
 
-def as_record(got: Any, fields: tuple[str, ...] | list[str], what: str = "result") -> Any:
+def as_record(got: Any, fields: tuple[str, ...] | list[str], what: str = "result",
+              strict: bool = False) -> Any:
     """A lab's result record as it crosses the channel: a mapping with exactly ``fields``.
 
     A frozen dataclass arrives as a dict of its fields (``grader.sandbox.channel.Record``);
-    a student may also return a plain mapping with exactly those keys.
+    a student may also return a plain mapping with exactly those keys.  A plain tuple or
+    list of ``len(fields)`` entries in the documented field order converts too unless
+    ``strict``: returning a tuple instead of the record is one decision, charged once, by
+    the contract test (``strict=True``); every other test grades the values through the
+    documented fields either way.
     """
+    if not strict and isinstance(got, (tuple, list)) and len(got) == len(fields):
+        got = dict(zip(fields, got, strict=True))
     if not isinstance(got, dict) or set(got) != set(fields):
         raise AssertionError(f"{what}: expected a record with fields {', '.join(fields)}")
     return got

@@ -443,6 +443,34 @@ def rolling_nis(Y, S, N=50, alpha=0.05):
     return RollingNIS(out.k.tolist(), out.mean.tolist(), out.inside.tolist())
 '''
 
+# plain tuples in the documented field order instead of the records (right numbers, right
+# field types): one decision, charged once, by the contract test; the values, the public
+# checks and the cost tests read the tuple through the documented fields
+WRONG["tuple_from_rolling"] = '''
+_right_rolling = rolling_nis
+
+
+def rolling_nis(Y, S, N=50, alpha=0.05):
+    out = _right_rolling(Y, S, N, alpha)
+    return (out.k, out.mean, out.inside)
+'''
+WRONG["tuple_from_whiteness"] = '''
+_right_whiteness = whiteness
+
+
+def whiteness(y, z=1.96):
+    out = _right_whiteness(y, z)
+    return (out.rho1, out.threshold, out.is_white)
+
+
+def whiteness_vec(Y, S, z=1.96):        # its own whiteness_vec reads its own tuples
+    Yk = _as_finite(Y, "Y", ndim=2)
+    U = whiten(Yk, S)
+    results = [whiteness(U[:, j], z) for j in range(U.shape[1])]
+    rho1, threshold = np.array([r[0] for r in results]), results[0][1]
+    return VectorWhiteness(rho1=rho1, threshold=threshold, is_white=np.abs(rho1) < threshold)
+'''
+
 #: Whole packages written from the stub alone: folders of fairness_pkgs/nis_lab/.
 WHOLE: list[str] = ["cho_factor", "eigh_gate", "solve_pos_split", "loop_rows"]
 

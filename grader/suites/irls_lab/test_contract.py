@@ -156,7 +156,8 @@ def test_irls_contract(student, rng):
     x, z = _contaminated_line(rng)
     N = x.size
     got = as_record(student.gated("weighted_lstsq", "mad_sigma")
-                    .irls(_line(x), z, FnRef("ref", "huber_weight"), 1.345), IRLS_FIELDS, "irls")
+                    .irls(_line(x), z, FnRef("ref", "huber_weight"), 1.345), IRLS_FIELDS, "irls",
+                    strict=True)
     as_array(got["theta"], (2,), "theta", strict=True)
     as_array(got["w"], (N,), "w", strict=True)
     as_float(got["scale"], "scale")

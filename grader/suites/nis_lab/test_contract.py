@@ -49,7 +49,7 @@ def test_rolling_shapes(student, rng):
     1"""
     got = as_record(student.gated("nis", "nis_band").rolling_nis(rng.standard_normal((60, 2)),
                                                                np.eye(2), N=10),
-                    ("k", "mean", "inside"), "rolling_nis")
+                    ("k", "mean", "inside"), "rolling_nis", strict=True)
     as_array(got["k"], (51,), "k", kind="i", strict=True)
     as_array(got["mean"], (51,), "mean", strict=True)
     as_array(got["inside"], (51,), "inside", kind="b", strict=True)
@@ -61,13 +61,14 @@ def test_whiteness_shapes(student, rng, credit):
     """whiteness() returns a Whiteness (float, float, bool); whiteness_vec() a VectorWhiteness
     ((m,), float, (m,) bool)"""
     def scalar():
-        got = as_record(student.whiteness(rng.standard_normal(40)), WHITENESS, "whiteness")
+        got = as_record(student.whiteness(rng.standard_normal(40)), WHITENESS, "whiteness",
+                        strict=True)
         as_float(got["rho1"])
         as_float(got["threshold"])
         assert isinstance(got["is_white"], (bool, np.bool_))
     def vector():
         got = as_record(student.whiteness_vec(rng.standard_normal((40, 3)), spd(rng, 3)),
-                        WHITENESS, "whiteness_vec")
+                        WHITENESS, "whiteness_vec", strict=True)
         as_array(got["rho1"], (3,), strict=True)
         as_float(got["threshold"])
         as_array(got["is_white"], (3,), kind="b", strict=True)

@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 
 from course.timing import best_time
-from grader.failures import BadAnswer
+from grader.failures import BadAnswer, StudentRaised
 from grader.harness import as_array, as_tuple, expect_array, expect_bool, expect_scalar
 from grader.suites.common import as_record, spd, spd_stack
 
@@ -140,8 +140,14 @@ def test_whiteness_vec_random(student, ref, rng):
     K, m = int(rng.integers(60, 300)), int(rng.integers(2, 5))
     S = spd(rng, m)
     Y = rng.multivariate_normal(np.zeros(m), S, size=K)
-    got = as_record(student.gated("whiten", "whiteness").whiteness_vec(Y, S), WHITENESS,
-                    "whiteness_vec")
+    try:
+        got = student.gated("whiten", "whiteness").whiteness_vec(Y, S)
+    except StudentRaised:
+        # Code written against its own whiteness() -- a tuple in field order, say -- cannot
+        # read the reference's record: that one decision is the contract test's to charge,
+        # so the numbers are judged with its own whiteness() (whiten() still the reference)
+        got = student.gated("whiten").whiteness_vec(Y, S)
+    got = as_record(got, WHITENESS, "whiteness_vec")
     exp = ref.whiteness_vec(Y, S)
     expect_array(got["rho1"], exp.rho1, rtol=1e-8)
     expect_scalar(got["threshold"], exp.threshold, rtol=1e-8)
