@@ -23,14 +23,13 @@ from grader.limits import Limits
 LOSSES: dict[str, dict[str, dict[str, float]]] = {
     "nis_lab": {
         # nis_band's own lines only: the public rolling check gates it (the band from chi2)
-        "missing_nis_band": {"nis_band(): N = 50": 1,
-                             "row of the band table (0.647": 2, "all six rows": 3,
+        "missing_nis_band": {"nis_band(): N = 50": 1, "band table's rows beyond": 2,
                              "random window lengths": 1},       # 3 of its 6 parts are nis_band
         # whiten only: nis, gate and whiteness_vec (gated) are right
         "upper_factor": {"P = [[0.01, 0.004]": 1, "whitens to (-1.2, 6.6)": 2,
                          "u matches L^-1 y": 2},
-        # wrong only where m > 1: 3 of the table's 6 rows; 2 of the 3 random draws here
-        "band_per_dof": {"nis_band(): N = 50": 1, "all six rows": 1.5,
+        # wrong only where m > 1: 2 of the hidden table's 4 rows; 2 of the 3 random draws here
+        "band_per_dof": {"nis_band(): N = 50": 1, "band table's rows beyond": 1,
                          "random window lengths": 2 / 3},
         # keep decisions only (d2 right): the keep parts of every gate test
         "gate_wrong_tail": {"S = diag(0.04, 0.01)": 1, "range (cm) and bearing": 2,
@@ -41,6 +40,10 @@ LOSSES: dict[str, dict[str, dict[str, float]]] = {
         # the type, once, in the contract test
         "lists_from_gate": {"gate_batch(): (d2 float64": 1},
         "lists_from_rolling": {"rolling_nis(): a RollingNIS of k int64": 1},
+        # a tuple in field order for the record: the record type, once (the scalar half of
+        # the whiteness contract test)
+        "tuple_from_rolling": {"rolling_nis(): a RollingNIS of k int64": 1},
+        "tuple_from_whiteness": {"whiteness() returns a Whiteness": 0.5},
         # the penalty, and the raises an inverse cannot give (indefinite, asymmetric S)
         "inverse_in_nis": {"rule": 0, "nis(): an indefinite S must raise": 1,
                            "raise LinAlgError on an indefinite S": 1,
@@ -90,8 +93,7 @@ LOSSES: dict[str, dict[str, dict[str, float]]] = {
                              "mad_sigma(): the five masking residuals": 1},
         # the factor missing: every ungated mad_sigma() (irls()'s random tests gate it)
         "mad_no_factor": {"mad_sigma(): residuals (-1.4": 1, "odd and even length": 2,
-                          "mad_sigma(): the five masking residuals": 1,
-                          "The MAD of the contaminated": 1},
+                          "mad_sigma(): the five masking residuals": 1},
         # the penalty; W = diag(w) at N = 40 000; and the digits H^T W H loses
         "inverse_normal_equations": {"rule": 0, "condition number 1e8 keeps": 2,
                                      "N = 40 000 rows": 1},

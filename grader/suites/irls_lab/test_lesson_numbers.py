@@ -99,15 +99,13 @@ def test_huber_stalls_from_ols(student, ref, credit):
                 "the final weights are wrong")
 
 
-@pytest.mark.grade(points=2, timeout=15,
-                   fail="irls() with the MAD scale on the contaminated residuals: scale or fit "
-                        "wrong")
+# mad_sigma() of these four residuals is the public check's worked number: charged there
+# once, so this test gates mad_sigma() and judges only the fit
+@pytest.mark.grade(points=1, timeout=15,
+                   fail="irls() with the MAD scale on the contaminated residuals: fit wrong")
 def test_mad_inflated_delta(student, ref, credit):
     """The MAD of the contaminated residuals is 2.076, so delta = 1.345 s = 2.792 and Huber IRLS
-    stays at the OLS fit"""
-    credit.part(1, lambda: expect_scalar(student.mad_sigma(CONTAMINATED_R),
-                                         ref.mad_sigma(CONTAMINATED_R), rtol=1e-9),
-                "mad_sigma() of (-1.4, 0.7, 2.8, -2.1) wrong")
+    stays at the OLS fit (your mad_sigma() replaced by the reference)"""
     H = _line(FOUR_X)
 
     def fit():

@@ -41,15 +41,6 @@ def test_two_by_two_whitened(student, ref):
                  atol=1e-12, what="whiten(y, S)")
 
 
-@pytest.mark.grade(points=2, timeout=10, fail="nis_band(50, 1): band edges wrong")
-def test_band_row_50_1(student, ref, credit):
-    """nis_band(): the N = 50, m = 1 row of the band table (0.647, 1.428)"""
-    got = as_tuple(student.nis_band(50, 1), 2, "nis_band(50, 1)")
-    lo, hi = ref.nis_band(50, 1)
-    credit.part(1, lambda: expect_scalar(got[0], lo, rtol=1e-6), "lower edge wrong")
-    credit.part(1, lambda: expect_scalar(got[1], hi, rtol=1e-6), "upper edge wrong")
-
-
 @pytest.mark.grade(points=2, timeout=10,
                    fail="whiteness() on the eight innovations: verdict or numbers wrong")
 def test_eight_innovations(student, ref, credit):
@@ -70,13 +61,15 @@ def test_two_by_two_nis(student, ref):
     expect_scalar(student.nis(E_2x2, P_2x2), ref.nis(E_2x2, P_2x2), rtol=1e-9, what="nis(y, S)")
 
 
-BAND_ROWS = [(30, 1), (50, 1), (50, 2), (100, 2), (500, 1), (50, 6)]
+# The lesson's band table without (50, 1) and (50, 2): the public check of nis_band()
+# already charges those two rows, and one wrong number is charged once
+BAND_ROWS = [(30, 1), (100, 2), (500, 1), (50, 6)]
 
 
-@pytest.mark.grade(points=3, timeout=15,
+@pytest.mark.grade(points=2, timeout=15,
                    fail="nis_band(): a row of the lesson's band table is wrong")
 def test_band_table(student, ref, credit):
-    """nis_band(): all six rows of the band table, (30, 1) to (50, 6)"""
+    """nis_band(): the band table's rows beyond the public check's N = 50, (30, 1) to (50, 6)"""
     for N, m in BAND_ROWS:
         def row(N=N, m=m):
             got = as_tuple(student.nis_band(N, m), 2, "nis_band")
