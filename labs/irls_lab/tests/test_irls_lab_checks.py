@@ -121,9 +121,10 @@ def test_cauchy_weight_is_psi_over_r_and_one_at_zero():
 # --------------------------------------------------------------------------
 
 def test_mad_scale_of_the_contaminated_fit():
-    """mad_sigma(): residuals (-1.4, 0.7, 2.8, -2.1) have median -0.35, MAD 1.40, sigma_hat = 1.4826 x 1.40 = 2.076."""  # noqa: E501  (a check's name is its docstring's first line)
+    """mad_sigma(): residuals (-1.4, 0.7, 2.8, -2.1) have median -0.35, MAD 1.40, sigma_hat = MAD_TO_SIGMA x 1.40 = 2.076."""  # noqa: E501  (a check's name is its docstring's first line)
     assert round(mad_sigma([-1.4, 0.7, 2.8, -2.1]), 3) == 2.076, (
-        "mad_sigma(): 1.4826 x median(|r - median(r)|)")
+        "mad_sigma(): MAD_TO_SIGMA x median(|r - median(r)|); "
+        "use MAD_TO_SIGMA, 1.4826 is too coarse")
 
 
 def test_one_weight_swings_the_line():

@@ -3,7 +3,7 @@
 ==========================================  =================================================
 ``huber_rho/psi/weight(r, delta)``           Huber's cost, influence and IRLS weight
 ``cauchy_rho/psi/weight(r, c)``              Cauchy's cost, influence and IRLS weight
-``mad_sigma(r)``                             robust scale, 1.4826 x median absolute deviation
+``mad_sigma(r)``                             robust scale, MAD_TO_SIGMA x median abs. deviation
 ``weighted_lstsq(H, z, w)``                  one weighted solve: row scaling + QR, no W, no inverse
 ``irls(H, z, kernel, tune, ...)``            the reweighting loop: an ``IRLSResult`` with the trace
 ``robust_cost(H, z, theta, kernel, tune)``   total cost J(theta), to compare two solves
