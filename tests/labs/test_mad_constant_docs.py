@@ -29,8 +29,8 @@ def test_the_rounded_constant_misses_the_suite_tolerance():
 
 def test_suite_compares_mad_sigma_at_the_stated_tolerance():
     text = "".join(p.read_text() for p in (ROOT / "grader/suites/irls_lab").glob("test_*.py"))
-    calls = re.findall(r"student\.mad_sigma\([^)]*\),\s*ref\.mad_sigma\([^)]*\),\s*rtol=([0-9e.-]+)",
-                       text)
+    pattern = r"student\.mad_sigma\([^)]*\),\s*ref\.mad_sigma\([^)]*\),\s*rtol=([0-9e.-]+)"
+    calls = re.findall(pattern, text)
     assert calls and {float(c) for c in calls} == {SUITE_RTOL}, calls
 
 
