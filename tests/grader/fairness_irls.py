@@ -337,6 +337,15 @@ def huber_weight(r, delta):
 '''}),
 }
 
+# two_point_line returning a list (right numbers): the type, once, in its contract test
+WRONG["list_from_two_point"] = {"consensus.py": '''
+_array_two_point = two_point_line
+
+
+def two_point_line(x, z, i, j):
+    return _array_two_point(x, z, i, j).tolist()
+'''}
+
 #: Correct variants of a whole package: name -> (package, patches).
 WHOLE_PATCHED: dict[str, tuple[str, str | dict[str, str]]] = {
     # basin_fold's seed solve given the Cauchy *record* (irls() documents a Kernel as a valid

@@ -471,6 +471,15 @@ def whiteness_vec(Y, S, z=1.96):        # its own whiteness_vec reads its own tu
     return VectorWhiteness(rho1=rho1, threshold=threshold, is_white=np.abs(rho1) < threshold)
 '''
 
+# gate_batch with no check of p: a p outside (0, 1) is clamped into it and answered
+WRONG["gate_p_unchecked"] = '''
+_checked_gate = gate_batch
+
+
+def gate_batch(Y, S, p=0.95):
+    return _checked_gate(Y, S, min(max(float(p), 1e-9), 1.0 - 1e-9))
+'''
+
 #: Whole packages written from the stub alone: folders of fairness_pkgs/nis_lab/.
 WHOLE: list[str] = ["cho_factor", "eigh_gate", "solve_pos_split", "loop_rows"]
 

@@ -404,6 +404,30 @@ def kalman_update(x, P, z, H, R):
 ''',
 }
 
+# kalman_update accepting only an (m, m) R (the scalar and (m,) forms it documents raise)
+WRONG["kalman_matrix_R_only"] = '''
+import numpy as _np
+
+_any_R_kalman = kalman_update
+
+
+def kalman_update(x, P, z, H, R):
+    if _np.ndim(R) != 2:
+        raise ValueError("R must be an (m, m) matrix")
+    return _any_R_kalman(x, P, z, H, R)
+'''
+
+# wls_sqrt silently dropping a prior given half (x0 without sigma0 or the reverse)
+WRONG["sqrt_half_prior_ignored"] = '''
+_whole_prior_sqrt = wls_sqrt
+
+
+def wls_sqrt(H, z, sigma, x0=None, sigma0=None):
+    if x0 is None or sigma0 is None:
+        return _whole_prior_sqrt(H, z, sigma)
+    return _whole_prior_sqrt(H, z, sigma, x0=x0, sigma0=sigma0)
+'''
+
 #: Whole packages written from the stub alone: folders of fairness_pkgs/wls_lab/.
 WHOLE: list[str] = ["cho_info", "lstsq_rank", "qr_split", "solve_warn"]
 

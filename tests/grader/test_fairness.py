@@ -53,6 +53,8 @@ LOSSES: dict[str, dict[str, dict[str, float]]] = {
                            "raise ValueError when y and S": 2 / 3},
         # a Python loop over the windows: the prefix-sum test only
         "window_loop": {"K and N both 128x": 2},
+        # p outside (0, 1) answered instead of raising: its own test only
+        "gate_p_unchecked": {"p = 0, p = 1, a negative p": 1},
     },
     "wls_lab": {
         "missing_kalman": {"kalman_update(): prior 0 +- 1": 1, "Every function returns": 2 / 3,
@@ -74,6 +76,10 @@ LOSSES: dict[str, dict[str, dict[str, float]]] = {
         "no_rank_check": {"two identical rows cannot fix": 1, "direction of x is unobserved": 2,
                           "R is not positive definite, or not symmetric": 2},
         "kalman_no_shape_check": {"raise ValueError on shapes": 2 / 3},
+        # the documented scalar and (m,) R forms raise: their own test only
+        "kalman_matrix_R_only": {"as a scalar and as (m,) variances give the update": 2},
+        # a half-given prior dropped, not refused: its own test only
+        "sqrt_half_prior_ignored": {"x0 without sigma0, or sigma0 without x0": 1},
     },
     "irls_lab": {
         # each Cauchy function's own public check (irls's are given the weight function)
@@ -100,6 +106,8 @@ LOSSES: dict[str, dict[str, dict[str, float]]] = {
         # the type, once, in the contract test
         "lists_from_kernels": {"Kernels: a float for a scalar": 2},
         "no_tune_check": {"Kernels raise ValueError": 2},
+        # a list from two_point_line: the type, once, in its contract test
+        "list_from_two_point": {"two_point_line(): a (2,) float64 array": 1},
     },
 }
 

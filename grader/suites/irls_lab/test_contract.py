@@ -34,6 +34,14 @@ def _contaminated_line(rng, N=None, rate=0.15, noise=0.3):
     return x, z
 
 
+@pytest.mark.grade(points=1, timeout=10, fail="two_point_line(): wrong return type or shape")
+def test_two_point_line_type(student, rng):
+    """two_point_line(): a (2,) float64 array (intercept, slope): a list where the docstring
+    promises an array costs this test, once, as in the other labs"""
+    x, z = rng.uniform(-5.0, 5.0, 6), rng.standard_normal(6)
+    as_array(student.two_point_line(x, z, 1, 4), (2,), "two_point_line", strict=True)
+
+
 @pytest.mark.grade(points=2, timeout=10, fail="a kernel returns the wrong type or shape")
 def test_kernel_shapes(student, rng, credit):
     """Kernels: a float for a scalar residual, an array of the residuals' shape for an array"""
@@ -182,8 +190,8 @@ def test_irls_random(student, ref, rng, credit):
             got = as_record(g.irls(H, z, FnRef("ref", f"{kernel}_weight"), tune, theta0=theta0,
                                    iters=200, tol=1e-11), IRLS_FIELDS, "irls")
             exp = ref.irls(H, z, kernel, tune, theta0=theta0, iters=200, tol=1e-11)
-            expect_array(got["theta"], exp.theta, rtol=1e-6, atol=1e-8)
-            expect_array(got["w"], exp.w, rtol=1e-5, atol=1e-8)
+            expect_array(got["theta"], exp.theta, rtol=1e-6, atol=1e-8, what="theta")
+            expect_array(got["w"], exp.w, rtol=1e-5, atol=1e-8, what="w")
         credit.part(1, one, f"{kernel}: fit or weights wrong")
 
     def by_name():           # the kernel may also be given by name, with the student's own kernels
@@ -253,7 +261,7 @@ def test_weight_monitors_random(student, ref, rng, credit):
         assert isinstance(got, dict), "not a dict"
         for key in ("mean_weight", "n_eff_frac", "frac_downweighted"):
             expect_scalar(got.get(key), getattr(exp, key), rtol=1e-9)
-        expect_bool(got.get("looks_right"), exp.looks_right)
+        expect_bool(got.get("looks_right"), exp.looks_right, what="looks_right")
 
     def monitor():
         m = np.clip(0.93 + 0.05 * rng.standard_normal(int(rng.integers(30, 90))), 0.0, 1.0)
@@ -261,8 +269,8 @@ def test_weight_monitors_random(student, ref, rng, credit):
         got = student.weight_monitor(m, window)
         exp = ref.weight_monitor(m, window)
         assert isinstance(got, dict), "not a dict"
-        expect_array(got.get("k"), exp.k, kind="i")
-        expect_array(got.get("mean"), exp.mean, rtol=1e-9)
+        expect_array(got.get("k"), exp.k, kind="i", what="k")
+        expect_array(got.get("mean"), exp.mean, rtol=1e-9, what="mean")
         assert list(got.get("verdict", [])) == exp.verdict, "verdicts wrong"
 
     credit.part(1, health, "weight_health() wrong")

@@ -112,8 +112,8 @@ def test_mad_inflated_delta(student, ref, credit):
         got = _irls(student.gated("weighted_lstsq", "mad_sigma")
                     .irls(H, FOUR_Z, FnRef("ref", "huber_weight"), 1.345, scale="mad"))
         exp = ref.irls(H, FOUR_Z, "huber", 1.345, scale="mad")
-        expect_array(got["theta"], exp.theta, rtol=1e-6, atol=1e-9)
-        expect_array(got["w"], exp.w, rtol=1e-6, atol=1e-9)
+        expect_array(got["theta"], exp.theta, rtol=1e-6, atol=1e-9, what="theta")
+        expect_array(got["w"], exp.w, rtol=1e-6, atol=1e-9, what="w")
     credit.part(1, fit, "Huber IRLS with the MAD scale: fit or weights wrong")
 
 

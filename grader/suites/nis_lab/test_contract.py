@@ -185,3 +185,16 @@ def test_ill_conditioned_gate(student, ref, rng):
     d2, keep = ref.gate_batch(Y, S)
     expect_array(got[0], d2, rtol=1e-7, what="d2")
     expect_array(got[1], keep, what="keep", kind="b")
+
+
+@pytest.mark.grade(points=1, timeout=10,
+                   fail="gate_batch(): a gate probability p outside (0, 1) must raise ValueError")
+def test_gate_p_outside_unit_interval(student, rng, credit):
+    """gate_batch(): p = 0, p = 1, a negative p and p > 1 raise ValueError (and a valid p gives
+    distances)"""
+    Y, S = rng.standard_normal((5, 2)), spd(rng, 2)
+    for p in (0.0, 1.0, -0.5, 1.5):
+        def one(p=p):
+            expect_answer(first(student.gate_batch(Y, S, p=0.9)), (5,), "gate_batch at p = 0.9")
+            expect_raises(ValueError, student.gate_batch, Y, S, p=p, what="gate_batch")
+        credit.part(1, one, f"gate_batch() with p = {p:g} did not raise ValueError")

@@ -47,7 +47,8 @@ def test_eight_innovations(student, ref, credit):
     """whiteness(): the eight hand-worked innovations -- rho1 = 0.64 inside a 0.69 band: white"""
     got = as_record(student.whiteness(Y8), WHITENESS, "whiteness(y)")
     exp = ref.whiteness(Y8)
-    rho_ok = credit.part(1, lambda: expect_scalar(got["rho1"], exp.rho1, rtol=1e-9), "rho1 wrong")
+    rho_ok = credit.part(1, lambda: expect_scalar(got["rho1"], exp.rho1, rtol=1e-9, what="rho1"),
+                         "rho1 wrong")
     thr_ok = credit.part(1, lambda: expect_scalar(got["threshold"], exp.threshold, rtol=1e-9),
                          "threshold wrong")
     # a verdict can be guessed; it counts only on top of the right numbers
@@ -74,8 +75,8 @@ def test_band_table(student, ref, credit):
         def row(N=N, m=m):
             got = as_tuple(student.nis_band(N, m), 2, "nis_band")
             lo, hi = ref.nis_band(N, m)
-            expect_scalar(got[0], lo, rtol=1e-6)
-            expect_scalar(got[1], hi, rtol=1e-6)
+            expect_scalar(got[0], lo, rtol=1e-6, what="lower edge")
+            expect_scalar(got[1], hi, rtol=1e-6, what="upper edge")
         credit.part(1, row, f"nis_band({N}, {m}) wrong")
 
 
@@ -86,8 +87,8 @@ def test_band_wilson_hilferty(student, ref, credit):
         def row(N=N, m=m):
             got = as_tuple(student.nis_band_wh(N, m), 2, "nis_band_wh")
             lo, hi = ref.nis_band_wh(N, m)
-            expect_scalar(got[0], lo, rtol=1e-9)
-            expect_scalar(got[1], hi, rtol=1e-9)
+            expect_scalar(got[0], lo, rtol=1e-9, what="lower edge")
+            expect_scalar(got[1], hi, rtol=1e-9, what="upper edge")
         credit.part(3 if (N, m) == (50, 1) else 1, row, f"nis_band_wh({N}, {m}) wrong")
 
 
@@ -112,9 +113,9 @@ def test_ar1_convicted(student, ref, credit):
         def one(y=y):
             got = as_record(student.whiteness(y), WHITENESS, "whiteness")
             exp = ref.whiteness(y)
-            expect_scalar(got["rho1"], exp.rho1, rtol=1e-9)
-            expect_scalar(got["threshold"], exp.threshold, rtol=1e-9)
-            expect_bool(got["is_white"], exp.is_white)
+            expect_scalar(got["rho1"], exp.rho1, rtol=1e-9, what="rho1")
+            expect_scalar(got["threshold"], exp.threshold, rtol=1e-9, what="threshold")
+            expect_bool(got["is_white"], exp.is_white, what="is_white")
         credit.part(1, one, f"whiteness() on {label} wrong")
 
 

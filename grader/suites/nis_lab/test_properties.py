@@ -83,14 +83,14 @@ def test_bands_random(student, ref, rng, credit):
         def exact(N=N, m=m, alpha=alpha):
             got = as_tuple(student.nis_band(N, m, alpha), 2, "nis_band")
             lo, hi = ref.nis_band(N, m, alpha)
-            expect_scalar(got[0], lo, rtol=1e-6)
-            expect_scalar(got[1], hi, rtol=1e-6)
+            expect_scalar(got[0], lo, rtol=1e-6, what="lower edge")
+            expect_scalar(got[1], hi, rtol=1e-6, what="upper edge")
 
         def wh(N=N, m=m, z=z):
             got = as_tuple(student.nis_band_wh(N, m, z), 2, "nis_band_wh")
             lo, hi = ref.nis_band_wh(N, m, z)
-            expect_scalar(got[0], lo, rtol=1e-9)
-            expect_scalar(got[1], hi, rtol=1e-9)
+            expect_scalar(got[0], lo, rtol=1e-9, what="lower edge")
+            expect_scalar(got[1], hi, rtol=1e-9, what="upper edge")
 
         credit.part(1, exact, "nis_band() wrong")
         credit.part(1, wh, "nis_band_wh() wrong")
@@ -105,7 +105,8 @@ def test_rolling_random(student, ref, rng, credit):
     got = as_record(student.gated("nis", "nis_band").rolling_nis(Y, S, N=N), ROLLING,
                     "rolling_nis")
     exp = ref.rolling_nis(Y, S, N=N)
-    credit.part(1, lambda: expect_array(got["k"], exp.k, kind="i"), "window end indices wrong")
+    credit.part(1, lambda: expect_array(got["k"], exp.k, kind="i", what="k"),
+                "window end indices wrong")
     mean_ok = credit.part(2, lambda: expect_array(got["mean"], exp.mean, rtol=1e-8),
                           "window means wrong")
     credit.part(1, mean_ok and (lambda: expect_array(got["inside"], exp.inside, kind="b")),
@@ -113,7 +114,7 @@ def test_rolling_random(student, ref, rng, credit):
 
 
 @pytest.mark.grade(points=2, timeout=15,
-                   fail="whiteness(): rho1, threshold or verdict wrong on random logs")
+                   fail="whiteness(): wrong on random logs (the note names the field)")
 def test_whiteness_random(student, ref, rng, credit):
     """whiteness(): random white and correlated scalar logs"""
     for phi in (0.0, float(rng.uniform(0.3, 0.9))):
@@ -127,9 +128,9 @@ def test_whiteness_random(student, ref, rng, credit):
         def one(y=y):
             got = as_record(student.whiteness(y), WHITENESS, "whiteness")
             exp = ref.whiteness(y)
-            expect_scalar(got["rho1"], exp.rho1, rtol=1e-8)
-            expect_scalar(got["threshold"], exp.threshold, rtol=1e-8)
-            expect_bool(got["is_white"], exp.is_white)
+            expect_scalar(got["rho1"], exp.rho1, rtol=1e-8, what="rho1")
+            expect_scalar(got["threshold"], exp.threshold, rtol=1e-8, what="threshold")
+            expect_bool(got["is_white"], exp.is_white, what="is_white")
         credit.part(1, one, "wrong on a white log" if phi == 0 else "wrong on a correlated log")
 
 
@@ -149,9 +150,9 @@ def test_whiteness_vec_random(student, ref, rng):
         got = student.gated("whiten").whiteness_vec(Y, S)
     got = as_record(got, WHITENESS, "whiteness_vec")
     exp = ref.whiteness_vec(Y, S)
-    expect_array(got["rho1"], exp.rho1, rtol=1e-8)
-    expect_scalar(got["threshold"], exp.threshold, rtol=1e-8)
-    expect_array(got["is_white"], exp.is_white, kind="b")
+    expect_array(got["rho1"], exp.rho1, rtol=1e-8, what="rho1")
+    expect_scalar(got["threshold"], exp.threshold, rtol=1e-8, what="threshold")
+    expect_array(got["is_white"], exp.is_white, kind="b", what="is_white")
 
 
 @pytest.mark.grade(points=2, timeout=15,
@@ -166,15 +167,15 @@ def test_gate_random(student, ref, rng, credit):
     def shared():
         got = as_tuple(student.gate_batch(Y, S, p), 2, "gate_batch")
         d2, keep = ref.gate_batch(Y, S, p)
-        expect_array(got[0], d2, rtol=1e-8)
-        expect_array(got[1], keep, kind="b")      # counts only with the right d2 above
+        expect_array(got[0], d2, rtol=1e-8, what="d2")
+        expect_array(got[1], keep, kind="b", what="keep")      # counts only with the right d2 above
 
     def stacked():
         St = spd_stack(rng, K, m)
         got = as_tuple(student.gate_batch(Y, St, p), 2, "gate_batch")
         d2, keep = ref.gate_batch(Y, St, p)
-        expect_array(got[0], d2, rtol=1e-8)
-        expect_array(got[1], keep, kind="b")
+        expect_array(got[0], d2, rtol=1e-8, what="d2")
+        expect_array(got[1], keep, kind="b", what="keep")
 
     credit.part(2, shared, "wrong with one shared S")
     credit.part(1, stacked, "wrong with one S per candidate")

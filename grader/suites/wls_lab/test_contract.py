@@ -45,9 +45,45 @@ def test_R_forms(student, ref, rng, credit):
                      (s2 * np.eye(m), "an (m, m) matrix")):
         def one(R=R):
             x, P = as_tuple(student.wls(H, z, R=R), 2, "wls")
-            expect_array(x, exp[0], rtol=1e-8)
-            expect_array(P, exp[1], rtol=1e-8)
+            expect_array(x, exp[0], rtol=1e-8, what="x_hat")
+            expect_array(P, exp[1], rtol=1e-8, what="P_hat")
         credit.part(1, one, f"R as {label}: result wrong")
+
+
+@pytest.mark.grade(points=2, timeout=10,
+                   fail="kalman_update(): R given as a scalar or as variances disagrees with the "
+                        "matrix")
+def test_kalman_R_forms(student, ref, rng, credit):
+    """kalman_update(): R = sigma^2 as a scalar and as (m,) variances give the update of the
+    (m, m) matrix"""
+    n, m = int(rng.integers(2, 5)), int(rng.integers(2, 5))
+    x, P = rng.standard_normal(n), spd(rng, n)
+    H, z = rng.standard_normal((m, n)), rng.standard_normal(m)
+    s2, var = float(rng.uniform(0.1, 2.0)), rng.uniform(0.1, 2.0, m)
+    for R, full, label in ((s2, s2 * np.eye(m), "a scalar"), (var, np.diag(var), "(m,) variances")):
+        def one(R=R, full=full):
+            xg, Pg = as_tuple(student.kalman_update(x, P, z, H, R), 2, "kalman_update")
+            xr, Pr = ref.kalman_update(x, P, z, H, full)
+            expect_array(xg, xr, rtol=1e-8, atol=1e-12, what="x_hat")
+            expect_array(Pg, Pr, rtol=1e-8, atol=1e-12, what="P_hat")
+        credit.part(1, one, f"kalman_update(): R as {label}: result wrong")
+
+
+@pytest.mark.grade(points=1, timeout=10,
+                   fail="wls_sqrt(): a prior given half (x0 without sigma0, or sigma0 without x0) "
+                        "must raise ValueError")
+def test_sqrt_half_prior(student, rng, credit):
+    """wls_sqrt(): x0 without sigma0, or sigma0 without x0, raises ValueError (and the whole prior
+    gives an answer)"""
+    H, m, n = _design(rng)
+    z, sigma = rng.standard_normal(m), rng.uniform(0.1, 2.0, m)
+    x0, s0 = rng.standard_normal(n), rng.uniform(0.2, 3.0, n)
+    for kwargs, label in (({"x0": x0}, "x0 without sigma0"), ({"sigma0": s0}, "sigma0 without x0")):
+        def one(kwargs=kwargs):
+            expect_answer(first(student.wls_sqrt(H, z, sigma, x0=x0, sigma0=s0)), (n,),
+                          "wls_sqrt with a whole prior")
+            expect_raises(ValueError, student.wls_sqrt, H, z, sigma, what="wls_sqrt", **kwargs)
+        credit.part(1, one, f"wls_sqrt() with {label} did not raise ValueError")
 
 
 @pytest.mark.grade(points=3, timeout=10,
@@ -92,8 +128,8 @@ def test_rank_deficient_with_prior(student, ref, rng):
     x0, P0 = np.zeros(3), np.eye(3) * 4.0
     x, P = as_tuple(student.wls(H, z, x0=x0, P0=P0), 2, "wls")
     xr, Pr = ref.wls(H, z, x0=x0, P0=P0)
-    expect_array(x, xr, rtol=1e-7, atol=1e-10)
-    expect_array(P, Pr, rtol=1e-7, atol=1e-10)
+    expect_array(x, xr, rtol=1e-7, atol=1e-10, what="x_hat")
+    expect_array(P, Pr, rtol=1e-7, atol=1e-10, what="P_hat")
 
 
 @pytest.mark.grade(points=2, timeout=10, fail="inconsistent shapes must raise ValueError")
@@ -180,8 +216,8 @@ def test_wls_random(student, ref, rng, credit):
         def one(args=args):
             x, P = as_tuple(student.wls(*args), 2, "wls")
             xr, Pr = ref.wls(*args)
-            expect_array(x, xr, rtol=1e-8, atol=1e-12)
-            expect_array(P, Pr, rtol=1e-8, atol=1e-12)
+            expect_array(x, xr, rtol=1e-8, atol=1e-12, what="x_hat")
+            expect_array(P, Pr, rtol=1e-8, atol=1e-12, what="P_hat")
         credit.part(1, one, f"{label}: wrong")
 
 
@@ -195,8 +231,8 @@ def test_map_random(student, ref, rng):
     x0 = rng.standard_normal(n)
     x, P = as_tuple(student.wls(H, z, R, x0=x0, P0=P0), 2, "wls")
     xr, Pr = ref.wls(H, z, R, x0=x0, P0=P0)
-    expect_array(x, xr, rtol=1e-8, atol=1e-12)
-    expect_array(P, Pr, rtol=1e-8, atol=1e-12)
+    expect_array(x, xr, rtol=1e-8, atol=1e-12, what="x_hat")
+    expect_array(P, Pr, rtol=1e-8, atol=1e-12, what="P_hat")
 
 
 @pytest.mark.grade(points=2, timeout=15,
@@ -211,8 +247,8 @@ def test_sqrt_random(student, ref, rng, credit):
         def one(kwargs=kwargs):
             x, P = as_tuple(student.wls_sqrt(H, z, sigma, **kwargs), 2, "wls_sqrt")
             xr, Pr = ref.wls_sqrt(H, z, sigma, **kwargs)
-            expect_array(x, xr, rtol=1e-8, atol=1e-12)
-            expect_array(P, Pr, rtol=1e-8, atol=1e-12)
+            expect_array(x, xr, rtol=1e-8, atol=1e-12, what="x_hat")
+            expect_array(P, Pr, rtol=1e-8, atol=1e-12, what="P_hat")
         credit.part(1, one, f"{label}: wrong")
 
 

@@ -108,6 +108,6 @@ def test_prior_worth_four(student, ref, credit):
         def one(s0=s0):
             x, P = _pair(student.wls_sqrt(H, z, 0.1, x0=[0.0, 0.0], sigma0=[s0, s0]), "wls_sqrt")
             xr, Pr = ref.wls_sqrt(H, z, 0.1, x0=[0.0, 0.0], sigma0=[s0, s0])
-            expect_array(x, xr, rtol=1e-9, atol=1e-12)
-            expect_array(P, Pr, rtol=1e-8, atol=1e-14)
+            expect_array(x, xr, rtol=1e-9, atol=1e-12, what="x_hat")
+            expect_array(P, Pr, rtol=1e-8, atol=1e-14, what="P_hat")
         credit.part(1, one, f"prior sigma0 = {s0:g}: fit or covariance wrong")
