@@ -428,6 +428,18 @@ def wls_sqrt(H, z, sigma, x0=None, sigma0=None):
     return _whole_prior_sqrt(H, z, sigma, x0=x0, sigma0=sigma0)
 '''
 
+# kalman_update with the right mean and P = 0: symmetric, and wrong (issue 27 item 20)
+WRONG["kalman_zero_P"] = '''
+import numpy as _np
+
+_right_P_kalman = kalman_update
+
+
+def kalman_update(x, P, z, H, R):
+    x_post, P_post = _right_P_kalman(x, P, z, H, R)
+    return x_post, _np.zeros_like(P_post)
+'''
+
 #: Whole packages written from the stub alone: folders of fairness_pkgs/wls_lab/.
 WHOLE: list[str] = ["cho_info", "lstsq_rank", "qr_split", "solve_warn"]
 

@@ -60,7 +60,8 @@ LOSSES: dict[str, dict[str, dict[str, float]]] = {
         "missing_kalman": {"kalman_update(): prior 0 +- 1": 1, "Every function returns": 2 / 3,
                            "raise ValueError on shapes": 2 / 3,
                            "kalman_update(): random updates": 4,
-                           "kalman_update(): prior 0 (sigma 1)": 2},
+                           "kalman_update(): prior 0 (sigma 1)": 2,
+                           "as a scalar and as (m,) variances give the update": 2},
         # every line that asks wls() for a MAP answer (the public checks of wls_sqrt and
         # kalman_update compare with hand-worked numbers, not with wls)
         "no_prior_in_wls": {"OLS 10.667 m": 1,
@@ -80,6 +81,11 @@ LOSSES: dict[str, dict[str, dict[str, float]]] = {
         "kalman_matrix_R_only": {"as a scalar and as (m,) variances give the update": 2},
         # a half-given prior dropped, not refused: its own test only
         "sqrt_half_prior_ignored": {"x0 without sigma0, or sigma0 without x0": 1},
+        # P = 0 with the right mean: every comparison of kalman_update's covariance, and the
+        # symmetry part, which only a right covariance earns
+        "kalman_zero_P": {"prior 0 +- 1": 1, "prior 0 (sigma 1)": 1,
+                          "kalman_update(): random updates": 2,
+                          "as a scalar and as (m,) variances give the update": 2},
     },
     "irls_lab": {
         # each Cauchy function's own public check (irls's are given the weight function)

@@ -265,8 +265,8 @@ def test_kalman_random(student, ref, rng, credit):
     xr, Pr = ref.kalman_update(x, P, z, H, R)
     xm, Pm = ref.wls(H, z, R, x0=x, P0=P)
     credit.part(1, lambda: expect_array(got[0], xr, rtol=1e-8, atol=1e-12), "posterior mean wrong")
-    credit.part(1, lambda: expect_array(got[1], Pr, rtol=1e-8, atol=1e-12),
-                "posterior covariance wrong")
+    cov_ok = credit.part(1, lambda: expect_array(got[1], Pr, rtol=1e-8, atol=1e-12,
+                                                 what="P_post"), "posterior covariance wrong")
 
     def symmetric():
         Pg = as_array(got[1], (n, n))
@@ -275,4 +275,6 @@ def test_kalman_random(student, ref, rng, credit):
         assert np.max(np.abs(Pg - Pg.T)) <= 1e-12 * np.max(np.abs(Pg)), "not symmetric"
     credit.part(1, lambda: expect_array(got[0], xm, rtol=1e-7, atol=1e-10),
                 "posterior mean is not the MAP estimate wls() gives with the prior (x, P)")
-    credit.part(1, symmetric, "posterior covariance not symmetric (beyond rounding)")
+    # symmetry is a property of the right covariance: P = 0, or any symmetric wrong answer,
+    # must not earn it (issue 27 item 20)
+    credit.part(1, cov_ok and symmetric, "posterior covariance not symmetric (beyond rounding)")
