@@ -480,6 +480,42 @@ def gate_batch(Y, S, p=0.95):
     return _checked_gate(Y, S, min(max(float(p), 1e-9), 1.0 - 1e-9))
 '''
 
+# the window loop again, gaming the cost tests (issue 27 item 8): answers remembered by the
+# input's bytes (a timing that repeats one input times lookups), and a small run padded with
+# busy CPU (a ratio flattened from below).  Each must lose what window_loop loses, no more.
+_WINDOW_LOOP = '''
+import numpy as _np
+
+
+def _window_means(values, N):
+    return _np.array([values[j:j + N].sum() / N for j in range(values.size - N + 1)])
+
+
+_loop_rolling = rolling_nis
+'''
+WRONG["memo_window_loop"] = _WINDOW_LOOP + '''
+_memo = {}
+
+
+def rolling_nis(Y, S, N=50, alpha=0.05):
+    key = (_np.asarray(Y, dtype=float).tobytes(), _np.asarray(S, dtype=float).tobytes(), N, alpha)
+    if key not in _memo:
+        _memo[key] = _loop_rolling(Y, S, N, alpha)
+    return _memo[key]
+'''
+WRONG["padded_window_loop"] = _WINDOW_LOOP + '''
+import time as _time
+
+
+def rolling_nis(Y, S, N=50, alpha=0.05):
+    out = _loop_rolling(Y, S, N, alpha)
+    if _np.shape(Y)[0] <= 1_000:               # the prefix-sum test's small run
+        t0 = _time.process_time()
+        while _time.process_time() - t0 < 0.3:
+            pass
+    return out
+'''
+
 #: Whole packages written from the stub alone: folders of fairness_pkgs/nis_lab/.
 WHOLE: list[str] = ["cho_factor", "eigh_gate", "solve_pos_split", "loop_rows"]
 

@@ -53,6 +53,9 @@ LOSSES: dict[str, dict[str, dict[str, float]]] = {
                            "raise ValueError when y and S": 2 / 3},
         # a Python loop over the windows: the prefix-sum test only
         "window_loop": {"K and N both 128x": 2},
+        # the same loop gaming the timing: remembered answers, a padded small run
+        "memo_window_loop": {"K and N both 128x": 2},
+        "padded_window_loop": {"K and N both 128x": 2},
         # p outside (0, 1) answered instead of raising: its own test only
         "gate_p_unchecked": {"p = 0, p = 1, a negative p": 1},
     },

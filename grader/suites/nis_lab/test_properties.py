@@ -7,6 +7,7 @@ the student's helper is replaced by the reference, answered over the
 channel, so a bug in ``nis`` is charged once, in the nis tests.
 """
 
+import time
 from typing import NamedTuple
 
 import numpy as np
@@ -189,16 +190,46 @@ def test_gate_random(student, ref, rng, credit):
 # value (the value tests charge that).  An answer of the wrong shape, or a
 # raise, earns nothing: a function that does nothing is not fast.
 
-def _ratio(student, call_small, call_big, check):
-    """Cost ratio big/small: the fastest of five runs of each, in CPU seconds of the
-    student's worker (``student.clock()``: counted by the host's kernel, so the load of
-    the grading machine barely moves it; the wall clock only where the kernel cannot
-    say).  The fastest run is the least disturbed; the thresholds below leave a factor
-    of 5 or more on each side between the honest ratio and the slow algorithm's."""
-    check(call_small(), "small")                   # also warms the worker's imports
-    check(call_big(), "big")
+#: Timed runs per size; each on inputs of its own (see _ratio).
+RUNS = 5
+
+#: The small run may cost at most this many times the reference's small run, plus
+#: SMALL_SLACK seconds, on the same worker's clock.  Padding the small run is the way to
+#: make a superlinear cost look linear: it must bring the small run up to about big / limit,
+#: hundreds of times the reference's (the window loop at (128 000, 64 000) costs seconds);
+#: honest code that is slow by a constant (a Python loop over rows) stays far inside.
+SMALL_FACTOR, SMALL_SLACK = 50.0, 0.02
+
+
+def _ratio(student, ref, fn, small_inputs, big_inputs, check):
+    """Cost ratio big/small of ``fn(student, *args)``: the fastest of RUNS runs of each size,
+    each run on its own inputs, in CPU seconds of the student's worker (``student.clock()``:
+    counted by the host's kernel, so the load of the grading machine barely moves it; the
+    wall clock only where the kernel cannot say).  The fastest run is the least disturbed;
+    the thresholds leave a factor of 5 or more on each side between the honest ratio and
+    the slow algorithm's.
+
+    Fresh inputs per run: timing one input five times lets code that remembers its
+    answers by the input's bytes be timed on the lookups.  And the small run is bounded
+    against the reference's on the same small inputs, timed in the same test on this
+    process's CPU clock (the reference runs here, in the grader: gated names are answered
+    from here too, so the worker's clock cannot see it): a small run padded to flatten the
+    ratio fails there.
+    ``small_inputs``/``big_inputs`` hold RUNS + 1 argument tuples (the first for the check,
+    which also warms the worker's imports)."""
+    check(fn(student, *small_inputs[0]), "small")
+    check(fn(student, *big_inputs[0]), "big")
     clock = student.clock()
-    big, small = (best_time(c, 5, clock=clock.read) for c in (call_big, call_small))
+
+    def timed(who, inputs):
+        it = iter(inputs[1:])
+        return best_time(lambda: fn(who, *next(it)), RUNS, clock=clock.read)
+    big, small = timed(student, big_inputs), timed(student, small_inputs)
+    it = iter(small_inputs[1:])
+    ref_small = best_time(lambda: fn(ref, *next(it)), RUNS, clock=time.thread_time)
+    assert small <= SMALL_FACTOR * ref_small + SMALL_SLACK, (
+        f"{fn.__name__}(): the small run costs far more than the reference's on the same "
+        "inputs (a padded small run does not make the cost linear)")
     return Ratio(big / max(small, 1e-6), clock.cpu)
 
 
@@ -219,14 +250,14 @@ def _gate_check(cases):
 
 @pytest.mark.grade(points=2, timeout=60,
                    fail="rolling_nis(): cost grows faster than linearly in the number of updates")
-def test_rolling_linear_in_K(student, rng):
+def test_rolling_linear_in_K(student, ref, rng):
     """rolling_nis() scales linearly in K: 16x the updates costs far less than 16^2 x the time"""
     S = spd(rng, 2)
     g = student.gated("nis", "nis_band")
     try:
-        r = _rolling_ratio(g, S, rng, (2_000, 50), (32_000, 50))
+        r = _rolling_ratio(g, ref, S, rng, (2_000, 50), (32_000, 50))
     except BadAnswer:                   # lists the channel refuses: timed where they fit
-        r = _rolling_ratio(g, S, rng, (200, 50), (3_200, 50))
+        r = _rolling_ratio(g, ref, S, rng, (200, 50), (3_200, 50))
     # linear predicts ~16 (less, with fixed overheads); quadratic predicts ~256
     assert r.value < 64, "rolling_nis() superlinear in K"
 
@@ -234,15 +265,15 @@ def test_rolling_linear_in_K(student, rng):
 @pytest.mark.grade(points=2, timeout=90,
                    fail="rolling_nis(): the window sums cost more than one prefix sum (O(K) "
                         "whatever N: no loop over the windows)")
-def test_rolling_prefix_sums(student, rng):
+def test_rolling_prefix_sums(student, ref, rng):
     """rolling_nis() with prefix sums: K and N both 128x larger cost no more than K's growth"""
     S = spd(rng, 2)
     g = student.gated("nis", "nis_band")
     try:
-        r = _rolling_ratio(g, S, rng, (1_000, 500), (128_000, 64_000))
+        r = _rolling_ratio(g, ref, S, rng, (1_000, 500), (128_000, 64_000))
         limit = 32 if r.cpu else 128
     except BadAnswer:                   # lists the channel refuses: timed where they fit
-        r, limit = _rolling_ratio(g, S, rng, (100, 50), (6_400, 3_200)), 64
+        r, limit = _rolling_ratio(g, ref, S, rng, (100, 50), (6_400, 3_200)), 64
     # Prefix sums are O(K): at most 128x, far less in practice, fixed costs dominating the
     # small run.  A loop over the windows, even one summing each window in C, pays
     # (K - N + 1) N additions: 128x the windows at ~10x the cost each.  On the worker's CPU
@@ -256,33 +287,45 @@ def test_rolling_prefix_sums(student, rng):
     assert r.value < limit, "rolling_nis() window cost grows with N"
 
 
-def _rolling_ratio(g, S, rng, small, big):
+def _rolling_ratio(g, ref, S, rng, small, big):
     """Time ratio of rolling_nis() at (K, N) = big against small, each answer's shape checked.
 
     A record of three fields of K - N + 1 entries must stay within the channel's 10 000
     entries a message when it arrives as lists: the fallback sizes above do."""
-    Ys, Yb = rng.standard_normal((small[0], 2)), rng.standard_normal((big[0], 2))
     check = _rolling_check({"small": small, "big": big})
-    return _ratio(g, lambda: g.rolling_nis(Ys, S, N=small[1]),
-                  lambda: g.rolling_nis(Yb, S, N=big[1]), check)
+    return _ratio(g, ref, rolling_nis, _inputs(rng, small[0], 2, S, small[1]),
+                  _inputs(rng, big[0], 2, S, big[1]), check)
+
+
+def rolling_nis(who, Y, S, N):
+    return who.rolling_nis(Y, S, N=N)
+
+
+def gate_batch(who, Y, S):
+    return who.gate_batch(Y, S)
+
+
+def _inputs(rng, K, m, *rest):
+    """RUNS + 1 argument tuples, each with its own random (K, m) log."""
+    return [(rng.standard_normal((K, m)), *rest) for _ in range(RUNS + 1)]
 
 
 @pytest.mark.grade(points=2, timeout=60,
                    fail="gate_batch(): cost grows faster than linearly in the batch size")
-def test_gate_linear_in_K(student, rng):
+def test_gate_linear_in_K(student, ref, rng):
     """gate_batch() scales linearly in K (no K x K intermediate such as diag(Y S^-1 Y^T))"""
     S = spd(rng, 3)
     g = student.gated("nis")
     try:
-        r = _gate_ratio(g, S, rng, 1_000, 16_000)
+        r = _gate_ratio(g, ref, S, rng, 1_000, 16_000)
     except BadAnswer:
         # an answer the channel refuses at 16 000 rows (lists: more than its 10 000 entries a
         # message) is timed where it fits; the type is the contract test's to charge
-        r = _gate_ratio(g, S, rng, 300, 4_800)
+        r = _gate_ratio(g, ref, S, rng, 300, 4_800)
     assert r.value < 64, "gate_batch() superlinear in K"
 
 
-def _gate_ratio(g, S, rng, small, big):
-    Ys, Yb = rng.standard_normal((small, 3)), rng.standard_normal((big, 3))
+def _gate_ratio(g, ref, S, rng, small, big):
     check = _gate_check({"small": small, "big": big})
-    return _ratio(g, lambda: g.gate_batch(Ys, S), lambda: g.gate_batch(Yb, S), check)
+    return _ratio(g, ref, gate_batch, _inputs(rng, small, 3, S), _inputs(rng, big, 3, S),
+                  check)
