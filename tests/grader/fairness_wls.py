@@ -444,7 +444,13 @@ def kalman_update(x, P, z, H, R):
 WHOLE: list[str] = ["cho_info", "lstsq_rank", "qr_split", "solve_warn"]
 
 #: Partly-wrong submissions derived from a whole package: name -> (package, patches).
-WHOLE_WRONG: dict[str, tuple[str, str | dict[str, str]]] = {}
+WHOLE_WRONG: dict[str, tuple[str, str | dict[str, str]]] = {
+    # the stub as handed out: the control score for a submission with no estimator
+    "stub_control": ("stub_control", {}),
+    # no estimator, the lesson's answers typed in (fairness_pkgs/wls_lab/typed_in): it must
+    # score no more than stub_control (issue 27 item 12; test_fairness checks)
+    "typed_in_answers": ("typed_in", {}),
+}
 
 #: Correct variants of a whole package: name -> (package, patches).
 WHOLE_PATCHED: dict[str, tuple[str, str | dict[str, str]]] = {}

@@ -208,6 +208,17 @@ def test_each_wrong_submission_loses_exactly_what_is_wrong(corpus):
         assert run[name].results["score"] == pytest.approx(full - sum(want.values()))
 
 
+def test_typed_in_lesson_answers_score_no_more_than_the_stub(corpus):
+    """A table of the lesson's printed answers (zeros elsewhere) earns no more than the stub
+    as handed out (issue 27 item 12: it scored 25.7 of 47): a worked number's points go with
+    the same call on a fresh random problem."""
+    lab, run = corpus
+    if "typed_in_answers" not in entries(lab):
+        pytest.skip(f"{lab}: no typed-in submission in the corpus")
+    typed, stub = (run[n].results["score"] for n in ("typed_in_answers", "stub_control"))
+    assert typed <= stub, (typed, stub)
+
+
 def test_feedback_names_the_function_and_the_behaviour(corpus):
     lab, run = corpus
     for name, words in NOTES[lab].items():

@@ -20,16 +20,21 @@ def _design(rng, m=None, n=None):
 def test_shapes(student, rng, credit):
     """Every function returns (x_hat of shape (n,), P_hat of shape (n, n)), float64"""
     H, m, n = _design(rng)
-    z = rng.standard_normal(m)
+    # a consistent system z = H x (x random per student): the shapes count from a function
+    # that answers it, x itself, not from zeros of the right shape (issue 27 item 12: a
+    # table of the lesson's answers with zeros elsewhere earned these points)
+    x_true = rng.uniform(0.5, 2.0, n) * rng.choice([-1.0, 1.0], n)
+    z = H @ x_true
 
     def pair(got):
         x, P = as_tuple(got, 2, "result")
         as_array(x, (n,), "x_hat", strict=True)
         as_array(P, (n, n), "P_hat", strict=True)
+        expect_array(x, x_true, rtol=1e-7, atol=1e-9, what="x_hat of a consistent system")
 
     credit.part(1, lambda: pair(student.wls(H, z)), "wls() shapes wrong")
     credit.part(1, lambda: pair(student.wls_sqrt(H, z, 1.0)), "wls_sqrt() shapes wrong")
-    credit.part(1, lambda: pair(student.kalman_update(np.zeros(n), np.eye(n), z, H, np.eye(m))),
+    credit.part(1, lambda: pair(student.kalman_update(x_true, np.eye(n), z, H, np.eye(m))),
                 "kalman_update() shapes wrong")
 
 

@@ -1,7 +1,9 @@
 """Public checks for wls_lab: one estimator under four names, and no inverse.
 
 Each check judges one function against numbers worked by hand (never against
-another of your functions, so one missing function fails its own checks only).  A
+another of your functions, so one missing function fails its own checks only), and
+first on a fresh random consistent problem z = H x, whose answer is x: worked numbers
+count from a function that solves problems, not from a table of the lesson's answers.  A
 self-check, not the grade: the hidden suite also checks shapes, priors on several
 states, ill-conditioned designs, and agreement with a library solver on random
 problems.
@@ -20,12 +22,28 @@ def _arrays(pair):
     return tuple(np.asarray(a, dtype=float) for a in pair)
 
 
+def _consistent(n=2):
+    """A fresh random problem z = H x exactly (unseeded: unknown before the check runs), so a
+    check's worked numbers count only from a function that also solves this one: any least
+    squares estimate, weighted or with a prior at x itself, must return x."""
+    rng = np.random.default_rng()
+    H = rng.standard_normal((8, n)) + 2.0 * np.eye(8, n)       # well conditioned
+    x = rng.uniform(0.5, 2.0, n) * rng.choice([-1.0, 1.0], n)
+    return H, H @ x, x
+
+
 Z3 = [10.20, 9.80, 12.00]            # two lasers and an ultrasonic, metres
 VAR3 = [0.10 ** 2, 0.10 ** 2, 1.00 ** 2]
 
 
 def test_ols_wls_and_map_on_three_rangefinders():
     """wls(): OLS 10.667 m; WLS 10.010 m with sigma 0.0705 m; MAP (prior 9.50 +- 0.20) 9.954 m, sigma 0.0665 m."""  # noqa: E501  (a check's name is its docstring's first line)
+    H, z, x = _consistent()
+    var = np.linspace(0.5, 2.0, 8)
+    for kwargs in ({}, {"R": var}, {"R": var, "x0": x, "P0": np.eye(2)}):
+        assert _arrays(wls(H, z, **kwargs))[0] == pytest.approx(x, abs=1e-8), (
+            f"wls(): on a random consistent system z = H x (R and prior: {sorted(kwargs)}) the "
+            "estimate must be x")
     got = wls(H3, Z3)
     x_ols, _ = _arrays(got)
     assert np.shape(got[0]) == (1,) and x_ols[0] == pytest.approx(32.0 / 3.0, abs=1e-9), (
@@ -44,6 +62,10 @@ def test_ols_wls_and_map_on_three_rangefinders():
 
 def test_square_root_form_gives_the_map_estimate():
     """wls_sqrt(): QR on whitened rows plus one prior row gives the MAP estimate 2249.5 / 226 m and P_hat = 1 / 226."""  # noqa: E501  (a check's name is its docstring's first line)
+    H, z, x = _consistent()
+    assert _arrays(wls_sqrt(H, z, 0.5, x0=x, sigma0=[1.0, 1.0]))[0] == pytest.approx(x, abs=1e-8), (
+        "wls_sqrt(): on a random consistent system z = H x with the prior at x, the estimate "
+        "must be x")
     x_b, P_b = _arrays(wls_sqrt(H3, Z3, sigma=[0.1, 0.1, 1.0], x0=[9.50], sigma0=[0.20]))
     assert x_b == pytest.approx([2249.5 / 226.0], abs=1e-12), (
         "wls_sqrt(): a prior is one pseudo-measurement row 9.50 +- 0.20: x_hat = 2249.5 / 226")
@@ -53,6 +75,11 @@ def test_square_root_form_gives_the_map_estimate():
 
 def test_kalman_update_is_the_map_estimate():
     """kalman_update(): prior 0 +- 1, one measurement 4 +- 0.5 gives K = 0.8, x = 3.2, P = 0.2, the MAP estimate."""  # noqa: E501  (a check's name is its docstring's first line)
+    H, z, x = _consistent()
+    got = _arrays(kalman_update(x, np.eye(2), z, H, np.eye(8)))[0]
+    assert got == pytest.approx(x, abs=1e-8), (
+        "kalman_update(): a random measurement that agrees with the prior exactly (zero "
+        "innovation) must leave the state where it was")
     x, P = _arrays(kalman_update([0.0], [[1.0]], [4.0], [[1.0]], [[0.25]]))
     assert x == pytest.approx([3.2], abs=1e-12), (
         f"kalman_update(): K = 1 / (1 + 0.25) = 0.8, so x = 0.8 * 4 = 3.2; got {x}")
@@ -63,6 +90,9 @@ def test_kalman_update_is_the_map_estimate():
 
 def test_line_fit_and_one_down_weighted_point():
     """wls(): (0,1), (1,3), (2,4) give OLS (1.1667, 1.5000); weights (1, 1, 0.01) give (1.0095, 1.9714)."""  # noqa: E501  (a check's name is its docstring's first line)
+    Hc, zc, xc = _consistent()
+    assert _arrays(wls(Hc, zc, R=np.linspace(0.5, 2.0, 8)))[0] == pytest.approx(xc, abs=1e-8), (
+        "wls(): on a random consistent system z = H x the weighted estimate must be x")
     H = [[1.0, 0.0], [1.0, 1.0], [1.0, 2.0]]
     z = [1.0, 3.0, 4.0]
     x, _ = _arrays(wls(H, z))
