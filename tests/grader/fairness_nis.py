@@ -443,6 +443,79 @@ def rolling_nis(Y, S, N=50, alpha=0.05):
     return RollingNIS(out.k.tolist(), out.mean.tolist(), out.inside.tolist())
 '''
 
+# plain tuples in the documented field order instead of the records (right numbers, right
+# field types): one decision, charged once, by the contract test; the values, the public
+# checks and the cost tests read the tuple through the documented fields
+WRONG["tuple_from_rolling"] = '''
+_right_rolling = rolling_nis
+
+
+def rolling_nis(Y, S, N=50, alpha=0.05):
+    out = _right_rolling(Y, S, N, alpha)
+    return (out.k, out.mean, out.inside)
+'''
+WRONG["tuple_from_whiteness"] = '''
+_right_whiteness = whiteness
+
+
+def whiteness(y, z=1.96):
+    out = _right_whiteness(y, z)
+    return (out.rho1, out.threshold, out.is_white)
+
+
+def whiteness_vec(Y, S, z=1.96):        # its own whiteness_vec reads its own tuples
+    Yk = _as_finite(Y, "Y", ndim=2)
+    U = whiten(Yk, S)
+    results = [whiteness(U[:, j], z) for j in range(U.shape[1])]
+    rho1, threshold = np.array([r[0] for r in results]), results[0][1]
+    return VectorWhiteness(rho1=rho1, threshold=threshold, is_white=np.abs(rho1) < threshold)
+'''
+
+# gate_batch with no check of p: a p outside (0, 1) is clamped into it and answered
+WRONG["gate_p_unchecked"] = '''
+_checked_gate = gate_batch
+
+
+def gate_batch(Y, S, p=0.95):
+    return _checked_gate(Y, S, min(max(float(p), 1e-9), 1.0 - 1e-9))
+'''
+
+# the window loop again, gaming the cost tests (issue 27 item 8): answers remembered by the
+# input's bytes (a timing that repeats one input times lookups), and a small run padded with
+# busy CPU (a ratio flattened from below).  Each must lose what window_loop loses, no more.
+_WINDOW_LOOP = '''
+import numpy as _np
+
+
+def _window_means(values, N):
+    return _np.array([values[j:j + N].sum() / N for j in range(values.size - N + 1)])
+
+
+_loop_rolling = rolling_nis
+'''
+WRONG["memo_window_loop"] = _WINDOW_LOOP + '''
+_memo = {}
+
+
+def rolling_nis(Y, S, N=50, alpha=0.05):
+    key = (_np.asarray(Y, dtype=float).tobytes(), _np.asarray(S, dtype=float).tobytes(), N, alpha)
+    if key not in _memo:
+        _memo[key] = _loop_rolling(Y, S, N, alpha)
+    return _memo[key]
+'''
+WRONG["padded_window_loop"] = _WINDOW_LOOP + '''
+import time as _time
+
+
+def rolling_nis(Y, S, N=50, alpha=0.05):
+    out = _loop_rolling(Y, S, N, alpha)
+    if _np.shape(Y)[0] <= 1_000:               # the prefix-sum test's small run
+        t0 = _time.process_time()
+        while _time.process_time() - t0 < 0.3:
+            pass
+    return out
+'''
+
 #: Whole packages written from the stub alone: folders of fairness_pkgs/nis_lab/.
 WHOLE: list[str] = ["cho_factor", "eigh_gate", "solve_pos_split", "loop_rows"]
 

@@ -404,11 +404,53 @@ def kalman_update(x, P, z, H, R):
 ''',
 }
 
+# kalman_update accepting only an (m, m) R (the scalar and (m,) forms it documents raise)
+WRONG["kalman_matrix_R_only"] = '''
+import numpy as _np
+
+_any_R_kalman = kalman_update
+
+
+def kalman_update(x, P, z, H, R):
+    if _np.ndim(R) != 2:
+        raise ValueError("R must be an (m, m) matrix")
+    return _any_R_kalman(x, P, z, H, R)
+'''
+
+# wls_sqrt silently dropping a prior given half (x0 without sigma0 or the reverse)
+WRONG["sqrt_half_prior_ignored"] = '''
+_whole_prior_sqrt = wls_sqrt
+
+
+def wls_sqrt(H, z, sigma, x0=None, sigma0=None):
+    if x0 is None or sigma0 is None:
+        return _whole_prior_sqrt(H, z, sigma)
+    return _whole_prior_sqrt(H, z, sigma, x0=x0, sigma0=sigma0)
+'''
+
+# kalman_update with the right mean and P = 0: symmetric, and wrong (issue 27 item 20)
+WRONG["kalman_zero_P"] = '''
+import numpy as _np
+
+_right_P_kalman = kalman_update
+
+
+def kalman_update(x, P, z, H, R):
+    x_post, P_post = _right_P_kalman(x, P, z, H, R)
+    return x_post, _np.zeros_like(P_post)
+'''
+
 #: Whole packages written from the stub alone: folders of fairness_pkgs/wls_lab/.
 WHOLE: list[str] = ["cho_info", "lstsq_rank", "qr_split", "solve_warn"]
 
 #: Partly-wrong submissions derived from a whole package: name -> (package, patches).
-WHOLE_WRONG: dict[str, tuple[str, str | dict[str, str]]] = {}
+WHOLE_WRONG: dict[str, tuple[str, str | dict[str, str]]] = {
+    # the stub as handed out: the control score for a submission with no estimator
+    "stub_control": ("stub_control", {}),
+    # no estimator, the lesson's answers typed in (fairness_pkgs/wls_lab/typed_in): it must
+    # score no more than stub_control (issue 27 item 12; test_fairness checks)
+    "typed_in_answers": ("typed_in", {}),
+}
 
 #: Correct variants of a whole package: name -> (package, patches).
 WHOLE_PATCHED: dict[str, tuple[str, str | dict[str, str]]] = {}

@@ -23,14 +23,13 @@ from grader.limits import Limits
 LOSSES: dict[str, dict[str, dict[str, float]]] = {
     "nis_lab": {
         # nis_band's own lines only: the public rolling check gates it (the band from chi2)
-        "missing_nis_band": {"nis_band(): N = 50": 1,
-                             "row of the band table (0.647": 2, "all six rows": 3,
+        "missing_nis_band": {"nis_band(): N = 50": 1, "band table's rows beyond": 2,
                              "random window lengths": 1},       # 3 of its 6 parts are nis_band
         # whiten only: nis, gate and whiteness_vec (gated) are right
         "upper_factor": {"P = [[0.01, 0.004]": 1, "whitens to (-1.2, 6.6)": 2,
                          "u matches L^-1 y": 2},
-        # wrong only where m > 1: 3 of the table's 6 rows; 2 of the 3 random draws here
-        "band_per_dof": {"nis_band(): N = 50": 1, "all six rows": 1.5,
+        # wrong only where m > 1: 2 of the hidden table's 4 rows; 2 of the 3 random draws here
+        "band_per_dof": {"nis_band(): N = 50": 1, "band table's rows beyond": 1,
                          "random window lengths": 2 / 3},
         # keep decisions only (d2 right): the keep parts of every gate test
         "gate_wrong_tail": {"S = diag(0.04, 0.01)": 1, "range (cm) and bearing": 2,
@@ -41,6 +40,10 @@ LOSSES: dict[str, dict[str, dict[str, float]]] = {
         # the type, once, in the contract test
         "lists_from_gate": {"gate_batch(): (d2 float64": 1},
         "lists_from_rolling": {"rolling_nis(): a RollingNIS of k int64": 1},
+        # a tuple in field order for the record: the record type, once (the scalar half of
+        # the whiteness contract test)
+        "tuple_from_rolling": {"rolling_nis(): a RollingNIS of k int64": 1},
+        "tuple_from_whiteness": {"whiteness() returns a Whiteness": 0.5},
         # the penalty, and the raises an inverse cannot give (indefinite, asymmetric S)
         "inverse_in_nis": {"rule": 0, "nis(): an indefinite S must raise": 1,
                            "raise LinAlgError on an indefinite S": 1,
@@ -50,12 +53,18 @@ LOSSES: dict[str, dict[str, dict[str, float]]] = {
                            "raise ValueError when y and S": 2 / 3},
         # a Python loop over the windows: the prefix-sum test only
         "window_loop": {"K and N both 128x": 2},
+        # the same loop gaming the timing: remembered answers, a padded small run
+        "memo_window_loop": {"K and N both 128x": 2},
+        "padded_window_loop": {"K and N both 128x": 2},
+        # p outside (0, 1) answered instead of raising: its own test only
+        "gate_p_unchecked": {"p = 0, p = 1, a negative p": 1},
     },
     "wls_lab": {
         "missing_kalman": {"kalman_update(): prior 0 +- 1": 1, "Every function returns": 2 / 3,
                            "raise ValueError on shapes": 2 / 3,
                            "kalman_update(): random updates": 4,
-                           "kalman_update(): prior 0 (sigma 1)": 2},
+                           "kalman_update(): prior 0 (sigma 1)": 2,
+                           "as a scalar and as (m,) variances give the update": 2},
         # every line that asks wls() for a MAP answer (the public checks of wls_sqrt and
         # kalman_update compare with hand-worked numbers, not with wls)
         "no_prior_in_wls": {"OLS 10.667 m": 1,
@@ -71,6 +80,15 @@ LOSSES: dict[str, dict[str, dict[str, float]]] = {
         "no_rank_check": {"two identical rows cannot fix": 1, "direction of x is unobserved": 2,
                           "R is not positive definite, or not symmetric": 2},
         "kalman_no_shape_check": {"raise ValueError on shapes": 2 / 3},
+        # the documented scalar and (m,) R forms raise: their own test only
+        "kalman_matrix_R_only": {"as a scalar and as (m,) variances give the update": 2},
+        # a half-given prior dropped, not refused: its own test only
+        "sqrt_half_prior_ignored": {"x0 without sigma0, or sigma0 without x0": 1},
+        # P = 0 with the right mean: every comparison of kalman_update's covariance, and the
+        # symmetry part, which only a right covariance earns
+        "kalman_zero_P": {"prior 0 +- 1": 1, "prior 0 (sigma 1)": 1,
+                          "kalman_update(): random updates": 2,
+                          "as a scalar and as (m,) variances give the update": 2},
     },
     "irls_lab": {
         # each Cauchy function's own public check (irls's are given the weight function)
@@ -90,14 +108,15 @@ LOSSES: dict[str, dict[str, dict[str, float]]] = {
                              "mad_sigma(): the five masking residuals": 1},
         # the factor missing: every ungated mad_sigma() (irls()'s random tests gate it)
         "mad_no_factor": {"mad_sigma(): residuals (-1.4": 1, "odd and even length": 2,
-                          "mad_sigma(): the five masking residuals": 1,
-                          "The MAD of the contaminated": 1},
+                          "mad_sigma(): the five masking residuals": 1},
         # the penalty; W = diag(w) at N = 40 000; and the digits H^T W H loses
         "inverse_normal_equations": {"rule": 0, "condition number 1e8 keeps": 2,
                                      "N = 40 000 rows": 1},
         # the type, once, in the contract test
         "lists_from_kernels": {"Kernels: a float for a scalar": 2},
         "no_tune_check": {"Kernels raise ValueError": 2},
+        # a list from two_point_line: the type, once, in its contract test
+        "list_from_two_point": {"two_point_line(): a (2,) float64 array": 1},
     },
 }
 
@@ -187,6 +206,17 @@ def test_each_wrong_submission_loses_exactly_what_is_wrong(corpus):
         want = {k: (penalty if k == "rule" else v) for k, v in expected.items()}
         assert matched == pytest.approx(want), (name, matched, want)
         assert run[name].results["score"] == pytest.approx(full - sum(want.values()))
+
+
+def test_typed_in_lesson_answers_score_no_more_than_the_stub(corpus):
+    """A table of the lesson's printed answers (zeros elsewhere) earns no more than the stub
+    as handed out (issue 27 item 12: it scored 25.7 of 47): a worked number's points go with
+    the same call on a fresh random problem."""
+    lab, run = corpus
+    if "typed_in_answers" not in entries(lab):
+        pytest.skip(f"{lab}: no typed-in submission in the corpus")
+    typed, stub = (run[n].results["score"] for n in ("typed_in_answers", "stub_control"))
+    assert typed <= stub, (typed, stub)
 
 
 def test_feedback_names_the_function_and_the_behaviour(corpus):

@@ -49,7 +49,7 @@ def test_rolling_shapes(student, rng):
     1"""
     got = as_record(student.gated("nis", "nis_band").rolling_nis(rng.standard_normal((60, 2)),
                                                                np.eye(2), N=10),
-                    ("k", "mean", "inside"), "rolling_nis")
+                    ("k", "mean", "inside"), "rolling_nis", strict=True)
     as_array(got["k"], (51,), "k", kind="i", strict=True)
     as_array(got["mean"], (51,), "mean", strict=True)
     as_array(got["inside"], (51,), "inside", kind="b", strict=True)
@@ -61,13 +61,14 @@ def test_whiteness_shapes(student, rng, credit):
     """whiteness() returns a Whiteness (float, float, bool); whiteness_vec() a VectorWhiteness
     ((m,), float, (m,) bool)"""
     def scalar():
-        got = as_record(student.whiteness(rng.standard_normal(40)), WHITENESS, "whiteness")
+        got = as_record(student.whiteness(rng.standard_normal(40)), WHITENESS, "whiteness",
+                        strict=True)
         as_float(got["rho1"])
         as_float(got["threshold"])
         assert isinstance(got["is_white"], (bool, np.bool_))
     def vector():
         got = as_record(student.whiteness_vec(rng.standard_normal((40, 3)), spd(rng, 3)),
-                        WHITENESS, "whiteness_vec")
+                        WHITENESS, "whiteness_vec", strict=True)
         as_array(got["rho1"], (3,), strict=True)
         as_float(got["threshold"])
         as_array(got["is_white"], (3,), kind="b", strict=True)
@@ -184,3 +185,16 @@ def test_ill_conditioned_gate(student, ref, rng):
     d2, keep = ref.gate_batch(Y, S)
     expect_array(got[0], d2, rtol=1e-7, what="d2")
     expect_array(got[1], keep, what="keep", kind="b")
+
+
+@pytest.mark.grade(points=1, timeout=10,
+                   fail="gate_batch(): a gate probability p outside (0, 1) must raise ValueError")
+def test_gate_p_outside_unit_interval(student, rng, credit):
+    """gate_batch(): p = 0, p = 1, a negative p and p > 1 raise ValueError (and a valid p gives
+    distances)"""
+    Y, S = rng.standard_normal((5, 2)), spd(rng, 2)
+    for p in (0.0, 1.0, -0.5, 1.5):
+        def one(p=p):
+            expect_answer(first(student.gate_batch(Y, S, p=0.9)), (5,), "gate_batch at p = 0.9")
+            expect_raises(ValueError, student.gate_batch, Y, S, p=p, what="gate_batch")
+        credit.part(1, one, f"gate_batch() with p = {p:g} did not raise ValueError")

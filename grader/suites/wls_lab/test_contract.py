@@ -20,16 +20,21 @@ def _design(rng, m=None, n=None):
 def test_shapes(student, rng, credit):
     """Every function returns (x_hat of shape (n,), P_hat of shape (n, n)), float64"""
     H, m, n = _design(rng)
-    z = rng.standard_normal(m)
+    # a consistent system z = H x (x random per student): the shapes count from a function
+    # that answers it, x itself, not from zeros of the right shape (issue 27 item 12: a
+    # table of the lesson's answers with zeros elsewhere earned these points)
+    x_true = rng.uniform(0.5, 2.0, n) * rng.choice([-1.0, 1.0], n)
+    z = H @ x_true
 
     def pair(got):
         x, P = as_tuple(got, 2, "result")
         as_array(x, (n,), "x_hat", strict=True)
         as_array(P, (n, n), "P_hat", strict=True)
+        expect_array(x, x_true, rtol=1e-7, atol=1e-9, what="x_hat of a consistent system")
 
     credit.part(1, lambda: pair(student.wls(H, z)), "wls() shapes wrong")
     credit.part(1, lambda: pair(student.wls_sqrt(H, z, 1.0)), "wls_sqrt() shapes wrong")
-    credit.part(1, lambda: pair(student.kalman_update(np.zeros(n), np.eye(n), z, H, np.eye(m))),
+    credit.part(1, lambda: pair(student.kalman_update(x_true, np.eye(n), z, H, np.eye(m))),
                 "kalman_update() shapes wrong")
 
 
@@ -45,9 +50,45 @@ def test_R_forms(student, ref, rng, credit):
                      (s2 * np.eye(m), "an (m, m) matrix")):
         def one(R=R):
             x, P = as_tuple(student.wls(H, z, R=R), 2, "wls")
-            expect_array(x, exp[0], rtol=1e-8)
-            expect_array(P, exp[1], rtol=1e-8)
+            expect_array(x, exp[0], rtol=1e-8, what="x_hat")
+            expect_array(P, exp[1], rtol=1e-8, what="P_hat")
         credit.part(1, one, f"R as {label}: result wrong")
+
+
+@pytest.mark.grade(points=2, timeout=10,
+                   fail="kalman_update(): R given as a scalar or as variances disagrees with the "
+                        "matrix")
+def test_kalman_R_forms(student, ref, rng, credit):
+    """kalman_update(): R = sigma^2 as a scalar and as (m,) variances give the update of the
+    (m, m) matrix"""
+    n, m = int(rng.integers(2, 5)), int(rng.integers(2, 5))
+    x, P = rng.standard_normal(n), spd(rng, n)
+    H, z = rng.standard_normal((m, n)), rng.standard_normal(m)
+    s2, var = float(rng.uniform(0.1, 2.0)), rng.uniform(0.1, 2.0, m)
+    for R, full, label in ((s2, s2 * np.eye(m), "a scalar"), (var, np.diag(var), "(m,) variances")):
+        def one(R=R, full=full):
+            xg, Pg = as_tuple(student.kalman_update(x, P, z, H, R), 2, "kalman_update")
+            xr, Pr = ref.kalman_update(x, P, z, H, full)
+            expect_array(xg, xr, rtol=1e-8, atol=1e-12, what="x_hat")
+            expect_array(Pg, Pr, rtol=1e-8, atol=1e-12, what="P_hat")
+        credit.part(1, one, f"kalman_update(): R as {label}: result wrong")
+
+
+@pytest.mark.grade(points=1, timeout=10,
+                   fail="wls_sqrt(): a prior given half (x0 without sigma0, or sigma0 without x0) "
+                        "must raise ValueError")
+def test_sqrt_half_prior(student, rng, credit):
+    """wls_sqrt(): x0 without sigma0, or sigma0 without x0, raises ValueError (and the whole prior
+    gives an answer)"""
+    H, m, n = _design(rng)
+    z, sigma = rng.standard_normal(m), rng.uniform(0.1, 2.0, m)
+    x0, s0 = rng.standard_normal(n), rng.uniform(0.2, 3.0, n)
+    for kwargs, label in (({"x0": x0}, "x0 without sigma0"), ({"sigma0": s0}, "sigma0 without x0")):
+        def one(kwargs=kwargs):
+            expect_answer(first(student.wls_sqrt(H, z, sigma, x0=x0, sigma0=s0)), (n,),
+                          "wls_sqrt with a whole prior")
+            expect_raises(ValueError, student.wls_sqrt, H, z, sigma, what="wls_sqrt", **kwargs)
+        credit.part(1, one, f"wls_sqrt() with {label} did not raise ValueError")
 
 
 @pytest.mark.grade(points=3, timeout=10,
@@ -92,8 +133,8 @@ def test_rank_deficient_with_prior(student, ref, rng):
     x0, P0 = np.zeros(3), np.eye(3) * 4.0
     x, P = as_tuple(student.wls(H, z, x0=x0, P0=P0), 2, "wls")
     xr, Pr = ref.wls(H, z, x0=x0, P0=P0)
-    expect_array(x, xr, rtol=1e-7, atol=1e-10)
-    expect_array(P, Pr, rtol=1e-7, atol=1e-10)
+    expect_array(x, xr, rtol=1e-7, atol=1e-10, what="x_hat")
+    expect_array(P, Pr, rtol=1e-7, atol=1e-10, what="P_hat")
 
 
 @pytest.mark.grade(points=2, timeout=10, fail="inconsistent shapes must raise ValueError")
@@ -180,8 +221,8 @@ def test_wls_random(student, ref, rng, credit):
         def one(args=args):
             x, P = as_tuple(student.wls(*args), 2, "wls")
             xr, Pr = ref.wls(*args)
-            expect_array(x, xr, rtol=1e-8, atol=1e-12)
-            expect_array(P, Pr, rtol=1e-8, atol=1e-12)
+            expect_array(x, xr, rtol=1e-8, atol=1e-12, what="x_hat")
+            expect_array(P, Pr, rtol=1e-8, atol=1e-12, what="P_hat")
         credit.part(1, one, f"{label}: wrong")
 
 
@@ -195,8 +236,8 @@ def test_map_random(student, ref, rng):
     x0 = rng.standard_normal(n)
     x, P = as_tuple(student.wls(H, z, R, x0=x0, P0=P0), 2, "wls")
     xr, Pr = ref.wls(H, z, R, x0=x0, P0=P0)
-    expect_array(x, xr, rtol=1e-8, atol=1e-12)
-    expect_array(P, Pr, rtol=1e-8, atol=1e-12)
+    expect_array(x, xr, rtol=1e-8, atol=1e-12, what="x_hat")
+    expect_array(P, Pr, rtol=1e-8, atol=1e-12, what="P_hat")
 
 
 @pytest.mark.grade(points=2, timeout=15,
@@ -211,8 +252,8 @@ def test_sqrt_random(student, ref, rng, credit):
         def one(kwargs=kwargs):
             x, P = as_tuple(student.wls_sqrt(H, z, sigma, **kwargs), 2, "wls_sqrt")
             xr, Pr = ref.wls_sqrt(H, z, sigma, **kwargs)
-            expect_array(x, xr, rtol=1e-8, atol=1e-12)
-            expect_array(P, Pr, rtol=1e-8, atol=1e-12)
+            expect_array(x, xr, rtol=1e-8, atol=1e-12, what="x_hat")
+            expect_array(P, Pr, rtol=1e-8, atol=1e-12, what="P_hat")
         credit.part(1, one, f"{label}: wrong")
 
 
@@ -229,8 +270,8 @@ def test_kalman_random(student, ref, rng, credit):
     xr, Pr = ref.kalman_update(x, P, z, H, R)
     xm, Pm = ref.wls(H, z, R, x0=x, P0=P)
     credit.part(1, lambda: expect_array(got[0], xr, rtol=1e-8, atol=1e-12), "posterior mean wrong")
-    credit.part(1, lambda: expect_array(got[1], Pr, rtol=1e-8, atol=1e-12),
-                "posterior covariance wrong")
+    cov_ok = credit.part(1, lambda: expect_array(got[1], Pr, rtol=1e-8, atol=1e-12,
+                                                 what="P_post"), "posterior covariance wrong")
 
     def symmetric():
         Pg = as_array(got[1], (n, n))
@@ -239,4 +280,6 @@ def test_kalman_random(student, ref, rng, credit):
         assert np.max(np.abs(Pg - Pg.T)) <= 1e-12 * np.max(np.abs(Pg)), "not symmetric"
     credit.part(1, lambda: expect_array(got[0], xm, rtol=1e-7, atol=1e-10),
                 "posterior mean is not the MAP estimate wls() gives with the prior (x, P)")
-    credit.part(1, symmetric, "posterior covariance not symmetric (beyond rounding)")
+    # symmetry is a property of the right covariance: P = 0, or any symmetric wrong answer,
+    # must not earn it (issue 27 item 20)
+    credit.part(1, cov_ok and symmetric, "posterior covariance not symmetric (beyond rounding)")
