@@ -7,8 +7,6 @@ claim must read ``holds``.
 
 from __future__ import annotations
 
-import math
-
 import pytest
 from scipy.stats import chi2, norm
 
@@ -31,3 +29,19 @@ def test_prompt_a_contact_is_not_the_margin(ledgers):
     assert ch5["A_contact_not_margin"]["status"] == "holds"
     # the same number as Chapter 0's, which derives it for the opening
     assert entries(ledgers, "ch0")["p_contact_true"]["computed"] == pytest.approx(p, rel=1e-12)
+
+
+def test_prompt_c_alarms_on_both_sides(ledgers):
+    """Item 6: overlapping windows correlate the learned displacements ((W - s)/W = 0.95 for
+    200 samples advanced by 10); Chapter 0's meter at rho 0.9 then reads low while the state
+    is overconfident, so the monitor needs the low side and the lag-1 test."""
+    ch5 = entries(ledgers, "ch5")
+    assert ch5["C_overlap_rho"]["computed"] == pytest.approx(190 / 200)
+    for key in ("C_corr_reads_low", "C_corr_state_overconfident", "C_low_alarm_catches",
+                "C_lag1_flags"):
+        assert ch5[key]["status"] == "holds", key
+    # the state's envelope is compared with the honest two-sided 3-sigma share
+    assert ch5["C_corr_state_overconfident"]["claim_ref"] == pytest.approx(2 * norm.sf(3))
+    # an above-only alarm convicts far fewer of those windows than the low side does
+    assert ch5["C_above_only_pc"]["computed"] / 100 < ch5["C_low_alarm_catches"]["computed"]
+
