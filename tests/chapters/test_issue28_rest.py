@@ -45,3 +45,16 @@ def test_prompt_c_alarms_on_both_sides(ledgers):
     # an above-only alarm convicts far fewer of those windows than the low side does
     assert ch5["C_above_only_pc"]["computed"] / 100 < ch5["C_low_alarm_catches"]["computed"]
 
+
+def test_prompt_d_aliasing_and_its_defences(ledgers):
+    """Item 7: d^2 = (3 / 1)^2 = 9 is one DOF's offset (a 1-DOF test, 3.841, rejects it; the
+    6-DOF gate, 12.592, does not); two closures one aisle off cancel in their loop; against
+    0.3 m of chain drift the offset has d^2 = 100."""
+    ch5 = entries(ledgers, "ch5")
+    assert ch5["D_gate1"]["computed"] == pytest.approx(chi2.ppf(0.95, 1))
+    assert ch5["D_one_dof_rejects"]["status"] == "holds"
+    assert ch5["D_aliased_pair_consistent"]["computed"] == 0.0
+    assert ch5["D_aliased_pair_consistent"]["status"] == "holds"
+    assert ch5["D_chain_rejects"]["computed"] == pytest.approx(100.0)
+    assert ch5["D_chain_rejects"]["status"] == "holds"
+
