@@ -58,3 +58,16 @@ def test_prompt_d_aliasing_and_its_defences(ledgers):
     assert ch5["D_chain_rejects"]["computed"] == pytest.approx(100.0)
     assert ch5["D_chain_rejects"]["status"] == "holds"
 
+
+def test_prompt_b_band_counts_the_imu_rows_and_the_gauge(ledgers):
+    """Item 9: 2000 reprojection rows + 9 x 15 IMU rows - (750 - 4) unknowns = 1389 dof;
+    expected cost 694.5, above the uncorrected band's top chi2(0.975, 1250)/2 = 675."""
+    ch5 = entries(ledgers, "ch5")
+    dof = 2000 + 135 - (750 - 4)
+    assert dof == 1389
+    assert ch5["B_dof_full"]["computed"] == dof
+    assert ch5["B_cost_exp_full"]["computed"] == pytest.approx(694.5)
+    assert ch5["B_cost_lo_full"]["computed"] == pytest.approx(chi2.ppf(0.025, dof) / 2)
+    assert ch5["B_cost_hi_full"]["computed"] == pytest.approx(chi2.ppf(0.975, dof) / 2)
+    assert round(chi2.ppf(0.975, 1250) / 2) == 675 < 694.5
+    assert ch5["B_naive_band_convicts"]["status"] == "holds"
