@@ -71,3 +71,21 @@ def test_prompt_b_band_counts_the_imu_rows_and_the_gauge(ledgers):
     assert ch5["B_cost_hi_full"]["computed"] == pytest.approx(chi2.ppf(0.975, dof) / 2)
     assert round(chi2.ppf(0.975, 1250) / 2) == 675 < 694.5
     assert ch5["B_naive_band_convicts"]["status"] == "holds"
+
+
+def test_the_normal_reading_of_the_floor_is_one_in_fourteen(ledgers):
+    """Item 10: 2 (1 - Phi(1.81)) = 0.0703, one in 14; the lesson's 'one in seven' doubles it."""
+    e = entries(ledgers, "ch0")["coincidence_normal_one_in"]
+    sig = entries(ledgers, "ch0")["floor_sig_8"]["computed"]
+    assert e["computed"] == pytest.approx(1 / (2 * norm.sf(sig)), rel=1e-12)
+    assert round(e["computed"]) == 14
+    assert e["status"] == "erratum" and "two-sided" in e["note"] + str(e.get("extra"))
+
+
+def test_mad_is_bounded_not_unharmed(ledgers):
+    """Item 11: at 490/1001 contamination the MAD sigma is about six times the clean one."""
+    ch5 = entries(ledgers, "ch5")
+    ratio = ch5["cs_mad_49"]["computed"] / ch5["cs_mad_inflation"]["computed"]
+    assert 0.9 < ratio < 1.1                      # the clean MAD sigma of 1001 normals is near 1
+    assert ch5["cs_mad_inflation"]["computed"] > 5
+    assert ch5["lesson_mad_survives"]["status"] == "erratum"
