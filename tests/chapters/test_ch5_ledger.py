@@ -55,7 +55,7 @@ for m, cells in {1: ("3.841", "1.960", "9.000", "3.000"), 2: ("5.991", "2.448", 
 # The lesson's numbers this chapter finds wrong, or whose claims fail; each must carry a reason.
 ERRATA = {"dim3_r95", "dim6_r95", "we8_det_b", "we8_rel_mean", "dbg1_q_not_white",
           "we8_range_free_rule",
-          "dbg1_rho_inflates", "lesson_mad_survives",
+          "dbg1_rho_inflates", "lesson_mad_survives", "lesson_quote_nine_words",
           # the numbers drill's rows, judged by the drills bank (the Drills page carries the same)
           "drill_flops_1515", "drill_nis_window_sd__2"}
 

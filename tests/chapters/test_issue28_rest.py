@@ -7,6 +7,8 @@ claim must read ``holds``.
 
 from __future__ import annotations
 
+import math
+
 import pytest
 from scipy.stats import chi2, norm
 
@@ -89,3 +91,24 @@ def test_mad_is_bounded_not_unharmed(ledgers):
     assert 0.9 < ratio < 1.1                      # the clean MAD sigma of 1001 normals is near 1
     assert ch5["cs_mad_inflation"]["computed"] > 5
     assert ch5["lesson_mad_survives"]["status"] == "erratum"
+
+
+def test_the_closing_quote_has_ten_words(ledgers):
+    """Omissions: 'It is better to be roughly right than precisely wrong.' counted by hand."""
+    ch5 = entries(ledgers, "ch5")
+    words = ["It", "is", "better", "to", "be", "roughly", "right", "than", "precisely", "wrong"]
+    assert ch5["close_quote_words"]["computed"] == len(words) == 10
+    assert ch5["lesson_quote_nine_words"]["status"] == "erratum"
+
+
+def test_row_one_scale_check_and_row_two_ladder(ledgers):
+    """Omissions: (400 - 1) x 4e-4 m^2 = 0.1596 m^2 (0.40 m) of missing process variance; the
+    Joseph update costs about twice the naive one (15420 / 7650 flops at n = 15, m = 2)."""
+    ch5 = entries(ledgers, "ch5")
+    assert ch5["dbg1_missing_var"]["computed"] == pytest.approx(399 * 4e-4)
+    assert ch5["dbg1_missing_sd"]["computed"] == pytest.approx(math.sqrt(399 * 4e-4))
+    naive = 2 * 15 ** 2 * 2 + 2 * 15 ** 3
+    joseph = naive + 2 * 15 ** 3 + 2 * 15 * 2 * 17
+    assert ch5["dbg2_joseph_cost"]["computed"] == pytest.approx(joseph / naive)
+    assert 1.8 < joseph / naive < 2.2
+
