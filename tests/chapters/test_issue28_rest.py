@@ -112,3 +112,13 @@ def test_row_one_scale_check_and_row_two_ladder(ledgers):
     assert ch5["dbg2_joseph_cost"]["computed"] == pytest.approx(joseph / naive)
     assert 1.8 < joseph / naive < 2.2
 
+
+def test_the_posterior_does_not_collapse_onto_the_prior(ledgers):
+    """Chapter 2: information 100 + 100 + 1 + 400 = 601, posterior (1020 + 980 + 12 + 3800) / 601
+    = 9.6705 m, sigma 1/sqrt(601) = 0.0408 m: 4.18 posterior sigmas from the 9.5 m prior mean."""
+    e = entries(ledgers, "ch2")["lesson_collapses_onto_prior"]
+    post = (100 * 10.2 + 100 * 9.8 + 1 * 12.0 + 400 * 9.5) / 601
+    z = (post - 9.5) * math.sqrt(601)
+    assert z == pytest.approx(4.18, abs=0.01)
+    assert e["computed"] == pytest.approx(z, rel=1e-9)
+    assert e["status"] == "erratum"
