@@ -73,6 +73,10 @@ def test_prompt_b_band_counts_the_imu_rows_and_the_gauge(ledgers):
     assert ch5["B_cost_hi_full"]["computed"] == pytest.approx(chi2.ppf(0.975, dof) / 2)
     assert round(chi2.ppf(0.975, 1250) / 2) == 675 < 694.5
     assert ch5["B_naive_band_convicts"]["status"] == "holds"
+    # the share of honest windows the uncorrected band would convict, by SciPy directly
+    share = 100 * chi2.sf(chi2.ppf(0.975, 1250), dof)
+    assert ch5["B_naive_false_alarm"]["computed"] == pytest.approx(share, rel=1e-9)
+    assert share > 50
 
 
 def test_the_normal_reading_of_the_floor_is_one_in_fourteen(ledgers):
