@@ -296,3 +296,12 @@ def read_frame(fd: int, wait: Wait | None = None) -> Any:
     payload = read_exact(fd, plen, wait)
     blobs = read_exact(fd, blen, wait) if blen else b""
     return decode(payload, blobs)
+
+
+def plain(obj: Any) -> Any:
+    """``obj`` as the other side will read it: encoded and decoded again, so any code of
+    the value's own (a float subclass's ``__float__``, a list's ``__iter__``) has run by
+    the time this returns, and what it returns is plain data (raises ProtocolError)."""
+    data = encode(obj)
+    _, plen, _ = HEADER.unpack_from(data)
+    return decode(data[HEADER.size:HEADER.size + plen], data[HEADER.size + plen:])

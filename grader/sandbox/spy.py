@@ -21,7 +21,13 @@ here (each is one count):
 
 A call counts when the student's code is anywhere on the stack, or when it
 runs in a thread other than the worker's own (the worker is single-threaded,
-so any other thread is the student's).  Nested wrappers count once.
+so any other thread is the student's).  The student's code is any file under
+the submission and any file outside the standard library, the installed
+packages and this folder (code written to /tmp and imported, or compiled from
+a string).  Nested wrappers count once.  The covariance exemption is decided
+by the function the worker was asked to call, read from the worker's own frame.
+A child of ``os.fork()`` would count on its own copy of the counter, so such a
+child ends the moment it would compute an inverse (:func:`forbid_forks`).
 
 The counter is an :class:`itertools.count`, which Python code can advance but
 never lower or reset; the spy checks, every time the worker reads it, that
@@ -37,12 +43,14 @@ from __future__ import annotations
 import importlib.abc
 import importlib.machinery
 import itertools
+import os
 import re
 import sys
+import sysconfig
 import threading
 from collections.abc import Callable, Sequence
-from types import FrameType, ModuleType
-from typing import Any
+from types import CodeType, FrameType, ModuleType
+from typing import Any, NamedTuple
 
 #: module -> its inverse functions (public names and the private routines under them)
 SPIED: dict[str, tuple[str, ...]] = {
@@ -74,8 +82,31 @@ TAMPERED = 10 ** 8
 MAX_CALLS = 10 ** 6
 WORKER_FILE = "/sandbox/worker.py"
 
+#: pseudo-file names of the interpreter's own frozen modules: trusted like the stdlib
+TRUSTED_PSEUDO = ("<frozen ",)
+#: the exit status of a child the student's code forked (see :func:`forbid_forks`)
+FORK_EXIT = 71
+
+
+class Watch(NamedTuple):
+    """What the wrappers watch, frozen at :func:`install` (a tuple: nothing in it can be
+    rebound, and every wrapper holds this one object in its closure, which
+    :func:`_intact` checks).  Issue 27, item 7: the submission root used to live in a
+    dict the student could set to ``None``."""
+
+    sub_root: str                    # the submission's folder: its files are the student's
+    trusted: tuple[str, ...]         # folders whose code is not the student's (stdlib, the
+                                     # installed packages, this folder)
+    call_code: CodeType | None       # the worker's ``Server.call``: its frame names the call
+
+
 _counter = itertools.count()
-_state: dict[str, Any] = {"sub_root": None, "tampered": False, "hook": None, "done": set()}
+#: advanced once whenever tampering is seen: like the counter, never lowered or reset
+_tamper = itertools.count()
+_watch: list[Watch] = []
+#: advanced in every child of os.fork (see :func:`forbid_forks`): never lowered
+_forks = itertools.count()
+_state: dict[str, Any] = {"hook": None, "done": set()}
 _installed: list[tuple[ModuleType, str, Callable[..., Any], tuple[Any, ...]]] = []
 _local = threading.local()
 
@@ -83,6 +114,20 @@ _local = threading.local()
 def _value(counter: Any) -> int:
     """An itertools.count's next value, read without advancing it."""
     return int(repr(counter)[len("count("):-1])
+
+
+def _forked() -> None:
+    """In a child of ``os.fork``: mark it (see :func:`forbid_forks`)."""
+    next(_forks)
+
+
+def _refuse_in_child() -> None:
+    """An inverse in a forked child would count on the child's own copy of the counter,
+    which nobody reads: the child ends instead of computing it."""
+    try:
+        os.write(2, b"grader: an inverse computed in an os.fork() child is not allowed\n")
+    finally:
+        os._exit(FORK_EXIT)
 
 
 def decode(total: int) -> tuple[int, bool]:
@@ -94,18 +139,17 @@ def decode(total: int) -> tuple[int, bool]:
 def count() -> int:
     """Inverse calls from the student's code so far (plus :data:`TAMPERED` if tampered)."""
     _patch_all()                     # anything imported since (the hook may have been removed)
-    if not _intact():
-        _state["tampered"] = True
+    seen = tampered()
     counter = _installed[0][3][_COUNTER_CELL] if _installed else _counter
     calls = min(_value(counter), MAX_CALLS)
-    return calls + (TAMPERED if _state["tampered"] else 0)
+    return calls + (TAMPERED if seen else 0)
 
 
 def tampered() -> bool:
-    """Whether the spy has been found modified (latched)."""
+    """Whether the spy has been found modified (latched in a counter that only advances)."""
     if not _intact():
-        _state["tampered"] = True
-    return bool(_state["tampered"])
+        next(_tamper)
+    return _value(_tamper) > 0
 
 
 def _intact() -> bool:
@@ -117,7 +161,9 @@ def _intact() -> bool:
             now = tuple(c.cell_contents for c in wrapper.__closure__ or ())
             if len(now) != len(cells) or any(a is not b for a, b in zip(now, cells, strict=True)):
                 return False
-            if cells[_COUNTER_CELL] is not _counter:
+            if cells[_COUNTER_CELL] is not _counter or cells[_WATCH_CELL] is not _watch[0]:
+                return False
+            if type(cells[_WATCH_CELL]) is not Watch:
                 return False
         hook = _state["hook"]
         return hook is None or any(f is hook for f in sys.meta_path)
@@ -125,23 +171,35 @@ def _intact() -> bool:
         return False
 
 
-def _from_student(frame: FrameType | None, sub_root: str) -> tuple[bool, str]:
-    """``(student's code is on the stack, the function the worker called)``; in a thread of
-    the student's own the second is ``""``."""
-    outer: FrameType | None = None
+def _is_student_file(filename: str, watch: Watch) -> bool:
+    """Code from the submission, or from anywhere that is neither the standard library, an
+    installed package nor the grader's sandbox folder (code the student wrote to /tmp and
+    imported, or compiled from a string) -- issue 27, item 7."""
+    if filename.startswith(watch.sub_root):
+        return True
+    return not filename.startswith(watch.trusted)
+
+
+def _from_student(frame: FrameType | None, watch: Watch) -> tuple[bool, str]:
+    """``(student's code is on the stack, the function the worker was asked to call)``.
+
+    The function called is read from the worker's own frame (``Server.call``'s local
+    ``called``), never from the student's frames, whose names the student chooses (a
+    ``kalman_update`` reached through ``functools.singledispatch`` from another call is
+    not that call).  With no worker frame (the import, a thread of the student's own) it
+    is ``""``, which no exemption matches."""
+    student, called = False, ""
     while frame is not None:
-        if frame.f_code.co_filename.startswith(sub_root):
-            outer = frame
+        code = frame.f_code
+        if code is watch.call_code:
+            value = frame.f_locals.get("called")
+            called = value if type(value) is str else ""
+        elif _is_student_file(code.co_filename, watch):
+            student = True
         frame = frame.f_back
-    if outer is None:
-        return threading.current_thread() is not threading.main_thread(), ""
-    caller = outer.f_back
-    if caller is not None and caller.f_code.co_filename.endswith(WORKER_FILE):
-        msg = caller.f_locals.get("msg")
-        fn = getattr(msg, "fn", None)
-        if isinstance(fn, str):
-            return True, fn
-    return True, outer.f_code.co_name
+    if not student:
+        student = threading.current_thread() is not threading.main_thread()
+    return student, called
 
 
 def _is_identity(x: Any) -> bool:
@@ -168,19 +226,24 @@ def _wrap(fn: Callable[..., Any], kind: str) -> Callable[..., Any]:
     a right-hand side is an identity outside a covariance output (``kind="solver"``)."""
     if getattr(fn, "_grader_spy", False):
         return fn
-    counter, state, local, solver = _counter, _state, _local, kind == "solver"
+    counter, local, solver = _counter, _local, kind == "solver"
+    watch = _watch[0] if _watch else Watch("\0", (), None)   # before install: nothing
+    from_student, identity_rhs, student_file = _from_student, _identity_rhs, _is_student_file
+    forks, value_of, refuse = _forks, _value, _refuse_in_child
 
     def spy(*a: Any, **k: Any) -> Any:
-        if state["sub_root"] is None or (solver and not _identity_rhs(a, k)):
-            return fn(*a, **k)                # no submission to watch; most solves: nothing
+        if solver and not identity_rhs(a, k):
+            return fn(*a, **k)                # most solves: nothing to count
         caller = sys._getframe(1)
         depth = getattr(local, "depth", 0)
-        if depth and not caller.f_code.co_filename.startswith(state["sub_root"]):
+        if depth and not student_file(caller.f_code.co_filename, watch):
             return fn(*a, **k)                       # the library's own call inside a wrapper
         local.depth = depth + 1
         try:
-            student, called = _from_student(caller, state["sub_root"])
+            student, called = from_student(caller, watch)
             if student and (not solver or called not in COVARIANCE_OUTPUTS):
+                if value_of(forks):
+                    refuse()
                 next(counter)
             return fn(*a, **k)
         finally:
@@ -199,6 +262,7 @@ def _wrap(fn: Callable[..., Any], kind: str) -> Callable[..., Any]:
 
 _SPY_CODE = _wrap(len, "inverse").__code__
 _COUNTER_CELL = _SPY_CODE.co_freevars.index("counter")
+_WATCH_CELL = _SPY_CODE.co_freevars.index("watch")
 
 
 def _put(module: ModuleType, name: str, kind: str) -> None:
@@ -229,6 +293,8 @@ def _patch(modname: str) -> None:
 
 
 def _patch_all() -> None:
+    if not _watch:                   # nothing to watch before install()
+        return
     for modname in (*SPIED, *SOLVERS, *LAPACK_MODULES):
         _patch(modname)
 
@@ -253,11 +319,33 @@ class _SciPyHook(importlib.abc.MetaPathFinder):
         return spec
 
 
-def install(sub_root: str) -> None:
-    """Spy on every inverse called from files under ``sub_root`` (the submission)."""
-    _state["sub_root"] = sub_root
+def trusted_folders() -> tuple[str, ...]:
+    """Where code that is not the student's lives: the standard library, the installed
+    packages (the allowed ones: nothing else is installed in the sandbox), this folder."""
+    paths = sysconfig.get_paths()
+    folders = {paths[k] for k in ("stdlib", "platstdlib", "purelib", "platlib") if k in paths}
+    folders.add(os.path.dirname(os.path.abspath(__file__)))
+    return (*TRUSTED_PSEUDO, *sorted(os.path.join(f, "") for f in folders))
+
+
+def install(sub_root: str, call_code: CodeType | None = None) -> None:
+    """Spy on every inverse called from files under ``sub_root`` (the submission), or from
+    any file outside :func:`trusted_folders`; ``call_code`` is the worker's ``Server.call``
+    (its frame says which function was asked for).  Once per process: the watch is
+    frozen."""
+    if not _watch:
+        _watch.append(Watch(os.path.join(sub_root, ""), trusted_folders(), call_code))
     import numpy.linalg  # noqa: F401  (its private routines are wrapped too)
     _patch_all()
     if _state["hook"] is None:
         _state["hook"] = _SciPyHook()
         sys.meta_path.insert(0, _state["hook"])
+
+
+
+def forbid_forks() -> None:
+    """From now on a child of ``os.fork()`` ends the moment it would compute an inverse
+    (called just before the student's package is imported, after the zygote's own forks).
+    The child is not ended at once: a child that computes no inverse is no concern of the
+    spy (the sandbox's task and memory limits bound it)."""
+    os.register_at_fork(after_in_child=_forked)

@@ -47,7 +47,7 @@ def prepare(cfg: WorkerConfig) -> None:
     """Trusted start-up shared by both modes: NumPy, the spy, the pre-imports."""
     sys.setrecursionlimit(RECURSION_LIMIT)
     import numpy  # noqa: F401  (every lab needs it; import it before the student does)
-    spy.install(cfg.sub_root)
+    spy.install(cfg.sub_root, Server.call.__code__)
     for mod in cfg.preimport:
         try:
             importlib.import_module(mod)
@@ -69,6 +69,7 @@ def flush_output() -> None:
 def import_package(lab: str, sub_root: str) -> tuple[ModuleType | None, Message]:
     """Import the student's package: ``(module, Hello)`` or ``(None, ImportFailed)``."""
     sys.path.insert(0, sub_root)
+    spy.forbid_forks()                     # here: after the zygote's own forks
     t0 = time.perf_counter()
     try:
         module = importlib.import_module(lab)
@@ -135,19 +136,30 @@ class Server:
 
     def call(self, msg: Call) -> Reply | ErrorReply:
         """Run the student's function, its gated dependencies answered by the reference."""
-        fn = getattr(self.module, msg.fn, None)
+        called = msg.fn                 # read by the spy from this frame (see spy._from_student)
+        fn = getattr(self.module, called, None)
         if not callable(fn):
-            return ErrorReply(ReplyError.MISSING, msg=msg.fn)
+            return ErrorReply(ReplyError.MISSING, msg=called)
         before = spy.count()
         with self.gated(msg.patch):
             args = [self.resolve(a) for a in msg.args]
             kwargs = {k: self.resolve(v) for k, v in msg.kwargs.items()}
             try:
-                value = fn(*args, **kwargs)
-                reply: Reply | ErrorReply = Reply(value, spy.count() - before)
+                result = fn(*args, **kwargs)
             except BaseException as exc:
-                reply = ErrorReply(ReplyError.RAISED, exception_name(exc), str(exc)[:300],
-                                   spy.count() - before)
+                reply: Reply | ErrorReply = ErrorReply(
+                    ReplyError.RAISED, exception_name(exc), str(exc)[:300],
+                    spy.count() - before)
+            else:
+                # encoded here, before the count is read (issue 27, item 7): converting
+                # the answer runs the student's __float__/__iter__/properties, and what
+                # they compute counts
+                try:
+                    reply = Reply(channel.plain(result), spy.count() - before)
+                except Exception as exc:        # an unencodable answer: say so, as data
+                    reply = ErrorReply(ReplyError.UNENCODABLE,
+                                       msg=f"{type(exc).__name__}: {exc}"[:300],
+                                       inv_calls=spy.count() - before)
         flush_output()
         return reply
 

@@ -34,18 +34,20 @@ SPY_RUN = textwrap.dedent('''
     import json, sys
     sys.path[:0] = [{here!r}, {root!r}]
     from inverse_attacks import ATTACKS
-    from grader.sandbox import spy
-    spy.install({sub!r})
+    from grader.sandbox import spy, worker
+    from grader.sandbox.protocol import Call
+    spy.install({sub!r}, worker.Server.call.__code__)
     sys.path.insert(0, {sub!r})
     import numpy as np
     import nis_lab, honest_mod
     A = np.random.default_rng(1).standard_normal((3, 3))
     P = A @ A.T + 3 * np.eye(3)
     out = {{"attacks": {{}}, "honest": {{}}}}
+    server = worker.Server("honest_mod", honest_mod, -1, -1)
     for name in honest_mod.HONEST:                  # first: nothing tampered yet
-        before = spy.count()
-        getattr(honest_mod, name)(P)
-        out["honest"][name] = spy.decode(spy.count() - before)[0]
+        # through the worker's own call: the covariance exemption is read from its frame
+        reply = server.call(Call(name, [P], {{}}))
+        out["honest"][name] = spy.decode(reply.inv_calls)[0]
     out["tampered_by_honest"] = spy.tampered()
     for name in ATTACKS:
         before = spy.count()
