@@ -13,7 +13,10 @@ of the factors alone with a reciprocal in it); and a solve (``solve``,
 right-hand side is ``eye(n)``/``identity(n)`` -- unless the solve sits in a
 function whose documented output is a covariance
 (:data:`COVARIANCE_OUTPUTS`) or in a helper only those
-call (by name, across the submission's files), where that inverse is the answer.
+call (by name, across the submission's files), where that inverse is the answer --
+as the covariance, not as a factor: inside those functions too, a solve against the
+identity (other than ``solve_triangular``'s whitening operator) multiplied into another
+matrix, such as a gain ``(H P)^T @ solve(S, I)``, is a violation.
 
 Flags for *review* (no penalty by itself; an instructor looks): dynamic
 attribute access and dynamic code (``getattr`` with a computed name,
@@ -258,6 +261,7 @@ class _Visitor(ast.NodeVisitor):
         self.factors: set[str] = set()         # names bound to the outputs of eigh/eig/svd
         self.functions: list[str] = []         # the enclosing function definitions
         self.assembled: set[int] = set()       # lines already flagged as an assembled inverse
+        self.solved_eyes: set[str] = set()     # names bound to a solve against the identity
 
     # name resolution ---------------------------------------------------------
     def qual(self, node: ast.AST) -> str | None:
@@ -287,10 +291,12 @@ class _Visitor(ast.NodeVisitor):
     # functions: the call graph that decides where an identity right-hand side is allowed
     def visit_FunctionDef(self, node: ast.FunctionDef | ast.AsyncFunctionDef) -> None:
         self.functions.append(node.name)
+        outer, self.solved_eyes = self.solved_eyes, set()   # a function's names are its own
         try:
             self.generic_visit(node)
         finally:
             self.functions.pop()
+            self.solved_eyes = outer
 
     visit_AsyncFunctionDef = visit_FunctionDef      # type: ignore[assignment]
 
@@ -346,8 +352,10 @@ class _Visitor(ast.NodeVisitor):
         is_eye = self._is_eye(node.value)
         factorised = (isinstance(node.value, ast.Call)
                       and _lib(self.qual(node.value.func))[-1:] in ([f] for f in FACTORISATIONS))
+        solved_eye = self._identity_solve(node.value)
         for t in node.targets:
             if isinstance(t, ast.Name):
+                (self.solved_eyes.add if solved_eye else self.solved_eyes.discard)(t.id)
                 if q:
                     self.alias[t.id] = q
                 if is_matrix:
@@ -361,6 +369,44 @@ class _Visitor(ast.NodeVisitor):
         if isinstance(node, ast.Call):
             return _lib(self.qual(node.func))[-1:] in (["eye"], ["identity"])
         return isinstance(node, ast.Name) and node.id in self.eyes
+
+    def _identity_solve(self, node: ast.AST) -> bool:
+        """``solve(A, I)`` or ``lstsq(A, I)[0]``: a solve whose right-hand side is the
+        identity, other than ``solve_triangular`` (the inverse of a triangular factor is
+        a whitening operator: ``L0^-1`` as the prior's pseudo-rows, ``B.T @ (B @ x0)``,
+        is a correct style the fairness corpus holds)."""
+        if isinstance(node, ast.Subscript):
+            node = node.value
+        if not (isinstance(node, ast.Call) and _lib(self.qual(node.func))[-1:]
+                in ([s] for s in SOLVES - {"solve_triangular"})):
+            return False
+        rhs = node.args[1:] + [k.value for k in node.keywords if k.arg in ("b", "B")]
+        return any(self._is_eye(a) for a in rhs)
+
+    def _inverse_operand(self, node: ast.AST) -> str | None:
+        """What a matrix-product operand is, if it is a solve against the identity (by
+        name, transposed or not, or the call itself): its name, or ``"<call>"``."""
+        if isinstance(node, ast.Attribute) and node.attr in ("T", "mT"):
+            node = node.value
+        elif isinstance(node, ast.Call) and isinstance(node.func, ast.Attribute) \
+                and node.func.attr == "transpose" and not node.args:
+            node = node.func.value
+        if isinstance(node, ast.Name) and node.id in self.solved_eyes:
+            return node.id
+        return "<call>" if self._identity_solve(node) else None
+
+    def _inverse_in_product(self, node: ast.BinOp) -> None:
+        """Issue 27, item 14: inside a covariance output, a solve against the identity is
+        exempt as the covariance it computes (``X``, or ``X @ X.T`` of a triangular
+        factor's inverse) -- not as a factor multiplied into something else, such as a
+        gain formed as ``(H P).T @ solve(S, I)``: that is an inverse like any other."""
+        left, right = self._inverse_operand(node.left), self._inverse_operand(node.right)
+        if left is None and right is None:
+            return
+        if left == right and left != "<call>":
+            return                                  # X.T @ X, X @ X.T: a covariance
+        self.flag(node, "a solve against the identity multiplied into another matrix "
+                  "(an inverse used as a factor, not returned as the covariance)")
 
     def _is_matrix(self, node: ast.AST) -> bool:
         if isinstance(node, ast.Call) and self.qual(node.func) in MATRIX_MAKERS:
@@ -397,6 +443,7 @@ class _Visitor(ast.NodeVisitor):
             self.flag(node, "np.matrix ** -1 (matrix inverse)")
         if isinstance(node.op, ast.MatMult):
             self._assembled_inverse(node)
+            self._inverse_in_product(node)
         self.generic_visit(node)
 
     def visit_Constant(self, node: ast.Constant) -> None:
