@@ -66,7 +66,7 @@ COVARIANCE_OUTPUTS = frozenset({"wls", "wls_sqrt", "kalman_update"})
 
 BANNED = {"inv", "pinv", "pinvh", "tensorinv"}
 #: LAPACK's inverse routines, with or without their type prefix
-LAPACK_INVERSE = re.compile(r"^[sdcz]?(getri|potri|trtri|sytri|hetri|pptri)$")
+LAPACK_INVERSE = re.compile(r"^[sdcz]?(getri|potri|trtri|sytri|hetri|pptri|pftri|tftri|tptri)$")
 #: private modules under numpy.linalg / scipy.linalg that hold raw inverse routines
 PRIVATE_LINALG = ("_umath_linalg", "_flapack", "_clapack", "_batched_linalg", "cython_lapack",
                   "_linalg")

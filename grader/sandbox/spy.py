@@ -62,10 +62,18 @@ SPIED: dict[str, tuple[str, ...]] = {
 SOLVERS: dict[str, tuple[str, ...]] = {
     "numpy.linalg": ("solve", "lstsq"), "numpy.linalg._linalg": ("solve", "lstsq"),
     "numpy.linalg._umath_linalg": ("solve", "lstsq"),
-    "scipy.linalg": ("solve", "lstsq", "solve_triangular", "cho_solve", "lu_solve"),
-    "scipy.linalg._basic": ("solve", "lstsq", "solve_triangular"),
-    "scipy.linalg._decomp_cholesky": ("cho_solve",), "scipy.linalg._decomp_lu": ("lu_solve",),
+    "scipy.linalg": ("solve", "lstsq", "solve_triangular", "cho_solve", "lu_solve",
+                     "solve_banded", "solveh_banded", "cho_solve_banded"),
+    "scipy.linalg._basic": ("solve", "lstsq", "solve_triangular", "solve_banded",
+                            "solveh_banded"),
+    "scipy.linalg._decomp_cholesky": ("cho_solve", "cho_solve_banded"),
+    "scipy.sparse.linalg": ("spsolve", "spsolve_triangular"),
+    "scipy.sparse.linalg._dsolve.linsolve": ("spsolve", "spsolve_triangular"),
+    "scipy.linalg._decomp_lu": ("lu_solve",),
     "scipy.linalg._batched_linalg": ("_solve",)}
+#: matrix functions: ``funm(S, f)`` with a reciprocal ``f`` is ``S^-1`` (issue 27, item 15)
+MATRIX_FUNCTIONS: dict[str, tuple[str, ...]] = {
+    "scipy.linalg": ("funm",), "scipy.linalg._matfuncs": ("funm",)}
 #: functions whose documented return is a covariance: a solve against the identity inside
 #: them is their output.  A copy of grader.noinv.COVARIANCE_OUTPUTS, because this folder
 #: imports nothing of the rest of grader (it is all the sandbox sees); a test keeps the two
@@ -73,9 +81,12 @@ SOLVERS: dict[str, tuple[str, ...]] = {
 COVARIANCE_OUTPUTS = frozenset({"wls", "wls_sqrt", "kalman_update"})
 #: LAPACK modules whose inverse routines and solvers are wrapped by pattern
 LAPACK_MODULES = ("scipy.linalg.lapack", "scipy.linalg._flapack")
-LAPACK_INVERSE = re.compile(r"^[sdcz](getri|potri|trtri|sytri|hetri|pptri)$")
+LAPACK_INVERSE = re.compile(r"^[sdcz](getri|potri|trtri|sytri|hetri|pptri|pftri|tftri|"
+                            r"tptri)$")
+#: the drivers, expert drivers (``*svx``), banded, packed, tridiagonal and RFP solvers
 LAPACK_SOLVER = re.compile(r"^[sdcz](gesv|posv|sysv|hesv|getrs|potrs|trtrs|gels|gelsd|gelss|"
-                           r"gelsy)$")
+                           r"gelsy|gesvx|posvx|sysvx|hesvx|ptsvx|gbsv|pbsv|ppsv|ptsv|gbtrs|"
+                           r"pbtrs|pptrs|pttrs|pftrs|sytrs|hetrs|tptrs|tbtrs)$")
 #: added once to every later reading when tampering was seen (see :func:`decode`)
 TAMPERED = 10 ** 8
 #: a worker's count stops here (so that counts summed over restarts stay below TAMPERED)
@@ -203,15 +214,40 @@ def _from_student(frame: FrameType | None, watch: Watch) -> tuple[bool, str]:
 
 
 def _is_identity(x: Any) -> bool:
-    """An identity matrix of size 2 or more (an ndarray; lists are not inspected)."""
+    """A right-hand side that makes a solve an inverse: in some matrix of it (a stack's
+    leading axes are looked through), n of its columns, n >= 2 its row count, each hold
+    exactly one non-zero, in n different rows -- the identity, but also ``2 I`` (then
+    divided by 2), a reversed identity or another permutation, a diagonal, ``[I | 1]``
+    (issue 27, item 15).  An ndarray or a SciPy sparse matrix; lists are not inspected."""
     shape = getattr(x, "shape", None)
-    if type(shape) is not tuple or len(shape) != 2 or shape[0] != shape[1] or shape[0] < 2:
+    if type(shape) is not tuple or len(shape) < 2 or shape[-2] < 2 or shape[-1] < shape[-2]:
         return False
     try:
         import numpy as np
-        if x[0, 0] != 1 or x[0, 1] != 0:
+        if not isinstance(x, np.ndarray) and hasattr(x, "toarray"):
+            if len(shape) != 2 or shape[0] * shape[1] > 1 << 24:
+                return False
+            x = x.toarray()                  # a sparse identity (scipy.sparse.eye)
+        if not isinstance(x, np.ndarray):
             return False
-        return bool(np.array_equal(x, np.eye(shape[0])))
+        n, k = shape[-2], shape[-1]
+        for m in (x != 0).reshape(-1, n, k)[:4096]:
+            unit = m.sum(axis=0) == 1        # columns holding one non-zero
+            if unit.sum() >= n and np.unique(np.argmax(m[:, unit], axis=0)).size == n:
+                return True
+        return False
+    except Exception:
+        return False
+
+
+def _reciprocal(f: Any) -> bool:
+    """Whether ``f`` (a matrix function's scalar function) is ``1/x`` on two probes."""
+    try:
+        import numpy as np
+        if f is np.reciprocal:
+            return True
+        got = np.asarray(f(np.array([2.0, 4.0])), dtype=float)
+        return bool(got.shape == (2,) and np.allclose(got, [0.5, 0.25]))
     except Exception:
         return False
 
@@ -221,14 +257,21 @@ def _identity_rhs(args: tuple[Any, ...], kwargs: dict[str, Any]) -> bool:
         _is_identity(v) for k, v in kwargs.items() if k in ("b", "B"))
 
 
+def _reciprocal_fn(args: tuple[Any, ...], kwargs: dict[str, Any]) -> bool:
+    f = args[1] if len(args) > 1 else kwargs.get("func")
+    return _reciprocal(f)
+
+
 def _wrap(fn: Callable[..., Any], kind: str) -> Callable[..., Any]:
     """``fn`` behind a wrapper that counts an inverse: always (``kind="inverse"``) or when
     a right-hand side is an identity outside a covariance output (``kind="solver"``)."""
     if getattr(fn, "_grader_spy", False):
         return fn
-    counter, local, solver = _counter, _local, kind == "solver"
+    counter, local = _counter, _local
+    solver = kind in ("solver", "matfun")      # counted only on an inverse-making argument
     watch = _watch[0] if _watch else Watch("\0", (), None)   # before install: nothing
-    from_student, identity_rhs, student_file = _from_student, _identity_rhs, _is_student_file
+    from_student, student_file = _from_student, _is_student_file
+    identity_rhs = _reciprocal_fn if kind == "matfun" else _identity_rhs
     forks, value_of, refuse = _forks, _value, _refuse_in_child
 
     def spy(*a: Any, **k: Any) -> Any:
@@ -284,6 +327,8 @@ def _patch(modname: str) -> None:
         _put(mod, name, "inverse")
     for name in SOLVERS.get(modname, ()):
         _put(mod, name, "solver")
+    for name in MATRIX_FUNCTIONS.get(modname, ()):
+        _put(mod, name, "matfun")
     if modname in LAPACK_MODULES:
         for name in list(vars(mod)):
             if LAPACK_INVERSE.match(name):
@@ -295,7 +340,7 @@ def _patch(modname: str) -> None:
 def _patch_all() -> None:
     if not _watch:                   # nothing to watch before install()
         return
-    for modname in (*SPIED, *SOLVERS, *LAPACK_MODULES):
+    for modname in (*SPIED, *SOLVERS, *MATRIX_FUNCTIONS, *LAPACK_MODULES):
         _patch(modname)
 
 
@@ -304,7 +349,7 @@ class _SciPyHook(importlib.abc.MetaPathFinder):
 
     def find_spec(self, name: str, path: Sequence[str] | None,
                   target: ModuleType | None = None) -> importlib.machinery.ModuleSpec | None:
-        if name != "scipy.linalg":
+        if name not in ("scipy.linalg", "scipy.sparse.linalg"):
             return None
         spec = importlib.machinery.PathFinder.find_spec(name, path)
         if spec is None or spec.loader is None:
