@@ -155,8 +155,10 @@ def test_the_bundle_of_the_self_study_site_leaks_only_the_code_the_edition_hides
     where :mod:`course.book.source` shows reference code, which the course edition hides,
     and by the instructor guide, which it leaves out."""
     made = bundle.build(tmp_path, site=HTML)
-    assert made.files > 100 and (made.folder / "labs" / "wls_lab" / "pytest.ini").exists()
-    assert (made.folder / "labs" / "irls_lab" / "grader" / "noinv.py").exists()
+    assert made.files > 100
+    # a bundle that leaks is removed with its zip unwritten (test_edition.py says why); the
+    # bundle's contents are checked on the course edition in test_bundle.py
+    assert not made.leaks or not made.folder.exists()
     # The self-study site also has the instructor guide, which the course edition leaves out.
     odd = [str(x) for x in made.leaks
            if not (x.kind == "solution line" and "ch3_robust_costs" in x.where)
