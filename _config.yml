@@ -67,6 +67,7 @@ sphinx:
       - book/ch2_least_squares
       - book/ch3_robust_costs
       - book/ch4_fitting_bench
+      - book/ch5_field_guide
       - book/drills
     html_context:
       default_mode: auto             # pydata theme: else a first visit logs a console error
