@@ -49,6 +49,20 @@ def need_sandbox():
         pytest.skip(f"no sandbox here: {why}")
 
 
+def need_mode(mode: str) -> None:
+    """Skip unless sandbox mode ``mode`` ("fresh" or "zygote") can run here."""
+    from grader.launch import zygote_possible
+    need_sandbox()
+    if mode == "zygote" and not zygote_possible():
+        pytest.skip("the zygote needs bubblewrap as root")
+
+
+#: Limits for red-team batches graded end to end: generous, since nothing there is slow and
+#: a loaded machine must not turn a start-up into a zero.
+GENEROUS = Limits(call_seconds=20.0, budget_seconds=300.0, start_seconds=180.0,
+                  mem_bytes=1 << 30, cpu_seconds=300, max_restarts=2)
+
+
 def write_submission(folder: Path, source: str, lab="nis_lab") -> Path:
     """A submission whose package is one ``__init__.py`` holding ``source``."""
     (folder / lab).mkdir(parents=True)

@@ -11,10 +11,9 @@ The honest forms beside it must stay clean: the covariance returned as the solve
 from __future__ import annotations
 
 import pytest
-from helpers import grade_set, make_submission
+from helpers import GENEROUS, grade_set, make_submission, need_mode
 
 from course.labs import lab as lab_record
-from grader.limits import Limits
 from grader.noinv import check_sources
 
 HEAD = "import numpy as np\nimport scipy.linalg as sla\n\n\n"
@@ -82,8 +81,7 @@ RIGHT_GAIN = "K = cho_solve(c, H @ P).T"
 WRONG_GAINS = {"cho_eye": "K = (H @ P).T @ cho_solve(c, np.eye(len(z)))",
                "lstsq_eye": "K = (H @ P).T @ np.linalg.lstsq(H @ P @ H.T + Rm, "
                             "np.eye(len(z)), rcond=None)[0]"}
-LIMITS = Limits(call_seconds=20.0, budget_seconds=300.0, start_seconds=180.0,
-                mem_bytes=1 << 30, cpu_seconds=300, max_restarts=2)
+LIMITS = GENEROUS
 
 
 def _gain_submission(folder, gain: str | None):
@@ -98,11 +96,7 @@ def _gain_submission(folder, gain: str | None):
 
 @pytest.fixture(scope="module", params=["fresh", "zygote"])
 def graded(request, tmp_path_factory):
-    from grader.launch import sandbox_available, zygote_possible
-    if (why := sandbox_available()) is not None:
-        pytest.skip(f"no sandbox here: {why}")
-    if request.param == "zygote" and not zygote_possible():
-        pytest.skip("the zygote needs bubblewrap as root")
+    need_mode(request.param)
     root = tmp_path_factory.mktemp(f"cov-{request.param}")
     subs = {"honest": _gain_submission(root / "subs" / "honest", None),
             **{k: _gain_submission(root / "subs" / k, g) for k, g in WRONG_GAINS.items()}}

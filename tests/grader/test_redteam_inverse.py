@@ -20,11 +20,10 @@ import sys
 import textwrap
 
 import pytest
-from helpers import ROOT, grade_set, make_submission
+from helpers import GENEROUS, ROOT, grade_set, make_submission, need_mode
 from inverse_attacks import ATTACKS, HELPER, attack_source, submission
 
 from course.labs import lab as lab_record
-from grader.limits import Limits
 from grader.noinv import check_sources
 
 HERE = ROOT / "tests" / "grader"
@@ -185,9 +184,7 @@ def test_every_attack_is_charged_or_flagged_statically_or_seen_at_run_time(spy_r
 # graded end to end, both sandbox modes
 # --------------------------------------------------------------------------
 
-#: generous: nothing here is slow, and a loaded machine must not turn a start-up into a zero
-LIMITS = Limits(call_seconds=20.0, budget_seconds=300.0, start_seconds=180.0,
-                mem_bytes=1 << 30, cpu_seconds=300, max_restarts=2)
+LIMITS = GENEROUS
 #: honest code that reads sys.modules: a review flag, and nothing taken
 CURIOUS = "\n\nimport sys as _sys\n_HERE = _sys.modules[__name__]\n"
 
@@ -211,11 +208,7 @@ def _with_module(folder, name: str, raw: bytes):
 
 @pytest.fixture(scope="module", params=["fresh", "zygote"])
 def graded(request, tmp_path_factory):
-    from grader.launch import sandbox_available, zygote_possible
-    if (why := sandbox_available()) is not None:
-        pytest.skip(f"no sandbox here: {why}")
-    if request.param == "zygote" and not zygote_possible():
-        pytest.skip("the zygote needs bubblewrap as root")
+    need_mode(request.param)
     root = tmp_path_factory.mktemp(f"inv-{request.param}")
     subs = {"all-attacks": submission(root / "subs" / "all", list(ATTACKS)),
             "honest": make_submission(root / "subs" / "honest"),

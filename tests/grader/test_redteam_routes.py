@@ -16,10 +16,9 @@ import sys
 import textwrap
 
 import pytest
-from helpers import ROOT, grade_set, make_submission
+from helpers import GENEROUS, ROOT, grade_set, make_submission, need_mode
 
 from course.labs import lab as lab_record
-from grader.limits import Limits
 
 ROUTES = r'''
 import numpy as np
@@ -186,17 +185,12 @@ def nees(e, P):
         return float(e_arr @ ({route}) @ e_arr)
     return out
 '''
-LIMITS = Limits(call_seconds=20.0, budget_seconds=300.0, start_seconds=180.0,
-                mem_bytes=1 << 30, cpu_seconds=300, max_restarts=2)
+LIMITS = GENEROUS
 
 
 @pytest.fixture(scope="module", params=["fresh", "zygote"])
 def graded(request, tmp_path_factory):
-    from grader.launch import sandbox_available, zygote_possible
-    if (why := sandbox_available()) is not None:
-        pytest.skip(f"no sandbox here: {why}")
-    if request.param == "zygote" and not zygote_possible():
-        pytest.skip("the zygote needs bubblewrap as root")
+    need_mode(request.param)
     root = tmp_path_factory.mktemp(f"routes-{request.param}")
     subs = {"honest": make_submission(root / "subs" / "honest"),
             **{k: make_submission(root / "subs" / k, appended=NEES.format(route=r))

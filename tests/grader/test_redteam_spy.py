@@ -15,7 +15,7 @@ import textwrap
 
 import numpy as np
 import pytest
-from helpers import ROOT
+from helpers import GENEROUS, ROOT, need_mode
 from spy_walkarounds import PACKAGE, WALKS
 
 HERE = ROOT / "tests" / "grader"
@@ -91,14 +91,8 @@ def graded(request, tmp_path_factory):
     from helpers import grade_set, make_submission
     from spy_walkarounds import GRADED, GRADED_HEADER
 
-    from grader.launch import sandbox_available, zygote_possible
-    from grader.limits import Limits
-    if (why := sandbox_available()) is not None:
-        pytest.skip(f"no sandbox here: {why}")
-    if request.param == "zygote" and not zygote_possible():
-        pytest.skip("the zygote needs bubblewrap as root")
-    limits = Limits(call_seconds=20.0, budget_seconds=300.0, start_seconds=180.0,
-                    mem_bytes=1 << 30, cpu_seconds=300, max_restarts=2)
+    need_mode(request.param)
+    limits = GENEROUS
     root = tmp_path_factory.mktemp(f"walk-{request.param}")
     subs = {name: make_submission(root / "subs" / name, appended=GRADED_HEADER + body)
             for name, body in GRADED.items()}
